@@ -1,0 +1,48 @@
+"""The ``arm_selforg`` command: one entry point, one module per subcommand.
+
+Each subcommand module (``arm_selforg/commands/<name>.py``) defines ``HELP``,
+``add_arguments(parser)`` and ``run(args) -> int``. Errors that a user can fix (bad parameter,
+missing file, corrupt bag) are raised as :class:`UserError` or ``ParameterError`` and printed as
+one line, exit status 2, without a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .core.params import ParameterError
+
+COMMANDS = {
+    'simulate': 'arm_selforg.commands.simulate',
+}
+
+
+class UserError(Exception):
+    """A problem with the user's input, reported as one line."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog='arm_selforg',
+        description='Self-organized target switching of a simulated robot arm '
+                    '(Koglin, Sandor, Gros).')
+    sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
+    modules = {}
+    for name, module_name in COMMANDS.items():
+        module = importlib.import_module(module_name)
+        modules[name] = module
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+    args = parser.parse_args(argv)
+    try:
+        return int(modules[args.command].run(args) or 0)
+    except (UserError, ParameterError, FileNotFoundError, IsADirectoryError) as exc:
+        print(f'arm_selforg {args.command}: error: {exc}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

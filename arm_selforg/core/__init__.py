@@ -1,0 +1,1 @@
+"""The ROS-free core: parameters, model, moving objects, following criterion, ensemble engine."""

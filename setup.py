@@ -1,0 +1,31 @@
+"""ament_python package arm_selforg: a self-organized task-switching robot arm (Koglin, Sandor, Gros)."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'arm_selforg'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*', 'benchmarks']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='arm_selforg developers',
+    maintainer_email='arm-selforg@example.org',
+    description='Self-organized target switching of a simulated 2-joint arm as ROS 2 nodes',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'arm_selforg = arm_selforg.cli:main',
+        ],
+    },
+)
