@@ -15,10 +15,12 @@ def pytest_configure(config):
 @pytest.fixture
 def ros_env(tmp_path):
     """Environment for child ROS processes: LOCALHOST discovery, a fresh ROS_DOMAIN_ID
-    (distinct per test in this session; offset by the pytest-xdist worker), ROS_HOME in tmp."""
-    worker = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
-    offset = int(worker[2:] or 0) * 50 if worker.startswith('gw') else 0
-    domain = 101 + offset + next(_domains) % 50   # 101..200 -- clear of defaults 0 and 42
+    (distinct per test in this session), ROS_HOME in tmp. Domains are taken from
+    ARM_SELFORG_TEST_DOMAINS=first:count (default 50:40, inside the 0..101 range that is safe on
+    Linux and clear of the default 0 and of scripts/env.sh's 42) so that parallel sessions can
+    be kept apart."""
+    first, _, count = os.environ.get('ARM_SELFORG_TEST_DOMAINS', '50:40').partition(':')
+    domain = int(first) + next(_domains) % int(count or 1)
     env = dict(os.environ)
     env.update({
         'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
