@@ -228,11 +228,21 @@ def is_following(u, f, speed, p):
 # --- Eq. (10): distinguishable targets (our extension, docs/CHOICES.md) -----------------------
 @njit(cache=True)
 def step_bias(bias, weights, following, target, p):
-    """Advance the biases b_i by one step: b_i grows towards b_max * w_i while object i is
-    followed (time constant tau_b_up) and relaxes to 0 otherwise (tau_b_down)."""
+    """Advance the biases b_i of Eq. (10) by one step (DT variant, docs/CHOICES.md).
+
+    Object i *charges* while it is the object nearest to the hand (``target``) and either is
+    followed (Eq. (9)) or is charging already (b_i above the latch b_max / 10):
+
+        tau_b_up   db_i/dt = b_max w_i - b_i      (charging)
+        tau_b_down db_i/dt = -b_i                  (otherwise)
+
+    The latch matters: a growing b_i lifts U above E_t, which ends Eq. (9)'s following long
+    before the well of object i is flat enough to let the arm go; without it b_i would stall
+    there and the arm would stay on its first object for ever."""
     h = p[DT]
+    latch = 0.1 * p[B_MAX]
     for i in range(bias.shape[0]):
-        if following and i == target:
+        if i == target and (following or bias[i] > latch):
             bias[i] += h * (p[B_MAX] * weights[i] - bias[i]) / p[TAU_B_UP]
         else:
             bias[i] -= h * bias[i] / p[TAU_B_DOWN]

@@ -127,11 +127,11 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     _s('f_0', 0.5, '1/s', 'AT: overall scale of f; DT: the constant dissipation (negative)',
        'Table 1 (AT); docs/CHOICES.md (DT)', lo=-1e3, hi=1e3),
     # --- distinguishable targets (DT), Eq. (10): our extension ------------------------------
-    _s('tau_b_up', 20.0, 's', 'DT: time constant for the bias b_i to grow while target i is '
+    _s('tau_b_up', 15.0, 's', 'DT: time constant for the bias b_i to grow while target i is '
        'followed', 'docs/CHOICES.md', lo=0.0, hi=1e6, lo_open=True),
-    _s('tau_b_down', 200.0, 's', 'DT: time constant for b_i to relax back to 0',
+    _s('tau_b_down', 30.0, 's', 'DT: time constant for b_i to relax back to 0',
        'docs/CHOICES.md', lo=0.0, hi=1e6, lo_open=True),
-    _s('b_max', 1.0, 'm', 'DT: bias reached by a target followed for long', 'docs/CHOICES.md',
+    _s('b_max', 0.6, 'm', 'DT: bias reached by a target followed for long', 'docs/CHOICES.md',
        lo=0.0, hi=100.0),
     _s('b_weights', [], '1', 'DT: per-target gain of the bias growth (empty: all 1)',
        'docs/CHOICES.md', kind=list),
