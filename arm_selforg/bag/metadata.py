@@ -122,6 +122,9 @@ def write_metadata_yaml(directory: str, info: BagInfo) -> str:
     text = yaml.safe_dump({'rosbag2_bagfile_information': info.body()}, sort_keys=False)
     fd, tmp = tempfile.mkstemp(prefix='.metadata.', suffix='.yaml', dir=directory)
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         with os.fdopen(fd, 'w', encoding='utf-8') as fh:
             fh.write(text)
             fh.flush()

@@ -168,12 +168,14 @@ class McapScan:
                 elif isinstance(record, Footer):
                     return
 
-    def messages(self) -> Iterator[Message]:
-        """Raw MCAP messages in file order (indexed when the summary is there)."""
+    def messages(self, linear: bool = False) -> Iterator[Message]:
+        """Raw MCAP messages in file order (indexed when the summary is there, unless
+        ``linear``: then every record is scanned from the start, as after a crash)."""
         self.problems.clear()
         self.metadata.clear()
         self.chunks_ok = self.chunks_bad = 0
-        if self.complete:
+        self.truncated = False
+        if self.complete and not linear:
             yield from self._indexed()
         else:
             yield from self._linear()
