@@ -15,6 +15,7 @@ from .core.params import ParameterError
 
 COMMANDS = {
     'simulate': 'arm_selforg.commands.simulate',
+    'experiments': 'arm_selforg.commands.experiments',
 }
 
 

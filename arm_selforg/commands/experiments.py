@@ -1,0 +1,45 @@
+"""``arm_selforg experiments``: regenerate the paper's figures and numbers, with a report."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+HELP = ('run the paper\'s experiments (figures, sweeps, table, convergence, distinguishable '
+        'targets) and write DIR/REPORT.md')
+
+
+def add_arguments(p) -> None:
+    from ..experiments import EXPERIMENTS
+    p.add_argument('--out', default='out/experiments',
+                   help='output folder for figures, numbers, cache and REPORT.md '
+                        '(default out/experiments)')
+    p.add_argument('--quick', action='store_true',
+                   help='reduced statistics: everything in a few minutes (CI-sized)')
+    p.add_argument('--only', nargs='+', metavar='NAME', choices=list(EXPERIMENTS),
+                   help='run only these experiments: ' + ', '.join(EXPERIMENTS))
+    p.add_argument('--scheduler', metavar='ADDRESS',
+                   help='run the tasks on this dask.distributed scheduler (tcp://host:port) '
+                        'instead of local processes')
+    p.add_argument('--workers', type=int,
+                   help='local worker processes (default: all cores)')
+    p.add_argument('--cache', metavar='DIR', help='task cache folder (default OUT/cache)')
+    p.add_argument('--no-progress', action='store_true', help='no progress bar')
+    p.add_argument('--scale', type=float, default=1.0, help=argparse.SUPPRESS)
+
+
+def run(args) -> int:
+    from ..cli import UserError
+    from ..experiments import run_experiments
+    if args.workers is not None and args.workers < 1:
+        raise UserError(f'--workers {args.workers}: allowed 1 or more')
+    if not 0 < args.scale <= 10:
+        raise UserError(f'--scale {args.scale}: allowed (0, 10]')
+    summary = run_experiments(args.out, args.only, quick=args.quick, scheduler=args.scheduler,
+                              workers=args.workers, scale=args.scale,
+                              progress=not args.no_progress, cache_dir=args.cache,
+                              log=lambda s: print(s, flush=True))
+    print(f"total: {summary['wall_s']:.1f} s wall, {summary['tasks_computed']} tasks computed, "
+          f"{summary['tasks_cached']} cached, {summary['arm_steps']:.3g} arm-steps, "
+          f"{summary['arm_steps_per_s']:.3g} arm-steps/s; report {args.out}/REPORT.md",
+          file=sys.stdout)
+    return 0

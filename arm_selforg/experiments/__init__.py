@@ -1,0 +1,82 @@
+"""Reproduce the paper's figures and numbers: one module per experiment, run through one
+executor interface (local processes or Dask), cached on disk, reported in DIR/REPORT.md.
+
+``run_experiments`` is what ``arm_selforg experiments`` calls.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import time
+
+EXPERIMENTS = {
+    'table': 'table',
+    'distance': 'distance',
+    'timeseries': 'timeseries',
+    'sweep-global': 'sweep_global',
+    'sweep-ed': 'sweep_ed',
+    'targets': 'targets',
+    'fixed': 'fixed',
+    'convergence': 'convergence',
+    'distinguishable': 'distinguishable',
+}
+"""Experiment name -> module in this package, in report order."""
+
+
+def load(name: str):
+    return importlib.import_module(f'{__name__}.{EXPERIMENTS[name]}')
+
+
+def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = False,
+                    scheduler: str | None = None, workers: int | None = None,
+                    scale: float = 1.0, progress: bool = True, cache_dir: str | None = None,
+                    log=print) -> dict:
+    """Run the experiments ``names`` (default: all), write their files and DIR/REPORT.md.
+
+    Returns a summary: per experiment wall time, tasks computed/cached, arm-steps, and totals.
+    """
+    from .common import Context
+    from .executor import Cache, Runner, code_version, make_executor
+    from .report import assemble, write_section
+    names = list(names or EXPERIMENTS)
+    os.makedirs(out, exist_ok=True)
+    cache = Cache(cache_dir or os.path.join(out, 'cache'))
+    runner = Runner(make_executor(scheduler, workers), cache, progress=progress)
+    ctx = Context(out=out, runner=runner, quick=quick, scale=scale)
+    summary = {'experiments': {}, 'mode': 'quick' if quick else 'full', 'scale': scale,
+               'executor': runner.executor.name, 'workers': runner.executor.workers,
+               'code_version': code_version()}
+    t_all = time.perf_counter()
+    try:
+        for name in names:
+            mod = load(name)
+            before = (runner.computed, runner.cached, runner.arm_steps)
+            t0 = time.perf_counter()
+            md = mod.run(ctx)
+            wall = time.perf_counter() - t0
+            write_section(out, list(EXPERIMENTS).index(name), name, md)
+            info = {'wall_s': wall, 'tasks_computed': runner.computed - before[0],
+                    'tasks_cached': runner.cached - before[1],
+                    'arm_steps': runner.arm_steps - before[2]}
+            summary['experiments'][name] = info
+            log(f'{name}: {wall:.1f} s, {info["tasks_computed"]} tasks computed, '
+                f'{info["tasks_cached"]} from the cache, {info["arm_steps"]:.3g} arm-steps')
+    finally:
+        runner.close()
+    wall = time.perf_counter() - t_all
+    summary.update({'wall_s': wall, 'arm_steps': runner.arm_steps,
+                    'tasks_computed': runner.computed, 'tasks_cached': runner.cached,
+                    'arm_steps_per_s': runner.arm_steps / wall if wall > 0 else 0.0})
+    header = [
+        f'Mode: **{summary["mode"]}**' + (f' (step scale {scale:g})' if scale != 1 else '') +
+        f'; executor {summary["executor"]} with {summary["workers"]} workers; code version '
+        f'`{summary["code_version"]}`.',
+        f'This invocation ({", ".join(names)}): wall time {wall:.1f} s, '
+        f'{runner.computed} tasks computed and {runner.cached} taken from the cache, '
+        f'{runner.arm_steps:.3g} arm-steps computed, '
+        f'{summary["arm_steps_per_s"]:.3g} arm-steps/s over the wall time.']
+    assemble(out, header)
+    import json
+    with open(os.path.join(out, 'benchmark.json'), 'w', encoding='utf-8') as fh:
+        json.dump(summary, fh, indent=1)
+    return summary

@@ -1,0 +1,143 @@
+"""What one task computes: a small ensemble (one parameter set, a few seeds) through the engine.
+
+A task is a plain dict (picklable, hashable as JSON) so that it can travel to a local worker
+process or a Dask worker unchanged:
+
+``{'params': {...complete public parameter dict...}, 'steps': int, 'seeds': [int, ...],
+'options': {...}}``
+
+Options (all optional):
+
+* ``hist_bins``: accumulate rho(R_i) over that many bins (returned summed per seed).
+* ``trace_every`` / ``trace_rows``: keep the engine trace (returned as an array; only for
+  tasks meant to be plotted, traces are large).
+* ``geometric``: also score the run with the bias-free geometric criterion (below), from a
+  trace taken every ``geo_every`` steps that is dropped afterwards.
+
+The result is a dict with one entry per seed under ``runs`` (P_close, P_new, episodes, episode
+durations, time share per object, final state) plus ``arm_steps`` and ``wall_s``.
+
+Geometric criterion (``geometric``): a sample is *close* when the Euclidean distance to the
+nearest object is below r_c = s_R artanh(sqrt(E_t / U_m)) -- the radius inside which a single
+unbiased well is below E_t, the U < E_t of Eq. (9) without the bias of Eq. (10) -- and
+|v_arm| < v_tar_max. Eq. (9) itself cannot score the DT variant: its bias lifts U above E_t
+while the arm still sits on the object (docs/CHOICES.md, Experiments).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..core import following as fl
+from ..core.engine import TRACE_COLUMNS, run_many
+from ..core.params import make_params
+
+COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
+
+
+def close_radius(params) -> float:
+    """r_c (m): inside it a single unbiased well U_m tanh^2(R / s_R) is below E_t."""
+    x = math.sqrt(params.E_t_over_U_m) / params.kappa_R
+    return params.s_R * math.atanh(min(x, 1.0 - 1e-12))
+
+
+def distances(trace: np.ndarray, n: int) -> np.ndarray:
+    """R_i columns of an engine trace, shape (rows, n)."""
+    base = len(TRACE_COLUMNS)
+    return np.stack([trace[:, base + 3 * i + 2] for i in range(n)], axis=1)
+
+
+def episodes_from_mask(mask: np.ndarray, nearest: np.ndarray, n: int) -> np.ndarray:
+    """Maximal runs of True in ``mask`` as rows (start, end exclusive, target); the target is
+    the object most often nearest during the run (ties to the lower index), as in Eq. (9)."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    starts, ends = np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]
+    rows = np.zeros((len(starts), 3), np.int64)
+    for k, (a, b) in enumerate(zip(starts, ends)):
+        rows[k] = a, b, int(np.argmax(np.bincount(nearest[a:b], minlength=n)))
+    return rows
+
+
+def episode_stats(eps: np.ndarray, n: int, dt_sample: float, total: float) -> dict:
+    """P_new, mean residence time and each object's share of the total time from episodes."""
+    dur = (eps[:, 1] - eps[:, 0]) * dt_sample if len(eps) else np.zeros(0)
+    share = np.zeros(n)
+    for (a, b, tgt), d in zip(eps, dur):
+        share[tgt] += d
+    p_new = float(np.mean(eps[1:, 2] != eps[:-1, 2])) if len(eps) > 1 else float('nan')
+    return {'p_new': p_new, 'episodes': int(len(eps)),
+            'residence_mean_s': float(dur.mean()) if len(dur) else float('nan'),
+            'durations_s': dur.astype(np.float32),
+            'share': (share / total).tolist(),
+            'targets': eps[:, 2].astype(np.int8) if len(eps) else np.zeros(0, np.int8)}
+
+
+def geometric_score(trace: np.ndarray, params, every: int) -> dict:
+    """Score a trace with the geometric criterion (see the module docstring)."""
+    n = params.n_targets
+    R = distances(trace, n)
+    near = np.argmin(R, axis=1)
+    mask = (R.min(axis=1) < close_radius(params)) & (trace[:, COL['v_arm']] < params.v_tar_max)
+    eps = episodes_from_mask(mask, near, n)
+    out = episode_stats(eps, n, every * params.dt, len(trace) * every * params.dt)
+    out['p_close'] = float(mask.mean())
+    base = len(TRACE_COLUMNS)
+    out['bias_mean'] = trace[:, base + 3 * n:base + 4 * n].mean(axis=0).tolist()
+    return out
+
+
+def compute(task: dict) -> dict:
+    """Run one task (see the module docstring) and return its JSON/pickle-able result."""
+    import numba
+    numba.set_num_threads(1)    # parallelism comes from running many tasks at once
+    opts = dict(task.get('options', {}))
+    base = make_params(task['params'])
+    plist = [base.replace(seed=int(s)) for s in task['seeds']]
+    steps = int(task['steps'])
+    kw = {'episode_capacity': int(opts.get('episode_capacity', 20_000))}
+    if opts.get('hist_bins'):
+        kw['hist_bins'] = int(opts['hist_bins'])
+    geo_every = int(opts.get('geo_every', 10))
+    if opts.get('trace_every'):
+        kw['trace_every'] = int(opts['trace_every'])
+        kw['trace_rows'] = int(opts.get('trace_rows', -(-steps // kw['trace_every'])))
+    elif opts.get('geometric'):
+        kw['trace_every'] = geo_every
+        kw['trace_rows'] = -(-steps // geo_every)
+    t0 = time.perf_counter()
+    results = run_many(plist, steps, **kw)
+    wall = time.perf_counter() - t0
+    runs = []
+    for prm, res in zip(plist, results):
+        n = prm.n_targets
+        eps = res.episodes
+        row = {'seed': prm.seed, 'p_close': res.p_close, 'p_new': res.p_new,
+               'episodes': res.n_episodes, 'truncated': res.episodes_truncated,
+               'final_arm': res.final_arm.tolist(), 'final_diss': res.final_diss.tolist()}
+        st = episode_stats(eps, n, prm.dt, steps * prm.dt)
+        row.update({'residence_mean_s': st['residence_mean_s'], 'durations_s': st['durations_s'],
+                    'share': st['share'], 'targets': st['targets'],
+                    'longest_s': float(st['durations_s'].max()) if len(eps) else 0.0})
+        if res.hist is not None:
+            row['hist'] = res.hist.astype(np.int64)
+            row['hist_edges'] = res.hist_edges
+        if opts.get('geometric') and res.trace is not None:
+            row['geo'] = geometric_score(res.trace, prm, kw['trace_every'])
+        if opts.get('trace_every') and res.trace is not None:
+            row['trace'] = res.trace.astype(np.float32 if opts.get('trace_f32') else np.float64)
+        runs.append(row)
+    return {'runs': runs, 'arm_steps': steps * len(plist), 'wall_s': wall}
+
+
+def mean_sd(values) -> tuple[float, float]:
+    """Mean and sample standard deviation of the finite values (NaN when none)."""
+    v = np.asarray([x for x in values if x is not None and np.isfinite(x)], float)
+    if not len(v):
+        return float('nan'), float('nan')
+    return float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0
+
+
+__all__ = ['compute', 'close_radius', 'geometric_score', 'episodes_from_mask', 'mean_sd',
+           'distances', 'COL', 'fl']
