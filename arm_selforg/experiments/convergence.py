@@ -1,0 +1,176 @@
+"""``convergence``: the ``table`` again at dt = 0.01, 0.005, 0.0025, 0.001 (explicit Euler) and
+with RK4 at dt = 0.01, every run over the same physical time. Per-run distributions, and a look
+at every run that stands apart from the others of its setting."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.presets import PAPER_RESULTS
+from . import plotting as pl
+from .common import pm, run_points, stat
+from .report import table
+from .table import VARIANTS, paper_points
+from .tasks import COL
+
+NAME = 'convergence'
+TITLE = 'Time-step convergence of the table (Euler dt = 0.01 ... 0.001, RK4)'
+SETTINGS = [('euler', 0.01), ('euler', 0.005), ('euler', 0.0025), ('euler', 0.001),
+            ('rk4', 0.01)]
+OUTLIER_MIN = 0.05
+"""A run is an outlier when it lies more than max(4 robust s.d., 0.05) from its setting's
+median in P_close or P_new (robust s.d. = 1.4826 x median absolute deviation)."""
+DIAG_ROWS = 4000
+"""Rows of the coarse trace taken when an outlier is re-run for a look."""
+
+
+def label(method: str, dt: float) -> str:
+    return f'{"RK4" if method == "rk4" else "Euler"} {dt:g}'
+
+
+def outliers(values: list[float]) -> list[int]:
+    v = np.asarray(values, float)
+    ok = np.isfinite(v)
+    if ok.sum() < 3:
+        return []
+    med = np.median(v[ok])
+    mad = 1.4826 * np.median(np.abs(v[ok] - med))
+    lim = max(4 * mad, OUTLIER_MIN)
+    return [i for i in range(len(v)) if ok[i] and abs(v[i] - med) > lim]
+
+
+def run(ctx) -> str:
+    seeds = ctx.seeds(6, 2)
+    points, where = [], []
+    for method, dt in SETTINGS:
+        for pt in paper_points(ctx, dt=dt, integrator=method, seeds=seeds):
+            points.append(pt)
+            where.append((pt[0].variant, method, dt))
+    runs = run_points(ctx, points, 'convergence')
+    by = {w: rr for w, rr in zip(where, runs)}
+    # --- outliers and a look at them ---------------------------------------------------------
+    found = []
+    for (v, method, dt), rr in by.items():
+        flagged = set()
+        for key in ('p_close', 'p_new'):
+            for i in outliers([r[key] for r in rr]):
+                flagged.add(i)
+        for i in sorted(flagged):
+            found.append((v, method, dt, rr[i]['seed'], rr))
+    diag_points = []
+    for v, method, dt, seed, rr in found:
+        prm, steps = next((p, s) for (p, s, _, _), w in zip(points, where) if w == (v, method, dt))
+        every = max(1, steps // DIAG_ROWS)
+        diag_points.append((prm, steps, [seed], {'trace_every': every, 'trace_rows': DIAG_ROWS,
+                                                 'trace_f32': True}))
+    diag = run_points(ctx, diag_points, 'convergence outliers') if diag_points else []
+    # --- figure: per-run distributions ----------------------------------------------------------
+    fig, axes = pl.figure(2, len(VARIANTS), size=(13, 7))
+    for j, v in enumerate(VARIANTS):
+        for row, key in enumerate(('p_close', 'p_new')):
+            ax = axes[row, j]
+            for k, (method, dt) in enumerate(SETTINGS):
+                vals = [r[key] for r in by[(v, method, dt)]]
+                jitter = (np.arange(len(vals)) - (len(vals) - 1) / 2) * 0.06
+                bad = set(outliers(vals))
+                for i, (x, y) in enumerate(zip(k + jitter, vals)):
+                    ax.plot(x, y, 'o', ms=5, color=pl.RED if i in bad else pl.BLUE,
+                            mfc='none' if i in bad else pl.BLUE, alpha=0.8)
+                ax.plot([k - 0.25, k + 0.25], [np.nanmean(vals)] * 2, color='k', lw=1.5)
+            ax.axhline(PAPER_RESULTS[v][key], color=pl.RED, ls='--', lw=1, label='paper')
+            ax.set_xticks(range(len(SETTINGS)), [label(*s) for s in SETTINGS], fontsize=7,
+                          rotation=20)
+            ax.set_title(f'{v}: {"$P_{close}$" if key == "p_close" else "$P_{new}$"}',
+                         fontsize=10)
+            ax.grid(alpha=0.3)
+            if j == 0 and row == 0:
+                ax.legend(fontsize=7)
+    fig.suptitle(f'Per-run values, {len(seeds)} seeds each, same physical time '
+                 f'({points[0][1] * 0.01:.0f} s) per run; black: mean; open red: outlier',
+                 fontsize=10)
+    pl.save(fig, ctx.path('convergence.png'))
+    # --- outlier figure ---------------------------------------------------------------------------
+    notes = []
+    if diag:
+        fig, axes = pl.figure(len(diag), 1, size=(10, 2.6 * len(diag)), sharex=False)
+        for k, ((v, method, dt, seed, rr), dr) in enumerate(zip(found, diag)):
+            tr = np.asarray(dr[0]['trace'])
+            ax = axes[k, 0]
+            t = tr[:, COL['t']]
+            ax.plot(t, tr[:, COL['d0']], lw=0.6, color=pl.RED, label='d0 (f0 / f / U_theta)')
+            ax.plot(t, tr[:, COL['U']], lw=0.6, color=pl.BLUE, alpha=0.6, label='U')
+            ax.set_title(f'{v} {label(method, dt)} seed {seed} (outlier), coarse trace',
+                         loc='left', fontsize=9)
+            ax.legend(fontsize=7, loc='upper right')
+            me = next(r for r in rr if r['seed'] == seed)
+            others = [r for r in rr if r['seed'] != seed]
+            notes.append(describe(v, method, dt, me, others, tr))
+        axes[-1, 0].set_xlabel('t (s)')
+        pl.save(fig, ctx.path('convergence-outliers.png'))
+    # --- tables -----------------------------------------------------------------------------------
+    rows, csv = [], []
+    for v in VARIANTS:
+        for method, dt in SETTINGS:
+            rr = by[(v, method, dt)]
+            pc, pn = stat(rr, 'p_close'), stat(rr, 'p_new')
+            med_pc = float(np.median([r['p_close'] for r in rr]))
+            med_pn = float(np.nanmedian([r['p_new'] for r in rr]))
+            rows.append([v, label(method, dt), f"{PAPER_RESULTS[v]['p_close']:.2f}", pm(*pc),
+                         f'{med_pc:.3f}', f"{PAPER_RESULTS[v]['p_new']:.2f}", pm(*pn),
+                         f'{med_pn:.3f}',
+                         ' '.join(f"{r['p_close']:.2f}" for r in rr)])
+            for r in rr:
+                csv.append([v, method, dt, r['seed'], r['p_close'], r['p_new'], r['episodes'],
+                            r['residence_mean_s'], r['longest_s'], *r['final_diss']])
+    ctx.write_csv('convergence.csv', ['variant', 'integrator', 'dt', 'seed', 'p_close', 'p_new',
+                                      'episodes', 'residence_mean_s', 'longest_episode_s',
+                                      'final_d0', 'final_d1'], csv)
+    verdict = []
+    for v in VARIANTS:
+        ref = stat(by[(v, 'euler', 0.001)], 'p_close')
+        base = stat(by[(v, 'euler', 0.01)], 'p_close')
+        rk = stat(by[(v, 'rk4', 0.01)], 'p_close')
+        refn = stat(by[(v, 'euler', 0.001)], 'p_new')
+        basen = stat(by[(v, 'euler', 0.01)], 'p_new')
+        err = np.hypot(ref[1], base[1]) / np.sqrt(len(seeds))
+        verdict.append(f'- {v}: P_close {base[0]:.3f} at dt = 0.01 vs {ref[0]:.3f} at dt = 0.001 '
+                       f'(RK4 0.01: {rk[0]:.3f}); difference {base[0] - ref[0]:+.3f}, '
+                       f'standard error of the difference {err:.3f}. P_new {basen[0]:.3f} vs '
+                       f'{refn[0]:.3f}.')
+    ctx.write_json('convergence.json', {'settings': SETTINGS, 'seeds': seeds,
+                                        'outliers': [{'variant': v, 'integrator': m, 'dt': d,
+                                                      'seed': s} for v, m, d, s, _ in found],
+                                        'notes': notes})
+    return '\n'.join([
+        '## Time-step convergence', '',
+        f'The `table` runs repeated with explicit Euler at dt = 0.01, 0.005, 0.0025, 0.001 s and '
+        f'RK4 at dt = 0.01 s; every run covers the same physical time, {points[0][1] * 0.01:.0f} '
+        f's ({points[0][1]:.0e} steps at dt = 0.01, ten times as many at 0.001); '
+        f'{len(seeds)} seeds per setting. The objects move the same way at every dt (their '
+        'speeds and segment durations are in time units). Files: `convergence.png` (every run), '
+        '`convergence.csv`, `convergence.json`' +
+        (', `convergence-outliers.png`.' if diag else '.'), '',
+        table(['variant', 'setting', 'paper P_close', 'P_close', 'median', 'paper P_new',
+               'P_new', 'median', 'P_close per run'], rows), '',
+        '**Are the paper\'s statistics converged in dt?**', '', *verdict, '',
+        f'**Runs that stand apart** (more than max(4 robust s.d., {OUTLIER_MIN}) from the '
+        f'median of their setting): {len(found) or "none"}.', '',
+        *(notes or ['No run stands apart from the others of its setting.'])])
+
+
+def describe(v, method, dt, me, others, tr) -> str:
+    """A few sentences on what happened in an outlier run, from its numbers and trace."""
+    med = {k: float(np.nanmedian([o[k] for o in others])) for k in
+           ('p_close', 'p_new', 'episodes', 'longest_s', 'residence_mean_s')}
+    total = float(tr[-1, COL['t']]) if len(tr) else float('nan')
+    d0 = tr[:, COL['d0']]
+    half = len(d0) // 2
+    frac_long = me['longest_s'] / total if total else float('nan')
+    parts = [f"- **{v} {label(method, dt)}, seed {me['seed']}**: P_close {me['p_close']:.3f} "
+             f"(others' median {med['p_close']:.3f}), P_new {me['p_new']:.3f} "
+             f"({med['p_new']:.3f}), {me['episodes']} episodes ({med['episodes']:.0f}), "
+             f"longest episode {me['longest_s']:.0f} s = {100 * frac_long:.1f} % of the run "
+             f"(others {med['longest_s']:.0f} s), final dissipation state "
+             f"({me['final_diss'][0]:.3g}, {me['final_diss'][1]:.3g}); d0 range first/second "
+             f"half [{d0[:half].min():.3g}, {d0[:half].max():.3g}] / "
+             f"[{d0[half:].min():.3g}, {d0[half:].max():.3g}]."]
+    return ' '.join(parts)

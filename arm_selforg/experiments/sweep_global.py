@@ -1,0 +1,53 @@
+"""``sweep-global``: P_close and P_new against U_m, s_R, kappa_v and s_v, one at a time around
+the ED reference U_m = 17, s_R = 1, kappa_v = 2.8, s_v = 1 (Fig. 4)."""
+from __future__ import annotations
+
+from ..core.presets import preset
+from .sweep import Sweep, run_sweeps
+
+NAME = 'sweep-global'
+TITLE = 'Global parameters U_m, s_R, kappa_v, s_v (Fig. 4)'
+E_T_REF, MU_REF = 0.05 * 17.0, 25.0 / 17.0
+
+
+def sweeps() -> list[Sweep]:
+    return [
+        Sweep('U_m', '$U_m$ (J)', [5.0, 8.0, 11.0, 14.0, 17.0, 20.0, 25.0, 30.0, 40.0], 17.0,
+              lambda v: preset('ED', U_m=v),
+              alt=('E_t, mu fixed', lambda v: preset('ED', U_m=v, E_t_over_U_m=E_T_REF / v,
+                                                    mu_U_m=MU_REF * v))),
+        Sweep('s_R', '$s_R$ (m)', [0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.7, 2.0], 1.0,
+              lambda v: preset('ED', s_R=v)),
+        Sweep('kappa_v', r'$\kappa_v$ (rad/s)', [1.0, 1.5, 2.0, 2.8, 3.5, 4.5, 6.0], 2.8,
+              lambda v: preset('ED', kappa_v=v)),
+        Sweep('s_v', '$s_v$ (rad/s)', [0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0], 1.0,
+              lambda v: preset('ED', s_v=v)),
+    ]
+
+
+def run(ctx) -> str:
+    sw = sweeps()
+    _, (md_table, steps, seeds, res) = run_sweeps(ctx, 'sweep-global', sw, 'ED, n = 3')
+    um = res[(0, 'main')]
+    um_alt = res[(0, 'alt')]
+    mono = all(b[1][0] >= a[1][0] - 0.02 for a, b in zip(um, um[1:]))
+    mono_alt = all(b[1][0] >= a[1][0] - 0.02 for a, b in zip(um_alt, um_alt[1:]))
+    return '\n'.join([
+        '## Global parameter sweep (Fig. 4)', '',
+        f'ED, n = 3; one parameter changed at a time, {len(seeds)} seeds x {steps:.0e} steps '
+        'per point. Files: `sweep-global.png`, `sweep-global.csv`.', '',
+        'Swept ranges (ours: the paper\'s axes are not legible in the text we have; we cover '
+        'a factor of about 2-3 on either side of each reference value): U_m 5-40 J, s_R '
+        '0.4-2 m, kappa_v 1-6 rad/s, s_v 0.25-4 rad/s.', '',
+        '**U_m scaling.** Our YAML (like the paper\'s Table 1 and its "E_t = 0.05 U_m") gives '
+        'E_t and mu relative to U_m, so `U_m=...` alone scales E_t and mu with it (solid '
+        'lines: E_t = 0.05 U_m, mu = 25/U_m). The dashed series keeps E_t = 0.85 J and '
+        'mu = 1.47/J fixed, the absolute values of Fig. 5\'s caption. '
+        f'P_close rises monotonically with U_m: {"yes" if mono else "no"} with scaled '
+        f'E_t and mu, {"yes" if mono_alt else "no"} with them fixed.', '',
+        md_table, '',
+        'Paper (text, no numbers): P_close increases monotonically with U_m while P_new '
+        'decreases; a larger s_R decreases P_close "dramatically" while P_new increases; '
+        'kappa_v and s_v can be changed considerably without affecting either. Compare the '
+        'first -> last columns above and the figure; where our trend differs it is said in '
+        'docs/CHOICES.md (Experiments).'])
