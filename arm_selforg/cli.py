@@ -16,6 +16,7 @@ from .core.params import ParameterError
 COMMANDS = {
     'simulate': 'arm_selforg.commands.simulate',
     'experiments': 'arm_selforg.commands.experiments',
+    'animate': 'arm_selforg.commands.animate',
 }
 
 

@@ -1,0 +1,293 @@
+"""``arm_selforg animate``: a GIF or MP4 of the arm, its objects and the hand's trail, with the
+dissipation f and the potential U running beside it (like the paper's videos S1-S6).
+
+Two sources: ``--config YAML`` simulates with the engine (its trace), a bag path replays what
+the nodes recorded (``joint_states``, ``targets``, ``controller/internals``; read with
+:mod:`arm_selforg.bag.reader`, CDR decoded with ``rosbags``). MP4 needs ``imageio-ffmpeg``.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+HELP = 'render a GIF/MP4 of the arm, the objects, the hand trail and f, U (from a run or a bag)'
+
+
+def add_arguments(p) -> None:
+    p.add_argument('bag', nargs='?', help='a bag recorded by `arm_selforg record` (directory or '
+                   '.mcap); or use --config')
+    p.add_argument('--config', help='simulate this ROS 2 parameter YAML instead of reading a bag')
+    p.add_argument('--variant', choices=['ED', 'TP', 'AT', 'DT'],
+                   help='with --config: switch to this variant with its Table 1 row')
+    p.add_argument('--seed', type=int, help='with --config: seed of the objects')
+    p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                   help='override a parameter (with --config), e.g. --set n_targets=8')
+    p.add_argument('--out', required=True, help='output file, .gif or .mp4')
+    p.add_argument('--start', type=float, default=0.0, help='first simulated second shown')
+    p.add_argument('--duration', type=float, default=60.0,
+                   help='simulated seconds shown (default 60)')
+    p.add_argument('--speed', type=float, default=4.0,
+                   help='simulated seconds per video second (default 4)')
+    p.add_argument('--fps', type=int, default=20, help='frames per second (default 20)')
+    p.add_argument('--trail', type=float, default=8.0, help='hand trail length in s (default 8)')
+    p.add_argument('--window', type=float, default=40.0,
+                   help='seconds of f and U shown beside the arm (default 40)')
+    p.add_argument('--frame', metavar='PNG', help='also write the middle frame as a PNG')
+    p.add_argument('--dpi', type=int, default=80, help='resolution (default 80 dpi)')
+
+
+@dataclass
+class Movie:
+    """What is drawn, sampled on a regular time grid."""
+
+    t: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    tx: np.ndarray               # (frames, n)
+    ty: np.ndarray
+    f: np.ndarray
+    U: np.ndarray
+    l1: float = 1.0
+    l2: float = 1.0
+    r_area: float = 2.0
+    E_t: float | None = None
+    following: np.ndarray | None = None
+    bias: np.ndarray | None = None
+    title: str = ''
+    hist: dict = field(default_factory=dict)   # full-resolution t, f, U for the side panel
+
+
+def movie_from_config(args) -> Movie:
+    from argparse import Namespace
+
+    from ..core.engine import TRACE_COLUMNS, run
+    from .simulate import build_params
+    params = build_params(Namespace(config=args.config, variant=args.variant, set=args.set,
+                                    seed=args.seed, integrator=None, dt=None))
+    dt = params.dt
+    end = args.start + args.duration
+    steps = int(math.ceil(end / dt)) + 1
+    frame_dt = args.speed / args.fps
+    every = max(1, int(round(frame_dt / dt)))
+    fine = max(1, int(round(0.05 / dt)))          # side panel resolution: 0.05 s
+    res = run(params, steps, trace_every=fine, trace_rows=steps // fine + 1)
+    tr = res.trace
+    col = {c: i for i, c in enumerate(TRACE_COLUMNS)}
+    n = params.n_targets
+    base = len(TRACE_COLUMNS)
+    stride = max(1, every // fine)
+    sel = np.nonzero(tr[:, col['t']] >= args.start - 1e-9)[0][::stride]
+    return Movie(
+        t=tr[sel, col['t']], alpha=tr[sel, col['alpha']], beta=tr[sel, col['beta']],
+        tx=tr[sel][:, [base + 3 * i for i in range(n)]],
+        ty=tr[sel][:, [base + 3 * i + 1 for i in range(n)]],
+        f=tr[sel, col['f']], U=tr[sel, col['U']], l1=params.l1, l2=params.l2,
+        r_area=params.r_area, E_t=params.E_t, following=tr[sel, col['following']],
+        bias=tr[sel][:, base + 3 * n:base + 4 * n] if params.variant == 'DT' else None,
+        title=f'{params.variant}, n = {n}, v_max = {params.v_max:g} m/s, seed {params.seed}',
+        hist={'t': tr[:, col['t']], 'f': tr[:, col['f']], 'U': tr[:, col['U']],
+              'following': tr[:, col['following']]})
+
+
+def movie_from_bag(args) -> Movie:
+    from ..bag.reader import BagError, open_bag
+    from ..cli import UserError
+    from ..topics import (INTERNALS_FIELDS, TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_TARGETS,
+                          angles_from_joint_positions)
+    try:
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError:
+        raise UserError('reading a bag needs the rosbags package (pip install rosbags)') from None
+    try:
+        bag = open_bag(args.bag)
+    except BagError as exc:
+        raise UserError(str(exc)) from None
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    names = {t.lstrip('/') for t in (TOPIC_JOINT_STATES, TOPIC_TARGETS, TOPIC_INTERNALS)}
+    joints, targets, internals = [], [], []
+    for m in bag.messages():
+        topic = m.topic.lstrip('/')
+        if topic not in names:
+            continue
+        msg = store.deserialize_cdr(m.data, m.type)
+        t = m.log_time * 1e-9
+        if topic == TOPIC_JOINT_STATES:
+            a, b = angles_from_joint_positions(float(msg.position[0]), float(msg.position[1]))
+            joints.append((t, a, b))
+        elif topic == TOPIC_TARGETS:
+            targets.append((t, [(p.position.x, p.position.y) for p in msg.poses]))
+        else:
+            internals.append((t, np.asarray(msg.data, float)))
+    if not joints or not targets:
+        raise UserError(f'{args.bag}: needs {TOPIC_JOINT_STATES} and {TOPIC_TARGETS} messages '
+                        f'(found {len(joints)} and {len(targets)})')
+    t0 = min(joints[0][0], targets[0][0])
+    jt = np.array([j[0] for j in joints]) - t0
+    tt = np.array([x[0] for x in targets]) - t0
+    n = max(len(x[1]) for x in targets)
+    tpos = np.full((len(targets), n, 2), np.nan)
+    for k, (_, pos) in enumerate(targets):
+        tpos[k, :len(pos)] = pos
+    end = min(jt[-1], args.start + args.duration)
+    grid = np.arange(args.start, end, args.speed / args.fps)
+    if len(grid) < 2:
+        raise UserError(f'{args.bag}: only {jt[-1]:.1f} s recorded, nothing after --start '
+                        f'{args.start}')
+    ji = np.clip(np.searchsorted(jt, grid, side='right') - 1, 0, len(jt) - 1)
+    ti = np.clip(np.searchsorted(tt, grid, side='right') - 1, 0, len(tt) - 1)
+    f = U = np.full(len(grid), np.nan)
+    hist = {}
+    if internals:
+        it = np.array([x[0] for x in internals]) - t0
+        iu = INTERNALS_FIELDS.index('U')
+        jf = INTERNALS_FIELDS.index('f')
+        Uv = np.array([x[1][iu] for x in internals])
+        fv = np.array([x[1][jf] for x in internals])
+        ii = np.clip(np.searchsorted(it, grid, side='right') - 1, 0, len(it) - 1)
+        f, U = fv[ii], Uv[ii]
+        hist = {'t': it, 'f': fv, 'U': Uv}
+    return Movie(t=grid, alpha=np.array([joints[i][1] for i in ji]),
+                 beta=np.array([joints[i][2] for i in ji]), tx=tpos[ti, :, 0],
+                 ty=tpos[ti, :, 1], f=f, U=U, title=os.path.basename(os.path.abspath(args.bag)),
+                 hist=hist)
+
+
+def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi: int,
+           frame_png: str | None = None) -> int:
+    """Write the animation; returns the number of frames."""
+    import imageio.v2 as imageio
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    from ..experiments.plotting import BLUE, GREY, RED, TARGET_COLOURS
+    ext = os.path.splitext(out)[1].lower()
+    fig = plt.figure(figsize=(10, 5), dpi=dpi)
+    gs = fig.add_gridspec(2, 2, width_ratios=[1.05, 1.25])
+    ax = fig.add_subplot(gs[:, 0])
+    reach = movie.l1 + movie.l2
+    lim = max(reach, movie.r_area) * 1.08
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_aspect('equal')
+    ax.add_patch(plt.Circle((0, 0), movie.r_area, fill=False, color=GREY, ls=':', lw=1))
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_title(movie.title, fontsize=10)
+    n = movie.tx.shape[1]
+    (trail_line,) = ax.plot([], [], '-', color=BLUE, lw=1.2, alpha=0.6)
+    (arm_line,) = ax.plot([], [], '-o', color='k', lw=4, ms=6, mfc='w', solid_capstyle='round')
+    (hand_dot,) = ax.plot([], [], 'o', color=BLUE, ms=7, mec='k', zorder=7)
+    ax.plot([0], [0], 's', color='k', ms=9, zorder=6)
+    tdots = ax.scatter(np.zeros(n), np.zeros(n), s=90, c=[TARGET_COLOURS[i % 8] for i in range(n)],
+                       edgecolors='k', zorder=5)
+    clock = ax.text(0.02, 0.97, '', transform=ax.transAxes, va='top', fontsize=9)
+    phase = ax.text(0.98, 0.97, '', transform=ax.transAxes, va='top', ha='right', fontsize=9)
+    axf = fig.add_subplot(gs[0, 1])
+    axu = fig.add_subplot(gs[1, 1], sharex=axf)
+    h = movie.hist or {'t': movie.t, 'f': movie.f, 'U': movie.U}
+    ht, hf, hU = np.asarray(h['t']), np.asarray(h['f']), np.asarray(h['U'])
+    hfol = np.asarray(h['following']) > 0.5 if 'following' in h else None
+    (f_line,) = axf.plot([], [], color=RED, lw=0.9)
+    axf.axhline(0, color='k', lw=0.5)
+    axf.set_ylabel('f (1/s)', color=RED)
+    (u_line,) = axu.plot([], [], color=BLUE, lw=0.9)
+    if movie.E_t is not None:
+        axu.axhline(movie.E_t, color=GREY, ls='--', lw=0.8)
+        axu.text(0.99, 0.02, '$E_t$', transform=axu.transAxes, ha='right', fontsize=8,
+                 color=GREY)
+    axu.set_ylabel('U (J)', color=BLUE)
+    axu.set_xlabel('t (s)')
+    if hfol is not None:
+        axf.set_title('shaded: following, Eq. (9)', fontsize=8, loc='right')
+    for a in (axf, axu):
+        a.grid(alpha=0.3)
+    fin = np.isfinite(hf)
+    if fin.any():
+        axf.set_ylim(np.nanmin(hf) * 1.1 - 0.1, np.nanmax(hf) * 1.1 + 0.1)
+        axu.set_ylim(-0.02 * np.nanmax(hU) - 0.01, np.nanmax(hU) * 1.05 + 0.01)
+    shades = []
+    cur = [a.axvline(0, color='k', lw=1) for a in (axf, axu)]
+    fig.tight_layout()
+    ex = movie.l1 * np.cos(movie.alpha)
+    ey = movie.l1 * np.sin(movie.alpha)
+    hx = ex - movie.l2 * np.cos(movie.beta - movie.alpha)
+    hy = ey + movie.l2 * np.sin(movie.beta - movie.alpha)
+    frame_dt = movie.t[1] - movie.t[0] if len(movie.t) > 1 else 1.0
+    ntrail = max(1, int(round(trail / frame_dt)))
+    if ext == '.gif':
+        writer = imageio.get_writer(out, mode='I', duration=1000.0 / fps, loop=0)
+    else:
+        writer = imageio.get_writer(out, fps=fps, codec='libx264', quality=7,
+                                    macro_block_size=1, ffmpeg_log_level='error')
+    mid = len(movie.t) // 2
+    try:
+        for k in range(len(movie.t)):
+            t = movie.t[k]
+            arm_line.set_data([0, ex[k], hx[k]], [0, ey[k], hy[k]])
+            a = max(0, k - ntrail)
+            trail_line.set_data(hx[a:k + 1], hy[a:k + 1])
+            hand_dot.set_data([hx[k]], [hy[k]])
+            tdots.set_offsets(np.column_stack([movie.tx[k], movie.ty[k]]))
+            clock.set_text(f't = {t:7.1f} s')
+            if movie.following is not None:
+                phase.set_text('following' if movie.following[k] > 0.5 else 'exploring')
+            if movie.bias is not None:
+                tdots.set_sizes(60 + 200 * np.clip(movie.bias[k], 0, None))
+            axf.set_xlim(t - window * 0.8, t + window * 0.2)
+            seen = (ht <= t) & (ht >= t - window)
+            f_line.set_data(ht[seen], hf[seen])
+            u_line.set_data(ht[seen], hU[seen])
+            for c in cur:
+                c.set_xdata([t, t])
+            if hfol is not None:
+                for sh in shades:
+                    sh.remove()
+                shades = [a.fill_between(ht[seen], 0, 1, where=hfol[seen], color='#f1c40f',
+                                         alpha=0.3, lw=0, transform=a.get_xaxis_transform())
+                          for a in (axf, axu)]
+            fig.canvas.draw()
+            img = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]
+            writer.append_data(img)
+            if frame_png and k == mid:
+                imageio.imwrite(frame_png, img)
+    finally:
+        writer.close()
+        plt.close(fig)
+    return len(movie.t)
+
+
+def run(args) -> int:
+    from ..cli import UserError
+    if bool(args.bag) == bool(args.config):
+        raise UserError('give either a bag or --config YAML (exactly one)')
+    ext = os.path.splitext(args.out)[1].lower()
+    if ext not in ('.gif', '.mp4'):
+        raise UserError(f'--out {args.out}: the name must end in .gif or .mp4')
+    if ext == '.mp4':
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            raise UserError('.mp4 needs the imageio-ffmpeg package (pip install '
+                            'imageio-ffmpeg); or write a .gif') from None
+    for name in ('duration', 'speed', 'trail', 'window'):
+        if not getattr(args, name) > 0:
+            raise UserError(f'--{name} {getattr(args, name)}: allowed > 0')
+    if args.start < 0:
+        raise UserError(f'--start {args.start}: allowed >= 0')
+    if not 1 <= args.fps <= 60:
+        raise UserError(f'--fps {args.fps}: allowed 1..60')
+    if args.bag and (args.set or args.variant or args.seed is not None):
+        raise UserError('--set, --variant and --seed apply to --config only')
+    movie = movie_from_bag(args) if args.bag else movie_from_config(args)
+    folder = os.path.dirname(os.path.abspath(args.out))
+    if not os.path.isdir(folder):
+        raise UserError(f'--out {args.out}: folder {folder} does not exist')
+    frames = render(movie, args.out, fps=args.fps, trail=args.trail, window=args.window,
+                    dpi=args.dpi, frame_png=args.frame)
+    print(f'wrote {args.out}: {frames} frames, {frames / args.fps:.1f} s of video for '
+          f'{movie.t[-1] - movie.t[0]:.1f} s simulated')
+    return 0

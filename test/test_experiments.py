@@ -1,0 +1,189 @@
+"""`arm_selforg experiments`: every experiment runs (reduced statistics) and writes its files;
+the report puts the paper's numbers beside ours; the cache resumes; Dask gives the local
+numbers. Kept small: the whole file runs in well under three minutes on two shared cores."""
+import csv
+import glob
+import os
+
+import numpy as np
+import pytest
+
+from arm_selforg.cli import main
+from arm_selforg.experiments import EXPERIMENTS, run_experiments
+from arm_selforg.experiments.common import Context, point_tasks
+from arm_selforg.experiments.convergence import outliers
+from arm_selforg.experiments.distinguishable import cyclic_fraction, visits
+from arm_selforg.experiments.executor import (Cache, LocalExecutor, Runner, task_key)
+from arm_selforg.experiments.fixed import limit_cycle_period
+from arm_selforg.experiments.tasks import COL, compute
+from arm_selforg.core.engine import TRACE_COLUMNS
+from arm_selforg.core.presets import preset
+
+SCALE = 0.15
+"""Step counts of --quick times this: every code path, statistics too small to mean much."""
+
+OUTPUTS = {
+    'table': ['table.png', 'table.csv'],
+    'distance': ['distance.png', 'distance.json'],
+    'timeseries': ['timeseries.png', 'timeseries.csv'],
+    'sweep-global': ['sweep-global.png', 'sweep-global.csv'],
+    'sweep-ed': ['sweep-ed.png', 'sweep-ed.csv'],
+    'targets': ['targets.png', 'targets.json'],
+    'fixed': ['fixed.png', 'fixed.json'],
+    'convergence': ['convergence.png', 'convergence.csv', 'convergence.json'],
+    'distinguishable': ['distinguishable.png', 'distinguishable.json'],
+}
+
+
+@pytest.fixture(scope='module')
+def full_quick(tmp_path_factory):
+    out = str(tmp_path_factory.mktemp('exp'))
+    summary = run_experiments(out, quick=True, scale=SCALE, workers=2, progress=False,
+                              log=lambda s: None)
+    return out, summary
+
+
+def read_csv(path):
+    with open(path, encoding='utf-8') as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_every_experiment_writes_its_files_and_section(full_quick):
+    out, summary = full_quick
+    assert set(summary['experiments']) == set(EXPERIMENTS)
+    for name, files in OUTPUTS.items():
+        for f in files:
+            path = os.path.join(out, f)
+            assert os.path.getsize(path) > 200, f'{name}: {f} missing or empty'
+    for png in glob.glob(os.path.join(out, '*.png')):
+        import imageio.v2 as imageio
+        img = imageio.imread(png)
+        assert img.shape[0] > 300 and img.shape[1] > 500
+        assert img[..., :3].std() > 10, f'{png} looks blank'
+    report = open(os.path.join(out, 'REPORT.md'), encoding='utf-8').read()
+    for heading in ('## Table', '## Distance', '## Time series', '## Global parameter sweep',
+                    '## ED parameter', '## Faster and more objects', '## A single resting',
+                    '## Time-step convergence', '## One step past the paper'):
+        assert heading in report
+    assert summary['arm_steps'] > 0 and summary['tasks_computed'] > 0
+
+
+def test_report_table_has_paper_and_our_values(full_quick):
+    out, _ = full_quick
+    report = open(os.path.join(out, 'REPORT.md'), encoding='utf-8').read()
+    section = report.split('## Table')[1].split('\n## ')[0]
+    rows = [r for r in section.splitlines() if r.startswith('| ED') or r.startswith('| TP')
+            or r.startswith('| AT')]
+    assert len(rows) == 3
+    paper = {'ED': ('0.44', '0.17'), 'TP': ('0.69', '0.07'), 'AT': ('0.44', '0.14')}
+    ours = {r['variant']: [] for r in read_csv(os.path.join(out, 'table.csv'))}
+    for r in read_csv(os.path.join(out, 'table.csv')):
+        ours[r['variant']].append(float(r['p_close']))
+    for row in rows:
+        cells = [c.strip() for c in row.strip('|').split('|')]
+        v = cells[0]
+        assert cells[1] == paper[v][0] and cells[3] == paper[v][1]
+        mean = float(cells[2].split('±')[0])
+        assert mean == pytest.approx(np.mean(ours[v]), abs=6e-4)
+        assert 0.05 < mean < 0.95        # a working arm follows part of the time
+
+
+def test_second_run_recomputes_nothing_and_resumes_after_loss(full_quick):
+    out, first = full_quick
+    before = open(os.path.join(out, 'table.csv')).read()
+    again = run_experiments(out, ['table', 'sweep-ed'], quick=True, scale=SCALE, workers=1,
+                            progress=False, log=lambda s: None)
+    assert again['tasks_computed'] == 0 and again['tasks_cached'] > 0
+    assert open(os.path.join(out, 'table.csv')).read() == before
+    # an interrupted sweep: lose some finished points, only those are computed again
+    files = sorted(glob.glob(os.path.join(out, 'cache', '*', '*.pkl')))
+    sweep_keys = set()
+    from arm_selforg.experiments import sweep_ed
+    ctx = Context(out=out, runner=None, quick=True, scale=SCALE)
+    steps = ctx.steps(1_000_000, 100_000)
+    for sw in sweep_ed.sweeps():
+        for v in sw.values:
+            for t in point_tasks(sw.build(v), steps, ctx.seeds(4, 2)):
+                sweep_keys.add(task_key(t))
+    lost = [f for f in files if os.path.basename(f)[:-4] in sweep_keys][:3]
+    assert len(lost) == 3
+    for f in lost:
+        os.remove(f)
+    resumed = run_experiments(out, ['sweep-ed'], quick=True, scale=SCALE, workers=1,
+                              progress=False, log=lambda s: None)
+    assert resumed['tasks_computed'] == 3
+
+
+def test_dask_cluster_gives_the_local_numbers(tmp_path):
+    distributed = pytest.importorskip('distributed')
+    tasks = [point_tasks(preset(v), 20_000, [0, 1])[0] for v in ('ED', 'TP')]
+    local = Runner(LocalExecutor(1), Cache(None), progress=False)
+    try:
+        ref = local.map(tasks)
+    finally:
+        local.close()
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host='127.0.0.1', dashboard_address=None) as cluster:
+        out = str(tmp_path / 'dask')
+        summary = run_experiments(out, ['table'], quick=True, scale=0.05,
+                                  scheduler=cluster.scheduler_address, progress=False,
+                                  log=lambda s: None)
+        assert summary['executor'] == 'dask' and summary['tasks_computed'] == 3
+        from arm_selforg.experiments.executor import DaskExecutor
+        dask = Runner(DaskExecutor(cluster.scheduler_address), Cache(None), progress=False)
+        try:
+            got = dask.map(tasks)
+        finally:
+            dask.close()
+    for a, b in zip(ref, got):
+        for ra, rb in zip(a['runs'], b['runs']):
+            assert (ra['seed'], ra['p_close'], ra['episodes']) == \
+                (rb['seed'], rb['p_close'], rb['episodes'])
+            assert ra['p_new'] == rb['p_new'] or (np.isnan(ra['p_new']) and np.isnan(rb['p_new']))
+    local_out = str(tmp_path / 'local')
+    run_experiments(local_out, ['table'], quick=True, scale=0.05, workers=2, progress=False,
+                    log=lambda s: None)
+    assert read_csv(os.path.join(out, 'table.csv')) == \
+        read_csv(os.path.join(local_out, 'table.csv'))
+
+
+def test_task_key_changes_with_what_matters():
+    t = point_tasks(preset('ED'), 1000, [0, 1])[0]
+    k = task_key(t)
+    assert task_key(dict(t)) == k
+    assert task_key(point_tasks(preset('ED', U_m=18.0), 1000, [0, 1])[0]) != k
+    assert task_key(point_tasks(preset('ED'), 1001, [0, 1])[0]) != k
+    assert task_key(point_tasks(preset('ED'), 1000, [0, 2])[0]) != k
+
+
+def test_geometric_score_and_helpers():
+    res = compute({'params': preset('DT', f_0=-1.0).public(), 'steps': 20_000, 'seeds': [0],
+                   'options': {'geometric': True, 'geo_every': 10}})
+    g = res['runs'][0]['geo']
+    assert 0.0 < g['p_close'] < 1.0
+    assert sum(g['share']) == pytest.approx(g['p_close'], abs=0.02)
+    assert max(g['bias_mean']) > 0.0          # the biases charged
+    assert list(visits([0, 0, 1, 1, 0, 2])) == [0, 1, 0, 2]
+    assert cyclic_fraction([0, 1, 2, 0, 1, 2]) == 1.0
+    assert cyclic_fraction([0, 1, 0, 1, 0]) == 0.0
+    assert outliers([0.40, 0.41, 0.42, 0.43, 0.90]) == [4]
+    assert outliers([0.40, 0.41, 0.42, 0.43, 0.44]) == []
+
+
+def test_limit_cycle_period_of_a_known_signal():
+    t = np.arange(0, 200, 0.05)
+    tr = np.zeros((len(t), len(TRACE_COLUMNS) + 4))
+    tr[:, COL['t']] = t
+    tr[:, COL['d0']] = np.sin(2 * np.pi * t / 12.5)
+    tr[:, COL['alpha']] = np.cos(2 * np.pi * t / 12.5)
+    per = limit_cycle_period(tr)
+    assert per['period_s'] == pytest.approx(12.5, rel=1e-3)
+    assert per['repeats'] and per['crossings_per_period'] == 1
+
+
+def test_cli_user_errors(tmp_path, capsys):
+    assert main(['experiments', '--out', str(tmp_path), '--workers', '0']) == 2
+    assert '--workers 0' in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(['experiments', '--only', 'nonsense'])
+    assert exc.value.code == 2
