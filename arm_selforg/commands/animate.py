@@ -79,7 +79,8 @@ def movie_from_config(args) -> Movie:
     n = params.n_targets
     base = len(TRACE_COLUMNS)
     stride = max(1, every // fine)
-    sel = np.nonzero(tr[:, col['t']] >= args.start - 1e-9)[0][::stride]
+    tcol = tr[:, col['t']]
+    sel = np.nonzero((tcol >= args.start - 1e-9) & (tcol < end - 1e-9))[0][::stride]
     return Movie(
         t=tr[sel, col['t']], alpha=tr[sel, col['alpha']], beta=tr[sel, col['beta']],
         tx=tr[sel][:, [base + 3 * i for i in range(n)]],
@@ -237,7 +238,8 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
                 phase.set_text('following' if movie.following[k] > 0.5 else 'exploring')
             if movie.bias is not None:
                 tdots.set_sizes(60 + 200 * np.clip(movie.bias[k], 0, None))
-            axf.set_xlim(t - window * 0.8, t + window * 0.2)
+            left = max(t - window * 0.8, float(ht[0]) if len(ht) else t)
+            axf.set_xlim(left, left + window)
             seen = (ht <= t) & (ht >= t - window)
             f_line.set_data(ht[seen], hf[seen])
             u_line.set_data(ht[seen], hU[seen])
