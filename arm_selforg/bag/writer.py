@@ -47,6 +47,7 @@ class McapFile:
         self._writer = Writer(self._fh, chunk_size=chunk_size,
                               compression=COMPRESSIONS[compression])
         self._writer.start(profile='ros2', library=LIBRARY)
+        self._fh.flush()
         self._schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}
         self.info = FileInfo(os.path.basename(path))
