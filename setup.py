@@ -26,6 +26,8 @@ setup(
     entry_points={
         'console_scripts': [
             'arm_selforg = arm_selforg.cli:main',
+            'recorder = arm_selforg.nodes.recorder:main',
+            'player = arm_selforg.nodes.player:main',
         ],
     },
 )

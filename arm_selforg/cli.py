@@ -15,6 +15,10 @@ from .core.params import ParameterError
 
 COMMANDS = {
     'simulate': 'arm_selforg.commands.simulate',
+    'record': 'arm_selforg.commands.record',
+    'play': 'arm_selforg.commands.play',
+    'recover': 'arm_selforg.commands.recover',
+    'analyze': 'arm_selforg.commands.analyze',
     'experiments': 'arm_selforg.commands.experiments',
     'animate': 'arm_selforg.commands.animate',
 }
