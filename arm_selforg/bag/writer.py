@@ -169,6 +169,8 @@ class BagWriter:
 
         Raises :class:`msgdefs.UnknownMessageType` when the type is not installed.
         """
+        if not name.startswith('/'):
+            name = '/' + name        # bags hold fully qualified names, as rosbag2's do
         with self._lock:
             if name in self.topics:
                 return self.topics[name]
@@ -191,6 +193,9 @@ class BagWriter:
             if self.closed:
                 raise BagWriteError(f'{self.path}: bag already closed')
             info = self.topics.get(topic)
+            if info is None and not topic.startswith('/'):
+                topic = '/' + topic
+                info = self.topics.get(topic)
             if info is None:
                 raise BagWriteError(f'topic {topic!r} was not added to {self.path}')
             if self._split_due(log_time):
