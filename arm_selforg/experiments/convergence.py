@@ -19,6 +19,10 @@ SETTINGS = [('euler', 0.01), ('euler', 0.005), ('euler', 0.0025), ('euler', 0.00
 OUTLIER_MIN = 0.05
 """A run is an outlier when it lies more than max(4 robust s.d., 0.05) from its setting's
 median in P_close or P_new (robust s.d. = 1.4826 x median absolute deviation)."""
+COMPONENT_SETTINGS = [('euler', 0.01), ('euler', 0.001), ('rk4', 0.01)]
+COMPONENT_SECONDS = 2000.0
+"""Which clause of Eq. (9) moves with dt: one seed per variant and setting, sampled every
+0.05 s over this many seconds."""
 DIAG_ROWS = 4000
 """Rows of the coarse trace taken when an outlier is re-run for a look."""
 
@@ -63,6 +67,28 @@ def run(ctx) -> str:
         diag_points.append((prm, steps, [seed], {'trace_every': every, 'trace_rows': DIAG_ROWS,
                                                  'trace_f32': True}))
     diag = run_points(ctx, diag_points, 'convergence outliers') if diag_points else []
+    comp_seconds = COMPONENT_SECONDS * (0.1 if ctx.quick else 1.0) * ctx.scale
+    comp_points, comp_where = [], []
+    for v in VARIANTS:
+        for method, dt in COMPONENT_SETTINGS:
+            prm = next(p for (p, *_), w in zip(points, where) if w == (v, method, dt))
+            steps = int(round(comp_seconds / dt))
+            every = max(1, int(round(0.05 / dt)))
+            comp_points.append((prm, steps, [0], {'trace_every': every,
+                                                  'trace_rows': -(-steps // every),
+                                                  'trace_f32': True}))
+            comp_where.append((v, method, dt))
+    comp_rows = []
+    for (v, method, dt), rr, (prm, *_r) in zip(comp_where,
+                                               run_points(ctx, comp_points, 'convergence eq9'),
+                                               comp_points):
+        tr = np.asarray(rr[0]['trace'])
+        a = tr[:, COL['U']] < prm.E_t
+        b = tr[:, COL['f']] < 0
+        c = tr[:, COL['v_arm']] < prm.v_tar_max
+        comp_rows.append([v, label(method, dt), f'{a.mean():.3f}', f'{b.mean():.3f}',
+                          f'{c.mean():.3f}', f'{(a & b).mean():.3f}', f'{(a & b & c).mean():.3f}',
+                          f'{np.median(tr[a & b, COL["v_arm"]]) if (a & b).any() else 0:.3f}'])
     # --- figure: per-run distributions ----------------------------------------------------------
     fig, axes = pl.figure(2, len(VARIANTS), size=(13, 7))
     for j, v in enumerate(VARIANTS):
@@ -96,11 +122,14 @@ def run(ctx) -> str:
             tr = np.asarray(dr[0]['trace'])
             ax = axes[k, 0]
             t = tr[:, COL['t']]
-            ax.plot(t, tr[:, COL['d0']], lw=0.6, color=pl.RED, label='d0 (f0 / f / U_theta)')
-            ax.plot(t, tr[:, COL['U']], lw=0.6, color=pl.BLUE, alpha=0.6, label='U')
+            ax.plot(t, tr[:, COL['d0']], lw=0.8, color=pl.RED)
+            ax.set_ylabel({'ED': 'f0', 'TP': 'f', 'AT': r'$U_\theta$'}[v] + ' (d0)',
+                          color=pl.RED)
+            ax2 = ax.twinx()
+            ax2.plot(t, tr[:, COL['U']], lw=0.4, color=pl.BLUE, alpha=0.7)
+            ax2.set_ylabel('U (J)', color=pl.BLUE)
             ax.set_title(f'{v} {label(method, dt)} seed {seed} (outlier), coarse trace',
                          loc='left', fontsize=9)
-            ax.legend(fontsize=7, loc='upper right')
             me = next(r for r in rr if r['seed'] == seed)
             others = [r for r in rr if r['seed'] != seed]
             notes.append(describe(v, method, dt, me, others, tr))
@@ -152,9 +181,27 @@ def run(ctx) -> str:
         table(['variant', 'setting', 'paper P_close', 'P_close', 'median', 'paper P_new',
                'P_new', 'median', 'P_close per run'], rows), '',
         '**Are the paper\'s statistics converged in dt?**', '', *verdict, '',
+        f'Which clause of Eq. (9) moves with dt (seed 0, {comp_seconds:.0f} s, sampled every '
+        '0.05 s):', '',
+        table(['variant', 'setting', 'U < E_t', 'f < 0', '|v_arm| < v_tar_max',
+               'U < E_t and f < 0', 'all three (P_close)',
+               'median |v_arm| when U < E_t, f < 0 (m/s)'], comp_rows), '',
         f'**Runs that stand apart** (more than max(4 robust s.d., {OUTLIER_MIN}) from the '
         f'median of their setting): {len(found) or "none"}.', '',
-        *(notes or ['No run stands apart from the others of its setting.'])])
+        *(notes or ['No run stands apart from the others of its setting.']),
+        *(['', '**Warning for TP users**: the TP dissipation f is unbounded below and can run '
+           'away (runs above). It happened in runs integrated more accurately than the '
+           'paper\'s Euler dt = 0.01, so it is a property of the model, not a numerical '
+           'artefact; watch f (`controller/internals` d0) in long runs, and treat a TP run '
+           'whose f stays below about -50 1/s as stuck.']
+          if any('ran away' in n for n in notes) else []),
+        '', 'Reading the clause table: U < E_t and f < 0 hold about as often at every dt; '
+        'what changes is |v_arm| < v_tar_max. Near its object the accurately integrated arm '
+        'moves faster than v_tar_max = 0.1 m/s more often, so Eq. (9)\'s P_close falls; '
+        'explicit Euler at dt = 0.01 damps that motion numerically. The paper\'s ED and AT '
+        'numbers are therefore numbers of the scheme Euler dt = 0.01 (which we reproduce), '
+        'not of the continuous model; its TP P_close is close to converged, its TP P_new '
+        'is not.'])
 
 
 def describe(v, method, dt, me, others, tr) -> str:
@@ -173,4 +220,16 @@ def describe(v, method, dt, me, others, tr) -> str:
              f"({me['final_diss'][0]:.3g}, {me['final_diss'][1]:.3g}); d0 range first/second "
              f"half [{d0[:half].min():.3g}, {d0[:half].max():.3g}] / "
              f"[{d0[half:].min():.3g}, {d0[half:].max():.3g}]."]
+    typical = max(abs(o['final_diss'][0]) for o in others) if others else 0.0
+    if v == 'TP' and d0.min() < -100 and abs(d0.min()) > 10 * max(typical, 1.0):
+        t_run = float(tr[np.argmax(d0 < -50), COL['t']])
+        parts.append(
+            f'What happened: from t = {t_run:.0f} s on the dissipation f (TP\'s d0) ran away '
+            f'to {d0.min():.0f} 1/s (the other runs end within ±{typical:.0f}). TP\'s f '
+            'obeys tau_f df/dt = E_t - U_T with no bound: when the arm is caught far from every '
+            'object (U_T > E_t for a while) f falls, the arm becomes overdamped (v ~ grad U / '
+            '|f|), creeps too slowly to reach or keep up with an object, U_T stays above E_t '
+            'and f keeps falling -- a trap that the run does not leave (recovering from f = '
+            f'{d0.min():.0f} at the largest rate E_t / tau_f would take '
+            f'{abs(d0.min()) * 6.0 / 0.85:.0f} s).')
     return ' '.join(parts)

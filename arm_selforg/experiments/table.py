@@ -30,7 +30,7 @@ def paper_points(ctx, dt: float = 0.01, integrator: str = 'euler', seeds=None):
 def run(ctx) -> str:
     points = paper_points(ctx)
     runs = run_points(ctx, points, 'table')
-    rows, csv = [], []
+    rows, csv, gaps = [], [], []
     for (params, steps, seeds, _), rr in zip(points, runs):
         v = params.variant
         pc, pn, ne = stat(rr, 'p_close'), stat(rr, 'p_new'), stat(rr, 'episodes')
@@ -38,6 +38,12 @@ def run(ctx) -> str:
         paper = PAPER_RESULTS[v]
         rows.append([v, f"{paper['p_close']:.2f}", pm(*pc), f"{paper['p_new']:.2f}", pm(*pn),
                      f'{ne[0]:.0f}', f'{res[0]:.2f}'])
+        for key, (m, sd) in (('P_close', pc), ('P_new', pn)):
+            ref = paper[key.lower()]
+            se = sd / max(1, len(rr)) ** 0.5
+            gaps.append(f'{v} {key}: ours - paper = {m - ref:+.3f} '
+                        f'({abs(m - ref) / se:.1f} standard errors of our mean)'
+                        if se > 0 else f'{v} {key}: ours - paper = {m - ref:+.3f}')
         for r in rr:
             csv.append([v, r['seed'], steps, r['p_close'], r['p_new'], r['episodes'],
                         r['residence_mean_s']])
@@ -66,11 +72,17 @@ def run(ctx) -> str:
           'Files: `table.png`, `table.csv`.', '',
           table(['variant', 'paper P_close', 'our P_close', 'paper P_new', 'our P_new',
                  'episodes per run', 'mean episode (s)'], rows), '',
-          'Why they differ where they do: P_close agrees within about one seed spread for all '
-          'three variants. P_new is the noisier number (it is a ratio over a few hundred '
-          'episode pairs per run) and depends on details the paper leaves open -- how an '
-          'episode\'s target is assigned (we take the object nearest most often), whether a '
-          'flicker of Eq. (9) across |v_arm| = v_tar_max splits one visit into two episodes '
-          '(two episodes on the same object count as "not new"), the initial state and the '
-          'object start positions. Our definitions are in docs/CHOICES.md.']
+          'Distance to the paper: ' + '; '.join(gaps) + '.', '',
+          'Why they differ where they do: the paper gives no error bars, so a difference of a '
+          'few hundredths is within what a different seed set, run length or initial state '
+          'gives (see the seed spread). Our P_new is systematically a little lower than the '
+          'paper\'s (by 0.01-0.02, several standard errors with ~2000 episodes per run). P_new '
+          'depends on details the paper leaves open -- how an episode\'s target is assigned '
+          '(we take the object nearest most often) and, mainly, what counts as one episode: '
+          'Eq. (9) flickers when |v_arm| crosses v_tar_max, which splits one visit into '
+          'several episodes on the same object, and every such pair counts as "not new". '
+          'The initial state and the '
+          'object start positions. Our definitions are in docs/CHOICES.md. Larger gaps in '
+          'P_close follow from the time step: the paper\'s explicit Euler at dt = 0.01 is not '
+          'converged (section "Time-step convergence").']
     return '\n'.join(md)
