@@ -44,7 +44,7 @@ def run(args) -> int:
         raise UserError(str(exc)) from None
     if args.params_file and not os.path.isfile(args.params_file):
         raise UserError(f'--params-file {args.params_file}: no such file')
-    topics = list(args.topics) or ([] if (args.all or args.include) else list(SUITE_TOPICS))
+    topics = list(args.topics) or ([] if args.all else list(SUITE_TOPICS))
     overrides = {'output': args.output, 'topics': topics or [''], 'all': args.all,
                  'include': args.include, 'exclude': args.exclude,
                  'compression': args.compression, 'chunk_size': args.chunk_size,
