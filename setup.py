@@ -28,6 +28,10 @@ setup(
             'arm_selforg = arm_selforg.cli:main',
             'recorder = arm_selforg.nodes.recorder:main',
             'player = arm_selforg.nodes.player:main',
+            'targets = arm_selforg.nodes.targets:main',
+            'controller = arm_selforg.nodes.controller:main',
+            'metrics = arm_selforg.nodes.metrics:main',
+            'mock_arm_driver = arm_selforg.nodes.mock_arm_driver:main',
         ],
     },
 )

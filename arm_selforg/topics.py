@@ -23,6 +23,14 @@ TOPIC_HAND = 'hand'                        # geometry_msgs/PointStamped, BASE_FR
 TOPIC_INTERNALS = 'controller/internals'   # std_msgs/Float64MultiArray, INTERNALS_FIELDS
 TOPIC_COMMANDS = 'forward_velocity_controller/commands'  # std_msgs/Float64MultiArray
 TOPIC_CLOCK = '/clock'
+# metrics node outputs (Eq. (9), arm_selforg.metrics_logic)
+TOPIC_P_CLOSE = 'metrics/p_close'          # std_msgs/Float64, at metrics' publish_rate
+TOPIC_P_NEW = 'metrics/p_new'              # std_msgs/Float64, only once >= 2 episodes (no NaN)
+TOPIC_PHASE = 'metrics/phase'              # std_msgs/String 'following' | 'exploring', latched
+TOPIC_TARGET = 'metrics/target'            # std_msgs/Int32 followed object, -1 exploring, latched
+TOPIC_EPISODES = 'metrics/episodes'        # std_msgs/String, one JSON object per event:
+# {"event": "start", "step": k, "t": s, "target": i} or
+# {"event": "end", "start": k0, "end": k1, "t": s, "target": i, "duration": s}
 
 INTERNALS_FIELDS = ('t', 'step', 'U', 'f', 'v_arm', 'd0', 'd1', 'nearest')
 """Order of ``controller/internals`` data: time (s), step index, potential U (J), dissipation
