@@ -107,7 +107,7 @@ def test_replay_into_metrics_reproduces_the_analysis(ros_env, tmp_path):
                     cfg, '-p', f'summary_file:={summary_file}')
     play = spawn(ros_env, '-m', 'arm_selforg', 'play', str(bag), 'controller/internals',
                  '--rate', '4', '--wait-for-subscribers', '1', '--wait-timeout', '60',
-                 '--delay', '0.5')
+                 '--delay', '1.0')
     pout, perr = finish(play, 120)
     assert play.returncode == 0, perr
     assert 'played 1500 messages' in pout

@@ -299,10 +299,14 @@ class BagReader:
         """First log time (ns) from the metadata or the summaries."""
         if self.metadata and self.metadata.get('message_count'):
             return int(self.metadata['starting_time']['nanoseconds_since_epoch'])
-        starts = [s.summary.statistics.message_start_time for s in self.scans
-                  if s.summary is not None and s.summary.statistics is not None
-                  and s.summary.statistics.message_count]
-        return min(starts) if starts else None
+        if self.complete:
+            starts = [s.summary.statistics.message_start_time for s in self.scans
+                      if s.summary.statistics is not None and s.summary.statistics.message_count]
+            return min(starts) if starts else None
+        problems = list(self.problems)            # not finalised: scan for the earliest
+        start = min((m.log_time for m in self.messages()), default=None)
+        self.problems = problems
+        return start
 
 
 def open_bag(path: str) -> BagReader:

@@ -23,7 +23,7 @@ def add_arguments(p) -> None:
                    help='start once every topic has N subscribers (at most --wait-timeout s)')
     p.add_argument('--wait-timeout', type=float, default=10.0, metavar='S')
     p.add_argument('--delay', type=float, default=0.0, metavar='S',
-                   help='sleep S seconds before playing (lets subscribers discover us)')
+                   help='sleep S seconds before playing, after any wait for subscribers')
 
 
 def run(args) -> int:

@@ -139,11 +139,11 @@ def _player_class():
             return True
 
         def play(self) -> int:
-            if self.cfg['delay'] > 0:
-                time.sleep(self.cfg['delay'])
             if not self.wait_for_subscribers():
                 self.get_logger().warning('not every topic has the requested subscribers: '
                                           'playing anyway')
+            if self.cfg['delay'] > 0:     # after the wait: lets the subscribers match us too
+                time.sleep(self.cfg['delay'])
             t0 = time.monotonic()
             while self.play_once() and self.cfg['loop']:
                 pass
