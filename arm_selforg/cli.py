@@ -15,6 +15,7 @@ from .core.params import ParameterError
 
 COMMANDS = {
     'simulate': 'arm_selforg.commands.simulate',
+    'up': 'arm_selforg.commands.up',
     'record': 'arm_selforg.commands.record',
     'play': 'arm_selforg.commands.play',
     'recover': 'arm_selforg.commands.recover',

@@ -46,6 +46,9 @@ def make_node():
             self.target = None
             self._rejected_seen = 0
             self.publish_phase(False, -1)
+            self._written_steps = -1
+            if self.cfg['summary_file']:
+                self.create_timer(1.0, lambda: self.write_summary(), clock=self.steady)
             self.get_logger().info(f'Eq. (9): E_t = {self.params.E_t:.4g} J, v_tar_max = '
                                    f'{self.params.v_tar_max:.4g} m/s')
 
@@ -100,17 +103,25 @@ def make_node():
             if not math.isnan(p_new):
                 self.pub_new.publish(Float64(data=float(p_new)))
 
+        def write_summary(self, final=False):
+            """The summary as JSON (NaN as null) to summary_file: each second while running
+            (so that ``arm_selforg up`` sees the suite run), and the final one."""
+            path = self.cfg['summary_file']
+            steps = int(self.monitor.tracker.stats[0])
+            if not path or (not final and steps == self._written_steps):
+                return
+            self._written_steps = steps
+            summary = dict(self.monitor.summary(), final=final)
+            tmp = path + '.tmp'
+            with open(tmp, 'w', encoding='utf-8') as fh:
+                json.dump({k: (None if isinstance(v, float) and math.isnan(v) else v)
+                           for k, v in summary.items()}, fh, indent=1)
+            os.replace(tmp, path)
+
         def on_shutdown(self):
             self.monitor.finish()
-            summary = self.monitor.summary()
-            print(format_summary(summary), flush=True)
-            path = self.cfg['summary_file']
-            if path:
-                tmp = path + '.tmp'
-                with open(tmp, 'w', encoding='utf-8') as fh:
-                    json.dump({k: (None if isinstance(v, float) and math.isnan(v) else v)
-                               for k, v in summary.items()}, fh, indent=1)
-                os.replace(tmp, path)
+            print(format_summary(self.monitor.summary()), flush=True)
+            self.write_summary(final=True)
 
     return Metrics()
 

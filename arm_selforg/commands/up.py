@@ -1,0 +1,197 @@
+"""``arm_selforg up``: start the node suite as separate processes, run, print the metrics.
+
+The nodes (targets, controller, metrics, and mock_arm_driver with ``--mock-driver``) each run
+as ``python -m arm_selforg.nodes.<name> --ros-args --params-file <config>``, in their own
+process group, with the parent-death signal set so that none outlives this command. Ctrl-C /
+SIGTERM (or the end of ``--duration``) stops them in order: producers first (controller, driver,
+targets: SIGINT, then SIGTERM, then SIGKILL after a grace period), the metrics node last so that
+it has seen every step; then the metrics summary is printed. Node output goes to stderr (or
+``--log-dir``), the summary to stdout.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+HELP = 'start targets, controller and metrics as ROS 2 processes, run, print the metrics'
+
+PRODUCERS = ('controller', 'mock_arm_driver', 'targets')
+GRACE_S = 10.0
+STARTUP_TIMEOUT_S = 120.0
+"""--duration counts from the first step the metrics node saw (start-up takes seconds)."""
+
+
+def _running(summary_file: str) -> bool:
+    try:
+        with open(summary_file, encoding='utf-8') as fh:
+            return json.load(fh).get('steps', 0) > 0
+    except (OSError, ValueError):
+        return False
+
+
+def add_arguments(p) -> None:
+    p.add_argument('--config', help='ROS 2 parameter YAML (default: the ED preset)')
+    p.add_argument('--duration', type=float, metavar='S',
+                   help='stop S seconds (wall time) after the first step (default: run until '
+                        'Ctrl-C)')
+    p.add_argument('--mock-driver', action='store_true',
+                   help='also start mock_arm_driver (for arm_interface: external)')
+    p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                   help='parameter override for every node, e.g. --set time_mode=lockstep')
+    p.add_argument('--log-dir', help='write each node\'s output to DIR/<node>.log')
+    p.add_argument('--json', metavar='FILE', help='also write the metrics summary as JSON')
+
+
+def _pdeathsig():
+    """In the child: get SIGTERM when the parent dies (Linux), so nothing is orphaned."""
+    try:
+        import ctypes
+        ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+def _check(args):
+    """Validate the configuration before anything starts; returns (merged YAML, overrides)."""
+    import yaml
+
+    from ..cli import UserError
+    from ..core.params import make_params, model_parameters, read_parameter_file
+    from ..nodes.specs import CONTROLLER_SPECS
+    merged = read_parameter_file(args.config)
+    overrides = {}
+    for item in args.set:
+        name, sep, value = item.partition('=')
+        if not sep or not name.strip():
+            raise UserError(f'--set {item!r}: expected NAME=VALUE')
+        overrides[name.strip()] = value.strip()
+        merged[name.strip()] = yaml.safe_load(value)
+    make_params(model_parameters(merged))
+    for name in ('time_mode', 'arm_interface'):
+        if name in merged:
+            from ..nodes.common import check_value
+            check_value(CONTROLLER_SPECS[name], merged[name])
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
+        raise UserError(f'--duration {args.duration}: allowed a positive number of seconds')
+    return merged, overrides
+
+
+def run(args) -> int:
+    from ..core.presets import preset_path
+    from ..metrics_logic import format_summary
+    if not args.config:
+        args.config = preset_path('ED')
+    merged, overrides = _check(args)
+    sim_time = bool(merged.get('publish_clock', True))
+    names = ['metrics', 'targets', 'controller']
+    if args.mock_driver:
+        names.append('mock_arm_driver')
+    tmp = tempfile.mkdtemp(prefix='arm_selforg_up_')
+    summary_file = os.path.join(tmp, 'metrics.json')
+    if args.log_dir:
+        os.makedirs(args.log_dir, exist_ok=True)
+    stop = {'signal': None}
+
+    def on_signal(signum, _frame):
+        stop['signal'] = signum
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    procs: dict[str, subprocess.Popen] = {}
+    logs = []
+    status = 0
+    try:
+        for name in names:
+            cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args',
+                   '--params-file', os.path.abspath(args.config)]
+            for key, value in overrides.items():
+                cmd += ['-p', f'{key}:={value}']
+            if name != 'controller' and sim_time:
+                cmd += ['-p', 'use_sim_time:=true']
+            if name == 'metrics':
+                cmd += ['-p', f'summary_file:={summary_file}']
+            out = sys.stderr
+            if args.log_dir:
+                out = open(os.path.join(args.log_dir, f'{name}.log'), 'w', encoding='utf-8')
+                logs.append(out)
+            procs[name] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
+                                           stdin=subprocess.DEVNULL, start_new_session=True,
+                                           preexec_fn=_pdeathsig)
+        print(f'arm_selforg up: {", ".join(names)} started (ROS_DOMAIN_ID='
+              f'{os.environ.get("ROS_DOMAIN_ID", "0")}, config {args.config}); '
+              + (f'running {args.duration:g} s' if args.duration else 'Ctrl-C to stop'),
+              file=sys.stderr, flush=True)
+        deadline = None
+        started = None
+        launched = time.monotonic()
+        while stop['signal'] is None:
+            if started is None and _running(summary_file):
+                started = time.monotonic()
+                print(f'arm_selforg up: stepping after {started - launched:.1f} s of start-up',
+                      file=sys.stderr, flush=True)
+                if args.duration is not None:
+                    deadline = started + args.duration
+            if started is None and time.monotonic() - launched > STARTUP_TIMEOUT_S:
+                print(f'arm_selforg up: no step reached metrics within {STARTUP_TIMEOUT_S:g} s;'
+                      ' stopping', file=sys.stderr, flush=True)
+                status = 1
+                break
+            dead = {n: p.returncode for n, p in procs.items() if p.poll() is not None}
+            if dead:
+                for n, code in dead.items():
+                    print(f'arm_selforg up: {n} exited with status {code}; stopping',
+                          file=sys.stderr, flush=True)
+                status = 2 if 2 in dead.values() else 1
+                break
+            if deadline is not None and time.monotonic() >= deadline:
+                break
+            time.sleep(0.05)
+    finally:
+        _stop([procs[n] for n in PRODUCERS if n in procs])
+        _stop([procs[n] for n in procs if n not in PRODUCERS])
+        for fh in logs:
+            fh.close()
+        for s, handler in old.items():
+            signal.signal(s, handler)
+    summary = None
+    if os.path.isfile(summary_file):
+        with open(summary_file, encoding='utf-8') as fh:
+            summary = json.load(fh)
+        os.remove(summary_file)
+    if not os.listdir(tmp):
+        os.rmdir(tmp)
+    if summary is None:
+        print('arm_selforg up: no metrics summary (the metrics node did not finish)',
+              file=sys.stderr)
+        return status or 1
+    shown = {k: (math.nan if v is None else v) for k, v in summary.items()}
+    print(format_summary(shown))
+    if args.json:
+        with open(args.json, 'w', encoding='utf-8') as fh:
+            json.dump(summary, fh, indent=1)
+    if stop['signal'] is not None and status == 0:
+        return 0
+    return status
+
+
+def _stop(procs: list) -> None:
+    """SIGINT, then SIGTERM, then SIGKILL, each after a grace period; reaps every process."""
+    for sig, wait in ((signal.SIGINT, GRACE_S), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+        alive = [p for p in procs if p.poll() is None]
+        if not alive:
+            return
+        for p in alive:
+            try:
+                os.killpg(p.pid, sig)
+            except ProcessLookupError:
+                pass
+        end = time.monotonic() + wait
+        while time.monotonic() < end and any(p.poll() is None for p in alive):
+            time.sleep(0.02)
+    for p in procs:
+        p.wait()
