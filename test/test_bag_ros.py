@@ -53,7 +53,7 @@ def test_recorder_loses_nothing_at_100hz_plus_1khz(ros_env, tmp_path):
     published = json.loads(pout.strip().splitlines()[-1])['published']
     rec.send_signal(signal.SIGINT)
     rout, rerr = finish(rec, 60)
-    assert rec.returncode == 0, rerr
+    assert rec.returncode == 0, (rec.returncode, rout, rerr[-3000:])
     assert published['/load/joint_states'] == 5000
     reader = BagReader(str(bag))
     assert reader.complete
