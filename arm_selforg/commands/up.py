@@ -46,6 +46,9 @@ def add_arguments(p) -> None:
                    help='parameter override for every node, e.g. --set time_mode=lockstep')
     p.add_argument('--log-dir', help='write each node\'s output to DIR/<node>.log')
     p.add_argument('--json', metavar='FILE', help='also write the metrics summary as JSON')
+    p.add_argument('--record', metavar='DIR', help='record the run into this bag directory '
+                   '(default: runs/<timestamp>/)')
+    p.add_argument('--no-record', action='store_true', help='do not record the run')
 
 
 def _pdeathsig():
@@ -92,6 +95,14 @@ def run(args) -> int:
     names = ['metrics', 'targets', 'controller']
     if args.mock_driver:
         names.append('mock_arm_driver')
+    bag = None
+    if not args.no_record:     # the recorder is stopped with metrics, after the producers
+        bag = os.path.abspath(args.record or os.path.join(
+            'runs', time.strftime('%Y%m%d-%H%M%S')))
+        if os.path.exists(bag) and (not os.path.isdir(bag) or os.listdir(bag)):
+            from ..cli import UserError
+            raise UserError(f'--record {bag}: already exists: choose a new bag directory')
+        names.append('recorder')
     tmp = tempfile.mkdtemp(prefix='arm_selforg_up_')
     summary_file = os.path.join(tmp, 'metrics.json')
     if args.log_dir:
@@ -115,6 +126,11 @@ def run(args) -> int:
                 cmd += ['-p', 'use_sim_time:=true']
             if name == 'metrics':
                 cmd += ['-p', f'summary_file:={summary_file}']
+            if name == 'recorder':
+                cmd += ['-p', f'output:={bag}', '-p',
+                        f'params_file:={os.path.abspath(args.config)}']
+            if name == 'controller' and bag and 'wait_for_subscribers' not in overrides:
+                cmd += ['-p', 'wait_for_subscribers:=2']   # metrics and the recorder
             out = sys.stderr
             if args.log_dir:
                 out = open(os.path.join(args.log_dir, f'{name}.log'), 'w', encoding='utf-8')
@@ -171,6 +187,8 @@ def run(args) -> int:
         return status or 1
     shown = {k: (math.nan if v is None else v) for k, v in summary.items()}
     print(format_summary(shown))
+    if bag:
+        print(f'bag: {bag} (arm_selforg analyze {bag})')
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:
             json.dump(summary, fh, indent=1)

@@ -100,7 +100,10 @@ def _recorder_class():
             self._t_end = time.monotonic() + p['duration'] if p['duration'] > 0 else None
             self.get_logger().info(f'recording into {self.bag.path}')
             self._discover()
-            self.create_timer(float(p['discovery_period']), self._tick)
+            from rclpy.clock import Clock, ClockType
+            # steady: discovery must not wait for a /clock that starts only once we subscribed
+            self.create_timer(float(p['discovery_period']), self._tick,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
 
         # -- discovery ----------------------------------------------------------------
         def _discover(self) -> None:
