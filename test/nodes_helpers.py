@@ -1,0 +1,139 @@
+"""Helpers for the node tests: start node processes, stop them, a probe node in the test."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONFIG = os.path.join(REPO, 'config')
+
+
+def start_node(name: str, env: dict, log_dir, *, config: str = 'ed.yaml', extra_files=(),
+               params: dict | None = None) -> subprocess.Popen:
+    """``python -m arm_selforg.nodes.<name>`` with the YAML, extra YAML files and -p values;
+    output to ``log_dir/<name>.log``."""
+    cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args',
+           '--params-file', os.path.join(CONFIG, config)]
+    for f in extra_files:
+        cmd += ['--params-file', str(f)]
+    for k, v in (params or {}).items():
+        cmd += ['-p', f'{k}:={v}']
+    log = open(os.path.join(str(log_dir), f'{name}.log'), 'w', encoding='utf-8')
+    proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL, start_new_session=True)
+    proc.log_path = log.name
+    log.close()
+    return proc
+
+
+def log_text(proc) -> str:
+    with open(proc.log_path, encoding='utf-8', errors='replace') as fh:
+        return fh.read()
+
+
+def stop(*procs, timeout: float = 15.0) -> list[int]:
+    """SIGINT each, wait (bounded), SIGKILL what is left; returns the exit codes."""
+    for p in procs:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGINT)
+    end = time.monotonic() + timeout
+    for p in procs:
+        try:
+            p.wait(max(0.1, end - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+    return [p.returncode for p in procs]
+
+
+class Probe:
+    """An rclpy node in its own context on the test's domain, spun in a thread."""
+
+    def __init__(self, env: dict, name: str = 'probe'):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
+        os.environ.pop('ROS_LOCALHOST_ONLY', None)
+        self.context = Context()
+        from rclpy.signals import SignalHandlerOptions
+        rclpy.init(context=self.context, domain_id=int(env['ROS_DOMAIN_ID']),
+                   signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.lock = threading.Lock()
+        self.received: dict[str, list] = {}
+        self._run = True
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self):
+        while self._run and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def subscribe(self, msg_type, topic: str, qos=None):
+        from arm_selforg.nodes.common import qos_stream
+        self.received[topic] = []
+
+        def cb(msg, topic=topic):
+            with self.lock:
+                self.received[topic].append(msg)
+        return self.node.create_subscription(msg_type, topic, cb, qos or qos_stream(5000))
+
+    def messages(self, topic: str) -> list:
+        with self.lock:
+            return list(self.received[topic])
+
+    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+        client = self.node.create_client(srv_type, name)
+        try:
+            if not client.wait_for_service(timeout_sec=timeout):
+                raise TimeoutError(f'service {name} not available')
+            future = client.call_async(request)
+            end = time.monotonic() + timeout
+            while not future.done() and time.monotonic() < end:
+                time.sleep(0.02)
+            if not future.done():
+                raise TimeoutError(f'service {name} did not answer')
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def set_parameters(self, node: str, **values):
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        req = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                for k, v in values.items()])
+        return self.call(SetParameters, f'/{node}/set_parameters', req).results
+
+    def get_parameters(self, node: str, *names):
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+        res = self.call(GetParameters, f'/{node}/get_parameters',
+                        GetParameters.Request(names=list(names)))
+        return [parameter_value_to_python(v) for v in res.values]
+
+    def describe(self, node: str, *names):
+        from rcl_interfaces.srv import DescribeParameters
+        return self.call(DescribeParameters, f'/{node}/describe_parameters',
+                         DescribeParameters.Request(names=list(names))).descriptors
+
+    def close(self):
+        self._run = False
+        self.thread.join(5.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+def write_yaml(path, **values) -> str:
+    """A /** ros__parameters file with ``values``."""
+    import yaml
+    with open(path, 'w', encoding='utf-8') as fh:
+        yaml.safe_dump({'/**': {'ros__parameters': values}}, fh)
+    return str(path)

@@ -1,0 +1,115 @@
+"""The suite's JointState (names, units, the alpha/beta mapping), YAML loading, parameter
+descriptors, rejected and accepted runtime changes, and start-up errors naming the parameter."""
+import math
+
+import pytest
+
+from arm_selforg.topics import (INTERNALS_FIELDS, JOINT_NAMES, TOPIC_HAND, TOPIC_INTERNALS,
+                                TOPIC_JOINT_STATES)
+
+from common import wait_for
+from nodes_helpers import Probe, log_text, start_node, stop
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture
+def suite(ros_env, tmp_path):
+    """targets + controller (real time) with the TP preset, and a probe."""
+    from geometry_msgs.msg import PointStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    probe = Probe(ros_env)
+    probe.subscribe(JointState, TOPIC_JOINT_STATES)
+    probe.subscribe(PointStamped, TOPIC_HAND)
+    probe.subscribe(Float64MultiArray, TOPIC_INTERNALS)
+    procs = [start_node('targets', ros_env, tmp_path, config='tp.yaml',
+                        params={'use_sim_time': 'true'}),
+             start_node('controller', ros_env, tmp_path, config='tp.yaml')]
+    yield probe, procs
+    codes = stop(*procs)
+    probe.close()
+    assert codes == [0, 0], [log_text(p)[-2000:] for p in procs]
+
+
+def test_joint_states_names_units_and_yaml(suite):
+    probe, (targets, controller) = suite
+    assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= 150 and
+                    len(probe.messages(TOPIC_HAND)) >= 150, timeout=60), \
+        log_text(controller)[-2000:]
+    js = probe.messages(TOPIC_JOINT_STATES)
+    hands = {(h.header.stamp.sec, h.header.stamp.nanosec): h.point
+             for h in probe.messages(TOPIC_HAND)}
+    # the YAML is the TP preset: its Table 1 row reached the node
+    variant, kappa_v, tau_t, s_r = probe.get_parameters('controller', 'variant', 'kappa_v',
+                                                        'tau_T', 's_R')
+    assert (variant, kappa_v, tau_t) == ('TP', 4.3, 4.0)
+    assert s_r is None    # derived (sqrt(3/n) L/2), not set
+    matched = 0
+    for msg in js:
+        assert list(msg.name) == list(JOINT_NAMES)
+        assert len(msg.position) == 2 and len(msg.velocity) == 2
+        # velocity in rad/s: d alpha/dt = T(v_alpha), bounded by kappa_v
+        assert all(abs(v) <= kappa_v + 1e-12 for v in msg.velocity)
+        # positions in rad with shoulder = alpha, elbow = pi - beta: the hand of Eqs. (1)-(2)
+        # is l1 e(q1) + l2 e(q1 + q2)
+        q1, q2 = msg.position
+        hand = hands.get((msg.header.stamp.sec, msg.header.stamp.nanosec))
+        if hand is not None:
+            matched += 1
+            assert hand.x == pytest.approx(math.cos(q1) + math.cos(q1 + q2), abs=1e-9)
+            assert hand.y == pytest.approx(math.sin(q1) + math.sin(q1 + q2), abs=1e-9)
+    assert matched >= 100
+    stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in js]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))          # stamped, increasing
+    assert stamps[1] - stamps[0] == pytest.approx(0.01, abs=1e-6)  # sim time step = dt
+    arm_moved = max(abs(m.position[0] - js[0].position[0]) for m in js)
+    assert arm_moved > 1e-3
+    internals = probe.messages(TOPIC_INTERNALS)[-1]
+    assert internals.layout.dim[0].label.split(',') == list(INTERNALS_FIELDS) + [
+        'R_0', 'R_1', 'R_2']
+    assert len(internals.data) == len(INTERNALS_FIELDS) + 3
+    # descriptors carry unit, source and range
+    d_kappa, d_variant = probe.describe('controller', 'kappa_v', 'variant')
+    assert '[rad/s]' in d_kappa.description and 'Table 1' in d_kappa.description
+    assert d_kappa.floating_point_range[0].from_value == 0.0
+    assert d_variant.read_only and 'ED' in d_variant.additional_constraints
+
+
+def test_parameter_changes_rejected_with_reason_or_applied_next_step(suite):
+    probe, (targets, controller) = suite
+    assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= 50, timeout=60)
+    bad = probe.set_parameters('controller', kappa_v=-1.0)[0]
+    assert not bad.successful and 'kappa_v' in bad.reason
+    bad = probe.set_parameters('controller', tau_f=0.0)[0]   # (0, 1e6]: 0 is excluded
+    assert not bad.successful and 'tau_f' in bad.reason and '(0.0' in bad.reason
+    bad = probe.set_parameters('controller', variant='XX')[0]
+    assert not bad.successful and 'read-only' in bad.reason.lower()
+    bad = probe.set_parameters('controller', integrator='leapfrog')[0]
+    assert not bad.successful and 'euler' in bad.reason
+    assert probe.get_parameters('controller', 'kappa_v') == [4.3]
+    # a valid change of a dynamics parameter takes effect on the next step
+    ok = probe.set_parameters('controller', kappa_v=0.5)[0]
+    assert ok.successful, ok.reason
+    n = len(probe.messages(TOPIC_JOINT_STATES))
+    assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= n + 100, timeout=30)
+    after = probe.messages(TOPIC_JOINT_STATES)[n + 2:]
+    assert all(abs(v) <= 0.5 + 1e-12 for m in after for v in m.velocity)
+    assert controller.poll() is None and targets.poll() is None
+
+
+@pytest.mark.parametrize('override, name', [
+    ({'variant': 'XX'}, 'variant'),
+    ({'kappa_v': '-3.0'}, 'kappa_v'),
+    ({'U_m': '17'}, 'U_m'),                     # an integer for a double
+    ({'target_positions': '[0.1, 0.2]'}, 'target_positions'),   # 2 numbers for 3 objects
+])
+def test_bad_yaml_value_is_a_clear_error_at_start(ros_env, tmp_path, override, name):
+    proc = start_node('controller', ros_env, tmp_path, params=override)
+    try:
+        proc.wait(60)
+    finally:
+        stop(proc)
+    text = log_text(proc)
+    assert proc.returncode == 2, text[-2000:]
+    assert f"'{name}'" in text and 'Traceback' not in text
