@@ -220,12 +220,12 @@ def describe(v, method, dt, me, others, tr) -> str:
              f"({me['final_diss'][0]:.3g}, {me['final_diss'][1]:.3g}); d0 range first/second "
              f"half [{d0[:half].min():.3g}, {d0[:half].max():.3g}] / "
              f"[{d0[half:].min():.3g}, {d0[half:].max():.3g}]."]
-    typical = max(abs(o['final_diss'][0]) for o in others) if others else 0.0
+    typical = float(np.median([abs(o['final_diss'][0]) for o in others])) if others else 0.0
     if v == 'TP' and d0.min() < -100 and abs(d0.min()) > 10 * max(typical, 1.0):
         t_run = float(tr[np.argmax(d0 < -50), COL['t']])
         parts.append(
             f'What happened: from t = {t_run:.0f} s on the dissipation f (TP\'s d0) ran away '
-            f'to {d0.min():.0f} 1/s (the other runs end within ±{typical:.0f}). TP\'s f '
+            f'to {d0.min():.0f} 1/s (the median run ends at |f| = {typical:.1f}). TP\'s f '
             'obeys tau_f df/dt = E_t - U_T with no bound: when the arm is caught far from every '
             'object (U_T > E_t for a while) f falls, the arm becomes overdamped (v ~ grad U / '
             '|f|), creeps too slowly to reach or keep up with an object, U_T stays above E_t '
