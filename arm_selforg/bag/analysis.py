@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import topics as T
 from ..metrics_logic import FollowingMonitor
-from . import cdr
+from .decode import DecodeError, deserialize
 from .reader import BagError, BagReader
 
 INTERNALS_TYPE = 'std_msgs/msg/Float64MultiArray'
@@ -48,18 +48,22 @@ def analyze(reader: BagReader, params, *, keep_series: bool = True) -> dict:
     for m in reader.messages(topics={internals} | ({joints} if joints else set())):
         try:
             if m.topic == internals:
-                data, label = cdr.float64_multiarray(m.data)
+                msg = deserialize(m.data, INTERNALS_TYPE)
+                data = np.asarray(msg.data, dtype=float)
+                label = msg.layout.dim[0].label if msg.layout.dim else ''
                 res = mon.update(data, label or None)
                 if keep_series and res is not None:
                     rows.append(data)
                     follow.append(res.following)
             elif keep_series:
-                t, names, pos, vel = cdr.joint_state(m.data)
+                msg = deserialize(m.data, JOINT_STATES_TYPE)
+                t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+                names, vel = list(msg.name), list(msg.velocity)
                 if len(vel) >= 2:
                     idx = [names.index(j) if j in names else k
                            for k, j in enumerate(T.JOINT_NAMES)]
                     js.append((t, m.log_time, vel[idx[0]], vel[idx[1]]))
-        except cdr.CdrError:
+        except DecodeError:
             undecodable += 1
     mon.finish()
     summary = mon.summary()
