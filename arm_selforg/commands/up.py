@@ -36,7 +36,9 @@ def _running(summary_file: str) -> bool:
 
 
 def add_arguments(p) -> None:
-    p.add_argument('--config', help='ROS 2 parameter YAML (default: the ED preset)')
+    p.add_argument('--config', action='append', default=[],
+                   help='ROS 2 parameter YAML (default: the ED preset); repeat to overlay, '
+                        'e.g. --config config/ed.yaml --config config/external.yaml')
     p.add_argument('--duration', type=float, metavar='S',
                    help='stop S seconds (wall time) after the first step (default: run until '
                         'Ctrl-C)')
@@ -67,7 +69,9 @@ def _check(args):
     from ..cli import UserError
     from ..core.params import make_params, model_parameters, read_parameter_file
     from ..nodes.specs import CONTROLLER_SPECS
-    merged = read_parameter_file(args.config)
+    merged = {}
+    for path in args.config:
+        merged.update(read_parameter_file(path))
     overrides = {}
     for item in args.set:
         name, sep, value = item.partition('=')
@@ -85,11 +89,28 @@ def _check(args):
     return merged, overrides
 
 
+def _one_file(args, tmp: str) -> str:
+    """The configuration as one file (the recorder stores it): the file itself, or the
+    overlays merged into tmp/params.yaml."""
+    if len(args.config) == 1:
+        return os.path.abspath(args.config[0])
+    import yaml
+
+    from ..core.params import read_parameter_file
+    merged = {}
+    for path in args.config:
+        merged.update(read_parameter_file(path))
+    path = os.path.join(tmp, 'params.yaml')
+    with open(path, 'w', encoding='utf-8') as fh:
+        yaml.safe_dump({'/**': {'ros__parameters': merged}}, fh)
+    return path
+
+
 def run(args) -> int:
     from ..core.presets import preset_path
     from ..metrics_logic import format_summary
     if not args.config:
-        args.config = preset_path('ED')
+        args.config = [preset_path('ED')]
     merged, overrides = _check(args)
     sim_time = bool(merged.get('publish_clock', True))
     names = ['metrics', 'targets', 'controller']
@@ -118,8 +139,9 @@ def run(args) -> int:
     status = 0
     try:
         for name in names:
-            cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args',
-                   '--params-file', os.path.abspath(args.config)]
+            cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args']
+            for path in args.config:
+                cmd += ['--params-file', os.path.abspath(path)]
             for key, value in overrides.items():
                 cmd += ['-p', f'{key}:={value}']
             if name != 'controller' and sim_time:
@@ -127,8 +149,7 @@ def run(args) -> int:
             if name == 'metrics':
                 cmd += ['-p', f'summary_file:={summary_file}']
             if name == 'recorder':
-                cmd += ['-p', f'output:={bag}', '-p',
-                        f'params_file:={os.path.abspath(args.config)}']
+                cmd += ['-p', f'output:={bag}', '-p', f'params_file:={_one_file(args, tmp)}']
             if name == 'controller' and bag and 'wait_for_subscribers' not in overrides:
                 cmd += ['-p', 'wait_for_subscribers:=2']   # metrics and the recorder
             out = sys.stderr
@@ -139,7 +160,7 @@ def run(args) -> int:
                                            stdin=subprocess.DEVNULL, start_new_session=True,
                                            preexec_fn=_pdeathsig)
         print(f'arm_selforg up: {", ".join(names)} started (ROS_DOMAIN_ID='
-              f'{os.environ.get("ROS_DOMAIN_ID", "0")}, config {args.config}); '
+              f'{os.environ.get("ROS_DOMAIN_ID", "0")}, config {" + ".join(args.config)}); '
               + (f'running {args.duration:g} s' if args.duration else 'Ctrl-C to stop'),
               file=sys.stderr, flush=True)
         deadline = None
@@ -179,6 +200,8 @@ def run(args) -> int:
         with open(summary_file, encoding='utf-8') as fh:
             summary = json.load(fh)
         os.remove(summary_file)
+    if os.path.isfile(os.path.join(tmp, 'params.yaml')):
+        os.remove(os.path.join(tmp, 'params.yaml'))
     if not os.listdir(tmp):
         os.rmdir(tmp)
     if summary is None:
