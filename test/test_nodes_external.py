@@ -1,0 +1,58 @@
+"""The seam for a real arm: controller (arm_interface external) + mock_arm_driver + targets +
+metrics close the loop through joint_states and forward_velocity_controller/commands, and
+following episodes happen; when the driver goes away the controller commands zero velocity."""
+import json
+
+import pytest
+
+from arm_selforg.topics import JOINT_NAMES, TOPIC_COMMANDS, TOPIC_EPISODES, TOPIC_JOINT_STATES
+
+from common import wait_for
+from nodes_helpers import CONFIG, Probe, log_text, start_node, stop
+
+pytestmark = pytest.mark.ros
+
+
+def test_external_driver_loop_has_episodes_then_stale_gives_zero_velocity(ros_env, tmp_path):
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, String
+    from arm_selforg.nodes.common import qos_latched
+    overlay = f'{CONFIG}/external.yaml'
+    probe = Probe(ros_env)
+    probe.subscribe(JointState, TOPIC_JOINT_STATES)
+    probe.subscribe(Float64MultiArray, TOPIC_COMMANDS)
+    probe.subscribe(String, TOPIC_EPISODES, qos_latched(100))
+    driver = start_node('mock_arm_driver', ros_env, tmp_path, extra_files=[overlay])
+    others = [start_node(n, ros_env, tmp_path, extra_files=[overlay])
+              for n in ('metrics', 'targets', 'controller')]
+    controller = others[-1]
+    try:
+        def events():
+            return [json.loads(m.data) for m in probe.messages(TOPIC_EPISODES)]
+        ok = wait_for(lambda: any(e['event'] == 'end' for e in events()), timeout=120)
+        assert ok, [log_text(p)[-1500:] for p in [driver] + others]
+        ev = events()
+        assert ev[0]['event'] == 'start' and 0 <= ev[0]['target'] < 3
+        end = next(e for e in ev if e['event'] == 'end')
+        assert end['end'] > end['start'] and end['duration'] > 0
+        # the loop really ran through the driver: its joint_states moved with the commands
+        js = probe.messages(TOPIC_JOINT_STATES)
+        assert list(js[-1].name) == list(JOINT_NAMES)
+        moved = abs(js[-1].position[0] - js[0].position[0]) + \
+            abs(js[-1].position[1] - js[0].position[1])
+        assert moved > 0.05
+        cmds = probe.messages(TOPIC_COMMANDS)
+        assert len(cmds) > 100 and any(abs(v) > 1e-3 for c in cmds for v in c.data)
+        # the driver goes away: joint_states go stale, the controller commands zero
+        assert stop(driver) == [0]
+        n = len(probe.messages(TOPIC_COMMANDS))
+        assert wait_for(lambda: len(probe.messages(TOPIC_COMMANDS)) >= n + 50, timeout=30)
+        tail = probe.messages(TOPIC_COMMANDS)[-20:]
+        assert all(list(c.data) == [0.0, 0.0] for c in tail)
+        assert controller.poll() is None
+        assert 'stale' in log_text(controller)
+    finally:
+        codes = stop(*others)
+        stop(driver)
+        probe.close()
+    assert codes == [0, 0, 0], [log_text(p)[-1500:] for p in others]
