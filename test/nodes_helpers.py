@@ -13,7 +13,7 @@ CONFIG = os.path.join(REPO, 'config')
 
 
 def start_node(name: str, env: dict, log_dir, *, config: str = 'ed.yaml', extra_files=(),
-               params: dict | None = None) -> subprocess.Popen:
+               params: dict | None = None, remaps: dict | None = None) -> subprocess.Popen:
     """``python -m arm_selforg.nodes.<name>`` with the YAML, extra YAML files and -p values;
     output to ``log_dir/<name>.log``."""
     cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args',
@@ -22,6 +22,8 @@ def start_node(name: str, env: dict, log_dir, *, config: str = 'ed.yaml', extra_
         cmd += ['--params-file', str(f)]
     for k, v in (params or {}).items():
         cmd += ['-p', f'{k}:={v}']
+    for k, v in (remaps or {}).items():
+        cmd += ['-r', f'{k}:={v}']
     log = open(os.path.join(str(log_dir), f'{name}.log'), 'w', encoding='utf-8')
     proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
                             stdin=subprocess.DEVNULL, start_new_session=True)

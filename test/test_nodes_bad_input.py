@@ -1,0 +1,143 @@
+"""Bad input never makes a node publish NaN or stop: NaN/inf/empty/wrong-count targets,
+targets outside the workspace, malformed internals, a JointState of the wrong length or with
+unknown names, a /clock that jumps back. Each gives a warning in the node's log."""
+import math
+import time
+
+import pytest
+
+from arm_selforg.topics import (TOPIC_CLOCK, TOPIC_COMMANDS, TOPIC_HAND, TOPIC_INTERNALS,
+                                TOPIC_JOINT_STATES, TOPIC_P_CLOSE, TOPIC_TARGETS)
+
+from common import wait_for
+from nodes_helpers import Probe, log_text, start_node, stop
+
+pytestmark = pytest.mark.ros
+
+
+def pose_array(points, stamp_ns=0):
+    from geometry_msgs.msg import Pose, PoseArray
+    from arm_selforg.nodes.common import stamp_ns as to_stamp
+    msg = PoseArray()
+    msg.header.frame_id = 'base_link'
+    msg.header.stamp = to_stamp(stamp_ns)
+    for x, y in points:
+        p = Pose()
+        p.position.x, p.position.y = x, y
+        p.orientation.w = 1.0
+        msg.poses.append(p)
+    return msg
+
+
+def finite_everywhere(probe):
+    for m in probe.messages(TOPIC_JOINT_STATES):
+        assert all(math.isfinite(v) for v in list(m.position) + list(m.velocity))
+    for m in probe.messages(TOPIC_HAND):
+        assert math.isfinite(m.point.x) and math.isfinite(m.point.y)
+    for m in probe.messages(TOPIC_INTERNALS):
+        assert all(math.isfinite(v) for v in m.data)
+
+
+def test_bad_targets_and_internals(ros_env, tmp_path):
+    from geometry_msgs.msg import PointStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
+    from arm_selforg.nodes.common import qos_latched, qos_stream
+    probe = Probe(ros_env)
+    probe.subscribe(JointState, TOPIC_JOINT_STATES)
+    probe.subscribe(PointStamped, TOPIC_HAND)
+    probe.subscribe(Float64MultiArray, TOPIC_INTERNALS)
+    probe.subscribe(Float64, TOPIC_P_CLOSE)
+    pub = probe.node.create_publisher(type(pose_array([])), TOPIC_TARGETS, qos_latched(10))
+    # metrics listens to the probe only, so that its own subscription sees just the controller
+    pub_int = probe.node.create_publisher(Float64MultiArray, 'probe/internals', qos_stream(10))
+    controller = start_node('controller', ros_env, tmp_path)
+    metrics = start_node('metrics', ros_env, tmp_path,
+                         remaps={TOPIC_INTERNALS: 'probe/internals'})
+    try:
+        assert wait_for(lambda: pub.get_subscription_count() >= 1 and
+                        pub_int.get_subscription_count() >= 1, timeout=60)
+        nan, inf = float('nan'), float('inf')
+        for bad in ([(nan, 0.0), (0.5, 0.5), (1.0, 0.0)], [(inf, 0.0), (0.5, 0.5), (1.0, 0.0)],
+                    [], [(0.5, 0.5), (1.0, 0.0)]):
+            pub.publish(pose_array(bad))
+            time.sleep(0.1)
+        time.sleep(1.0)
+        assert probe.messages(TOPIC_JOINT_STATES) == []    # no valid targets: no step
+        text = log_text(controller)
+        assert 'NaN/inf' in text and 'expected n_targets = 3' in text
+        # far outside the workspace: used (the arm cannot reach them), warned, finite
+        pub.publish(pose_array([(1e6, 0.0), (0.0, -1e6), (-1e6, 1e6)]))
+        assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= 50, timeout=30)
+        assert 'workspace' in log_text(controller)
+        pub.publish(pose_array([(0.5, 0.5), (-1.0, 0.2), (0.3, -1.2)]))
+        # malformed internals into metrics: wrong length, NaN, a label without U
+        good = list(probe.messages(TOPIC_INTERNALS)[-1].data)
+        label = probe.messages(TOPIC_INTERNALS)[-1].layout.dim[0].label
+        for data, lab in ((good[:-1], label), ([nan] * len(good), label),
+                          (good, label.replace('U,', 'X,'))):
+            msg = Float64MultiArray(data=data)
+            msg.layout.dim = [MultiArrayDimension(label=lab, size=len(data), stride=len(data))]
+            pub_int.publish(msg)
+        for m in probe.messages(TOPIC_INTERNALS)[-20:]:     # then good ones: counted
+            pub_int.publish(m)
+        n = len(probe.messages(TOPIC_JOINT_STATES))
+        assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= n + 100,
+                        timeout=30)
+        assert wait_for(lambda: 'internals message ignored' in log_text(metrics), timeout=10)
+        assert wait_for(lambda: len(probe.messages(TOPIC_P_CLOSE)) >= 3, timeout=10)
+        assert all(math.isfinite(m.data) for m in probe.messages(TOPIC_P_CLOSE))
+        finite_everywhere(probe)
+        assert controller.poll() is None and metrics.poll() is None
+    finally:
+        codes = stop(controller, metrics)
+        probe.close()
+    assert codes == [0, 0]
+    assert 'rejected messages' in log_text(metrics)    # the summary on shutdown
+
+
+def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
+    from geometry_msgs.msg import PoseArray
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from arm_selforg.nodes.common import qos_latched, qos_stream, stamp_ns
+    probe = Probe(ros_env)
+    probe.subscribe(Float64MultiArray, TOPIC_COMMANDS)
+    probe.subscribe(PoseArray, TOPIC_TARGETS, qos_latched(1000))
+    pub_js = probe.node.create_publisher(JointState, TOPIC_JOINT_STATES, qos_stream(10))
+    pub_clock = probe.node.create_publisher(Clock, TOPIC_CLOCK, qos_stream(10))
+    controller = start_node('controller', ros_env, tmp_path,
+                            params={'arm_interface': 'external', 'publish_clock': 'false'})
+    targets = start_node('targets', ros_env, tmp_path,
+                         params={'time_mode': 'lockstep', 'lockstep_window': 5,
+                                 'use_sim_time': 'true'})
+    try:
+        assert wait_for(lambda: pub_js.get_subscription_count() >= 1 and
+                        pub_clock.get_subscription_count() >= 2, timeout=60)
+        # /clock forward to step 100, then back to step 50: ignored with a warning
+        for step in (0, 100, 50):
+            pub_clock.publish(Clock(clock=stamp_ns(step * 10_000_000)))
+            time.sleep(0.3)
+        assert wait_for(lambda: 'jumped back' in log_text(targets), timeout=10)
+        stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                  for m in probe.messages(TOPIC_TARGETS)]
+        assert stamps and stamps == sorted(stamps) and max(stamps) == 105 * 10_000_000
+        # joint_states of the wrong length, unknown names, NaN: zero velocity, warnings
+        bad = [JointState(name=['shoulder_joint', 'elbow_joint'], position=[0.1]),
+               JointState(name=['a', 'b'], position=[0.1, 0.2]),
+               JointState(name=['shoulder_joint', 'elbow_joint'], position=[float('nan'), 0.1])]
+        end = time.monotonic() + 2.0
+        while time.monotonic() < end:
+            for msg in bad:
+                pub_js.publish(msg)
+            time.sleep(0.05)
+        text = log_text(controller)
+        assert 'positions: ignored' in text and 'without joints' in text and 'NaN/inf' in text
+        cmds = probe.messages(TOPIC_COMMANDS)
+        assert len(cmds) > 20 and all(list(c.data) == [0.0, 0.0] for c in cmds)
+        assert controller.poll() is None and targets.poll() is None
+    finally:
+        codes = stop(controller, targets)
+        probe.close()
+    assert codes == [0, 0]
