@@ -1,0 +1,107 @@
+"""``arm_selforg up``: starts the suite as separate processes, runs, prints the metrics; stops
+on --duration, SIGINT or SIGTERM leaving no process and no Fast DDS shared-memory segment
+behind; a bad configuration is one clear error before anything starts."""
+import glob
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import psutil
+import pytest
+
+from common import wait_for
+from nodes_helpers import CONFIG
+
+
+def shm_files_of(pids) -> set:
+    """Fast DDS segments (/dev/shm/fastdds_*) mapped by these processes."""
+    out = set()
+    for pid in pids:
+        try:
+            with open(f'/proc/{pid}/maps', encoding='utf-8') as fh:
+                out |= set(re.findall(r'(/dev/shm/fastdds_\S+)', fh.read()))
+        except OSError:
+            pass
+    return out
+
+
+def mapped_by_anyone(path: str) -> bool:
+    for maps in glob.glob('/proc/[0-9]*/maps'):
+        try:
+            with open(maps, encoding='utf-8') as fh:
+                if path in fh.read():
+                    return True
+        except OSError:
+            pass
+    return False
+
+
+def start_up(env, *args):
+    return subprocess.Popen([sys.executable, '-m', 'arm_selforg', 'up', '--no-record', *args],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def watch(proc, timeout=90.0):
+    """Wait until the nodes run; their pids and Fast DDS segments."""
+    children = []
+
+    def ready():
+        nonlocal children
+        try:
+            children = psutil.Process(proc.pid).children(recursive=True)
+        except psutil.NoSuchProcess:
+            return False
+        return len(children) >= 3 and len(shm_files_of([c.pid for c in children])) >= 3
+    assert wait_for(ready, timeout=timeout)
+    time.sleep(2.0)
+    return children, shm_files_of([c.pid for c in children])
+
+
+def assert_clean(children, segments):
+    gone, alive = psutil.wait_procs(children, timeout=5)
+    assert not alive, f'orphans: {alive}'
+    left = [s for s in segments if os.path.exists(s) and not mapped_by_anyone(s)]
+    assert not left, f'shared memory left behind: {left}'
+
+
+@pytest.mark.ros
+def test_up_runs_for_duration_prints_metrics_and_leaves_nothing(ros_env):
+    proc = start_up(ros_env, '--config', f'{CONFIG}/ed.yaml', '--duration', '4',
+                    '--set', 'time_mode=lockstep')
+    children, segments = watch(proc)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err[-3000:]
+    line = [s for s in out.splitlines() if s.startswith('metrics (ED)')]
+    assert line, out
+    steps = int(re.search(r'steps (\d+)', line[0]).group(1))
+    assert steps > 400           # lockstep: far faster than 100 steps per second
+    assert 'P_close' in line[0] and 'missed steps 0' in line[0]
+    assert len(children) >= 3    # separate processes
+    assert_clean(children, segments)
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_up_stops_on_signal_cleanly(ros_env, sig):
+    proc = start_up(ros_env, '--config', f'{CONFIG}/tp.yaml')
+    children, segments = watch(proc)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err[-3000:]
+    assert re.search(r'metrics \(TP\): steps [1-9]\d*', out), out + err[-2000:]
+    assert_clean(children, segments)
+
+
+def test_up_bad_configuration_is_one_line_before_start(tmp_path):
+    res = subprocess.run([sys.executable, '-m', 'arm_selforg', 'up', '--no-record', '--config',
+                          f'{CONFIG}/ed.yaml', '--set', 'kappa_v=-1.0'],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2
+    assert 'kappa_v' in res.stderr and 'Traceback' not in res.stderr
+    res = subprocess.run([sys.executable, '-m', 'arm_selforg', 'up', '--no-record', '--config',
+                          f'{CONFIG}/ed.yaml', '--set', 'time_mode=warp'],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and 'time_mode' in res.stderr
