@@ -18,6 +18,7 @@ from . import following as fl
 from .model import (DT, DT_VARIANT, FIXED, INTEGRATOR_CODE, MOTION_CODE, N_P, R_AREA,
                     VARIANT_CODE, L1, L2, hand_position, is_following, parameter_vector,
                     step_arm, step_bias)
+from .fast import BLOCK, advance_block
 from .objects import DRAWS_PER_SEGMENT, initial_objects, move_objects
 from .params import Params
 
@@ -86,6 +87,37 @@ def _advance(target, done, variant, motion, method, P, arm, diss, tx, ty, vx, vy
                      every)
 
 
+@njit(parallel=True, cache=True)
+def _advance_fast(target, done, variant, motion, method, P, arm, diss, tx, ty, vx, vy, left,
+                  bias, weights, rand, cursor, stats, counts, episodes, hist, trace, every):
+    """The fast kernel (:mod:`arm_selforg.core.fast`): blocks of BLOCK arms over the cores."""
+    R = arm.shape[0]
+    for blk in prange((R + BLOCK - 1) // BLOCK):
+        k0 = blk * BLOCK
+        advance_block(k0, min(BLOCK, R - k0), target, done, variant, motion, method, P, arm,
+                      diss, tx, ty, vx, vy, left, bias, weights, rand, cursor, stats, counts,
+                      episodes, hist, trace, every)
+
+
+@njit(cache=True)
+def _advance_fast_serial(target, done, variant, motion, method, P, arm, diss, tx, ty, vx, vy,
+                         left, bias, weights, rand, cursor, stats, counts, episodes, hist, trace,
+                         every):
+    """:func:`_advance_fast` on the calling thread: for a single block (one to BLOCK arms),
+    where a parallel region only adds the cost of waking and parking the other threads."""
+    R = arm.shape[0]
+    for blk in range((R + BLOCK - 1) // BLOCK):
+        k0 = blk * BLOCK
+        advance_block(k0, min(BLOCK, R - k0), target, done, variant, motion, method, P, arm,
+                      diss, tx, ty, vx, vy, left, bias, weights, rand, cursor, stats, counts,
+                      episodes, hist, trace, every)
+
+
+KERNELS = {'fast': _advance_fast, 'reference': _advance}
+"""``fast``: the SIMD block kernel (default); ``reference``: one arm at a time through
+:func:`model.step_arm` (readable, slower; the fast kernel is tested against it)."""
+
+
 def initial_dissipation_state(params: Params) -> tuple[float, float]:
     """Initial (d0, d1); the paper gives none (docs/CHOICES.md): ED f0 = 0; TP f = 0 and
     U_T = U_m (as far from every object); AT U_theta = E_t."""
@@ -138,11 +170,12 @@ class Ensemble:
     ``params_list``: one validated :class:`Params` per arm (seeds, variants and parameter
     values may all differ). ``hist_bins`` > 0 accumulates rho(R_i); ``trace_every`` > 0 keeps
     every k-th step of each arm (``trace_rows`` rows at most); ``episode_capacity`` episodes
-    are kept per arm (counts stay exact beyond it).
+    are kept per arm (counts stay exact beyond it). ``kernel``: 'fast' (default) or
+    'reference' (see :data:`KERNELS`).
     """
 
     def __init__(self, params_list: list[Params], *, hist_bins: int = 0, trace_every: int = 0,
-                 trace_rows: int = 0, episode_capacity: int = 10_000):
+                 trace_rows: int = 0, episode_capacity: int = 10_000, kernel: str = 'fast'):
         if not params_list:
             raise ValueError('an ensemble needs at least one parameter set')
         n = params_list[0].n_targets
@@ -151,6 +184,9 @@ class Ensemble:
             if prm.n_targets != n or prm.integrator != method:
                 raise ValueError('all arms of an ensemble need the same n_targets and '
                                  'integrator (run_many groups them)')
+        if kernel not in KERNELS:
+            raise ValueError(f'kernel {kernel!r}: allowed one of {", ".join(KERNELS)}')
+        self.kernel = kernel
         R = len(params_list)
         self.params_list = list(params_list)
         self.n = n
@@ -193,7 +229,10 @@ class Ensemble:
         """Advance every arm by ``steps`` steps."""
         target = self.steps_done + int(steps)
         while True:
-            _advance(target, self.done, self.variant, self.motion, self.method, self.P,
+            kernel = KERNELS[self.kernel]
+            if kernel is _advance_fast and self.arm.shape[0] <= BLOCK:
+                kernel = _advance_fast_serial
+            kernel(target, self.done, self.variant, self.motion, self.method, self.P,
                      self.arm, self.diss, self.tx, self.ty, self.vx, self.vy, self.left,
                      self.bias, self.weights, self.rand, self.cursor, self.stats, self.counts,
                      self.episodes, self.hist, self.trace, self.trace_every)
