@@ -120,6 +120,8 @@ def make_node():
             if len(cfg['joints']) != 2:
                 raise common.StartupError(f"parameter 'joints' = {cfg['joints']!r}: allowed "
                                           "exactly two names (shoulder, elbow)")
+            if cfg['sched_priority'] > 0:
+                self._realtime_scheduling(cfg['sched_priority'])
             self.n = prm.n_targets
             self.sim = ArmSim(prm)
             self.dt_ns = common.dt_ns(prm.dt)
@@ -172,9 +174,18 @@ def make_node():
                 f'variant {prm.variant}, {prm.integrator}, dt {prm.dt} s, {self.n} objects, '
                 f'{cfg["time_mode"]}, arm_interface {cfg["arm_interface"]}')
 
+        def _realtime_scheduling(self, priority):
+            """SCHED_FIFO for every thread of the process (DDS threads exist already; the
+            executor's are created later and inherit it)."""
+            import os
+            try:
+                for tid in os.listdir('/proc/self/task'):
+                    os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+                self.get_logger().info(f'SCHED_FIFO priority {priority}')
+            except (OSError, AttributeError) as exc:
+                self.get_logger().warning(f'sched_priority {priority} not applied: {exc}')
+
         # --- parameters -------------------------------------------------------------------
-        def check_node_change(self, name, value):
-            pass
 
         def on_parameters_changed(self, names):
             self.sim.set_params(self.params)

@@ -43,6 +43,9 @@ CONTROLLER_SPECS: dict[str, Spec] = {s.name: s for s in [
          '(Nodes)', lo=0, hi=100, kind=int),
     Spec('max_steps', 0, '', 'stop stepping after this many steps (0: never)',
          'docs/CHOICES.md (Nodes)', lo=0, hi=2**62, kind=int),
+    Spec('sched_priority', 0, '', 'realtime: run the process SCHED_FIFO at this priority '
+         '(1-99; 0: the normal scheduler) for a steady loop on a loaded machine; needs '
+         'CAP_SYS_NICE', 'docs/CHOICES.md (Nodes)', lo=0, hi=99, kind=int),
 ]}
 
 TARGETS_SPECS: dict[str, Spec] = {s.name: s for s in [
