@@ -153,6 +153,8 @@ def run(ctx) -> str:
     ctx.write_csv('convergence.csv', ['variant', 'integrator', 'dt', 'seed', 'p_close', 'p_new',
                                       'episodes', 'residence_mean_s', 'longest_episode_s',
                                       'final_d0', 'final_d1'], csv)
+    stuck = {(m, d): sum(1 for r in by[('TP', m, d)] if r['final_diss'][0] < -50)
+             for m, d in SETTINGS}
     verdict = []
     for v in VARIANTS:
         ref = stat(by[(v, 'euler', 0.001)], 'p_close')
@@ -189,12 +191,17 @@ def run(ctx) -> str:
         f'**Runs that stand apart** (more than max(4 robust s.d., {OUTLIER_MIN}) from the '
         f'median of their setting): {len(found) or "none"}.', '',
         *(notes or ['No run stands apart from the others of its setting.']),
-        *(['', '**Warning for TP users**: the TP dissipation f is unbounded below and can run '
-           'away (runs above). It happened in runs integrated more accurately than the '
-           'paper\'s Euler dt = 0.01, so it is a property of the model, not a numerical '
-           'artefact; watch f (`controller/internals` d0) in long runs, and treat a TP run '
-           'whose f stays below about -50 1/s as stuck.']
-          if any('ran away' in n for n in notes) else []),
+        *(['', '**Warning for TP users**: TP\'s f has no lower bound. When the arm comes '
+           'to rest far from every object (where U is flat at about U_m), f falls at up to '
+           '(U_m - E_t) / tau_f = 2.7 1/s per second; past |f| = 2 s_v / (kappa_v dt) '
+           f'({stability_bound("euler", 0.01):.0f} 1/s for Euler at dt = 0.01, '
+           f'{stability_bound("rk4", 0.01):.0f} for RK4) the explicit integration of Eq. (5) '
+           'is unstable and the run never recovers. The first half is the model, the second '
+           'the integrator. Watch f (`controller/internals` d0) in long TP runs; a run whose '
+           'f stays below about -50 1/s is stuck. Runs of ours that ended with f < -50 1/s: '
+           + '; '.join(f'{label(m, d)}: {stuck[(m, d)]} of {len(by[("TP", m, d)])}'
+                       for m, d in SETTINGS) + '.']
+          if any('does not recover' in n for n in notes) else []),
         '', 'Reading the clause table: U < E_t and f < 0 hold about as often at every dt; '
         'what changes is |v_arm| < v_tar_max. Near its object the accurately integrated arm '
         'moves faster than v_tar_max = 0.1 m/s more often, so Eq. (9)\'s P_close falls; '
@@ -202,6 +209,16 @@ def run(ctx) -> str:
         'numbers are therefore numbers of the scheme Euler dt = 0.01 (which we reproduce), '
         'not of the continuous model; its TP P_close is close to converged, its TP P_new '
         'is not.'])
+
+
+STABILITY = {'euler': 2.0, 'rk4': 2.785}
+"""h * gamma below which explicit Euler / classical RK4 damp dv/dt = -gamma v stably."""
+
+
+def stability_bound(method: str, dt: float, kappa_v: float = 4.3, s_v: float = 3.0) -> float:
+    """|f| (1/s) above which the linearised damping f T(v) ~ f kappa_v / s_v v is unstable
+    (TP's Table 1 kappa_v, s_v by default)."""
+    return STABILITY[method] * s_v / (kappa_v * dt)
 
 
 def describe(v, method, dt, me, others, tr) -> str:
@@ -222,14 +239,24 @@ def describe(v, method, dt, me, others, tr) -> str:
              f"[{d0[half:].min():.3g}, {d0[half:].max():.3g}]."]
     typical = float(np.median([abs(o['final_diss'][0]) for o in others])) if others else 0.0
     if v == 'TP' and d0.min() < -100 and abs(d0.min()) > 10 * max(typical, 1.0):
-        t_run = float(tr[np.argmax(d0 < -50), COL['t']])
+        t = tr[:, COL['t']]
+        k_run = int(np.argmax(d0 < -50))
+        before = (t > t[k_run] - 150) & (t <= t[k_run])
+        u_before = float(np.max(tr[before, COL['U']])) if before.any() else float('nan')
+        bound = stability_bound(method, dt)
+        k_bad = int(np.argmax(d0 < -bound)) if (d0 < -bound).any() else len(d0) - 1
+        v_after = float(np.median(tr[k_bad:, COL['v_arm']]))
+        v_norm = float(np.median(tr[:k_run, COL['v_arm']])) if k_run else float('nan')
         parts.append(
-            f'What happened: from t = {t_run:.0f} s on the dissipation f (TP\'s d0) ran away '
-            f'to {d0.min():.0f} 1/s (the median run ends at |f| = {typical:.1f}). TP\'s f '
-            'obeys tau_f df/dt = E_t - U_T with no bound: when the arm is caught far from every '
-            'object (U_T > E_t for a while) f falls, the arm becomes overdamped (v ~ grad U / '
-            '|f|), creeps too slowly to reach or keep up with an object, U_T stays above E_t '
-            'and f keeps falling -- a trap that the run does not leave (recovering from f = '
-            f'{d0.min():.0f} at the largest rate E_t / tau_f would take '
-            f'{abs(d0.min()) * 6.0 / 0.85:.0f} s).')
+            f'What happened: at t = {t[k_run]:.0f} s the arm came to rest far from every '
+            f'object (U up to {u_before:.1f} J, close to U_m: the tanh wells are saturated '
+            'there and exert almost no force). TP\'s f obeys tau_f df/dt = E_t - U_T and is '
+            'not bounded, so with U_T > E_t it falls steadily. Once |f| exceeds the explicit '
+            f'scheme\'s stability limit for the velocity damping, |f| kappa_v / s_v dt < '
+            f'{STABILITY[method]:.2f}, i.e. |f| > {bound:.0f} 1/s here (from t = '
+            f'{t[k_bad]:.0f} s), Eq. (5) is integrated unstably: the hand jitters at a median '
+            f'{v_after:.2f} m/s (before the trap {v_norm:.2f} m/s), Eq. (9)\'s |v_arm| < '
+            'v_tar_max fails, U_T stays above E_t and f keeps falling -- the run does not '
+            f'recover (f reaches {d0.min():.0f} 1/s; the median run ends at |f| = '
+            f'{typical:.1f}).')
     return ' '.join(parts)

@@ -160,14 +160,17 @@ class Runner:
     def map(self, tasks: list[dict], desc: str = 'tasks') -> list[dict]:
         keys = [task_key(t) for t in tasks]
         results: list = [self.cache.get(k) for k in keys]
-        todo = [i for i, r in enumerate(results) if r is None]
-        self.cached += len(tasks) - len(todo)
+        first: dict[str, int] = {}          # equal tasks (same key) are computed once
+        for i, k in enumerate(keys):
+            first.setdefault(k, i)
+        todo = [i for i, r in enumerate(results) if r is None and first[keys[i]] == i]
+        self.cached += sum(1 for r in results if r is not None)
         if not todo:
-            return results
+            return self._fill_duplicates(keys, results, first)
         bar = None
         if self.progress:
             from tqdm import tqdm
-            bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=desc,
+            bar = tqdm(total=len(set(keys)), initial=len(set(keys)) - len(todo), desc=desc,
                        unit='point', file=sys.stderr, dynamic_ncols=True,
                        bar_format='{desc}: {n_fmt}/{total_fmt} points |{bar}| '
                                   '[{elapsed}<{remaining}]')
@@ -185,7 +188,11 @@ class Runner:
             self.busy_s += time.perf_counter() - t0
             if bar is not None:
                 bar.close()
-        return results
+        return self._fill_duplicates(keys, results, first)
+
+    @staticmethod
+    def _fill_duplicates(keys, results, first):
+        return [r if r is not None else results[first[k]] for k, r in zip(keys, results)]
 
     def close(self) -> None:
         self.executor.close()
