@@ -43,11 +43,17 @@ def run(ctx) -> str:
         'E_t and mu relative to U_m, so `U_m=...` alone scales E_t and mu with it (solid '
         'lines: E_t = 0.05 U_m, mu = 25/U_m). The dashed series keeps E_t = 0.85 J and '
         'mu = 1.47/J fixed, the absolute values of Fig. 5\'s caption. '
-        f'P_close rises monotonically with U_m: {"yes" if mono else "no"} with scaled '
-        f'E_t and mu, {"yes" if mono_alt else "no"} with them fixed.', '',
+        f'Over {um[0][0]:g}-{um[-1][0]:g} J P_close changes by {um[-1][1][0] - um[0][1][0]:+.2f} '
+        f'and P_new by {um[-1][2][0] - um[0][2][0]:+.2f} with scaled E_t and mu '
+        f'(monotone within 0.02: {"yes" if mono else "no"}), and by '
+        f'{um_alt[-1][1][0] - um_alt[0][1][0]:+.2f} / {um_alt[-1][2][0] - um_alt[0][2][0]:+.2f} '
+        f'with them fixed (monotone: {"yes" if mono_alt else "no"}). The paper\'s '
+        '"P_close increases monotonically with U_m, P_new decreases" describes '
+        + ('the fixed series, so its Fig. 4 most likely held E_t and mu fixed.' if
+           (um_alt[-1][1][0] - um_alt[0][1][0]) > 0.1 > (um[-1][1][0] - um[0][1][0]) else
+           'the series above as shown.'), '',
         md_table, '',
         'Paper (text, no numbers): P_close increases monotonically with U_m while P_new '
         'decreases; a larger s_R decreases P_close "dramatically" while P_new increases; '
         'kappa_v and s_v can be changed considerably without affecting either. Compare the '
-        'first -> last columns above and the figure; where our trend differs it is said in '
-        'docs/CHOICES.md (Experiments).'])
+        'first -> last columns above and the figure.'])
