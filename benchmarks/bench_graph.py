@@ -5,8 +5,8 @@
 1. lockstep steps/s through the graph: targets + controller + metrics as separate processes,
    from the controller's "lockstep starts" to "max_steps reached" log lines;
 2. the controller at 100 Hz real time, in this process (targets and metrics as processes):
-   its CPU time per wall second (% of one core) and the loop jitter, i.e. how late each
-   timer tick comes against the ideal grid t0 + k * dt (median, p99, max);
+   its CPU time per wall second (% of one core) and the loop jitter |t_k+1 - t_k - dt| of
+   its timer ticks (median, p99, max);
 for the EventsExecutor (the nodes' default) and the SingleThreadedExecutor, and the
 EventsExecutor with the controller's ``sched_priority: 50`` (SCHED_FIFO).
 Targets (issue 3): lockstep >= 2000 steps/s; 100 Hz with p99 jitter < 2 ms; < 15 % of a core.
@@ -121,18 +121,11 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
             stop(*procs)
     t = (np.array(ticks) - ticks[0]) * 1e-9
     period = 0.01
-    # the timer runs on its own grid t0 + k * period (k = tick index, rcl timers do not
-    # drift); t0 is the earliest grid that no tick precedes: lateness >= 0
-    k = np.round(t / period)
-    late = t - k * period
-    late -= late.min()
+    dev = np.abs(np.diff(t) - period)            # tick-to-tick deviation from dt
     return {'cpu_pct': 100.0 * cpu / wall, 'steps_per_s': steps / wall,
-            'jitter_median_ms': 1e3 * float(np.median(late)),
-            'jitter_p99_ms': 1e3 * float(np.percentile(late, 99)),
-            'jitter_max_ms': 1e3 * float(late.max()), 'ticks': len(ticks),
-            'period_fit_ms': 1e3 * float(np.polyfit(np.arange(len(t)), t, 1)[0]),
-            'interval_p1_p50_p99_ms': [1e3 * float(v) for v in
-                                       np.percentile(np.diff(t), [1, 50, 99])]}
+            'jitter_median_ms': 1e3 * float(np.median(dev)),
+            'jitter_p99_ms': 1e3 * float(np.percentile(dev, 99)),
+            'jitter_max_ms': 1e3 * float(dev.max()), 'ticks': len(ticks)}
 
 
 def main() -> int:
