@@ -7,11 +7,18 @@ which LLVM vectorises (AVX2/AVX-512). ``model.py`` stays the readable reference;
 ``test/test_fast_kernel.py`` keeps the two in agreement (trajectories to 1e-9 over 500 steps,
 statistics over long runs).
 
-What is shared, not copied: the following criterion :func:`model.is_following`, the Eq. (9)
-bookkeeping :func:`following.track`, the DT biases :func:`model.step_bias` and the moving
-objects :func:`objects.move_objects` (with its random-number consumption) are called per arm
-exactly as the reference engine calls them. Only the right-hand side of Eq. (5) is rewritten,
-with the transcendentals of :mod:`arm_selforg.core.vecmath`.
+What is shared, what is written out: the DT biases (:func:`model.step_bias`), the start of a
+segment (:func:`objects.draw_segment`) and the close of an episode
+(:func:`following.close_episode`) are called as they are. The per-step parts of
+:func:`objects.move_objects` (step, reflection at the disc), :func:`following.track` and
+:func:`model.is_following` are written out here on the block's arrays, same operations in the
+same order: calling them would take an array view per arm and step, and each view costs atomic
+reference counting that was measured to cost more than the physics. ``test_fast_kernel.py``
+checks the objects and the random-number consumption bit for bit against the reference kernel.
+
+Numba's cache keys on each function's own file only: after editing this file, delete
+``arm_selforg/core/__pycache__/engine.*`` (or the whole folder) so that the engine's cached
+kernels are rebuilt.
 
 Bit-identity: every floating-point operation here is exactly rounded (no fast-math flags,
 explicit FMA), so the SIMD body of a loop and its scalar remainder compute the same bits, and an
@@ -42,9 +49,48 @@ _RX, _RY, _J0, _J1, _J2, _J3, _BEST, _ACC, _GX, _GY, _SUF = range(11)
 _DA, _DB, _DVA, _DVB, _DD0, _DD1, _U, _F, _VX, _VY, _NEAR = range(11)
 N_K = 11
 
+# --- one flat buffer per block --------------------------------------------------------------
+# Everything a block works on lives in one float64 buffer ``B`` at these compile-time offsets
+# (quantity r of lane j at OFFSET + r * BLOCK + j; object i of lane j at OFFSET + i * BLOCK + j,
+# room for N_MAX objects). One array instead of thirty: no reference counting per call (an
+# atomic operation for every array argument of every inlined call, which cost more than the
+# physics), and constant distances between all accesses, so LLVM vectorises the loops over the
+# lanes without run-time overlap checks.
+N_MAX = 64                                  # params.py: n_targets <= 64
+_W = BLOCK
+PB = 0                                      # parameter vector p, N_P rows
+var = PB + N_P * _W                         # variant code
+mov = var + _W                              # 1.0: objects move (M-PV, M-CV)
+FOL = mov + _W                              # Eq. (9) holds
+HX = FOL + _W                               # hand position after the step (histogram)
+HY = HX + _W
+X = HY + _W                                 # state alpha, beta, v_alpha, v_beta, d0, d1
+XS = X + 6 * _W                             # RK4 stage state
+S = XS + 6 * _W                             # scratch rows _RX..
+K1 = S + 11 * _W                            # stage results, N_K rows each
+K2 = K1 + N_K * _W
+K3 = K2 + N_K * _W
+K4 = K3 + N_K * _W
+OBS = K4 + N_K * _W                         # U, f, |v_arm|, nearest at the start of the step
+TX = OBS + 4 * _W                           # objects: N_MAX rows each from here on
+TY = TX + N_MAX * _W
+VX = TY + N_MAX * _W
+VY = VX + N_MAX * _W
+BIAS = VY + N_MAX * _W
+LEFT = BIAS + N_MAX * _W
+SX = LEFT + N_MAX * _W
+SY = SX + N_MAX * _W
+DX = SY + N_MAX * _W
+DY = DX + N_MAX * _W
+T2 = DY + N_MAX * _W
+G = T2 + N_MAX * _W
+PRE = G + N_MAX * _W
+RR = PRE + N_MAX * _W
+B_SIZE = RR + N_MAX * _W
+
 
 @njit(inline='always', **_OPT)
-def rates_block(m, n, PB, var, X, OX, OY, BIAS, S, DX, DY, T2, G, PRE, K):
+def rates_block(B, n, X, OX, OY, K):
     """Right-hand side of Eq. (5) for the ``m`` arms of a block (lanes 0..m-1).
 
     All arrays are flat: quantity ``r`` of lane ``j`` at ``r * BLOCK + j`` (``X`` rows alpha,
@@ -60,163 +106,143 @@ def rates_block(m, n, PB, var, X, OX, OY, BIAS, S, DX, DY, T2, G, PRE, K):
     """
     W = BLOCK
     for j in range(W):
-        a, b = X[0 * W + j], X[1 * W + j]
-        l1, l2 = PB[L1 * W + j], PB[L2 * W + j]
+        a, b = B[X + 0 * W + j], B[X + 1 * W + j]
+        l1, l2 = B[PB + L1 * W + j], B[PB + L2 * W + j]
         sa, ca = sincos(a)
         sba, cba = sincos(b - a)
-        S[_RX * W + j] = l1 * ca - l2 * cba
-        S[_RY * W + j] = l1 * sa + l2 * sba
-        S[_J0 * W + j] = -l1 * sa - l2 * sba
-        S[_J1 * W + j] = l1 * ca - l2 * cba
-        S[_J2 * W + j] = l2 * sba
-        S[_J3 * W + j] = l2 * cba
-        S[_BEST * W + j] = 1e300
-        S[_ACC * W + j] = 1.0
-        K[_NEAR * W + j] = 0.0
+        B[S + _RX * W + j] = l1 * ca - l2 * cba
+        B[S + _RY * W + j] = l1 * sa + l2 * sba
+        B[S + _J0 * W + j] = -l1 * sa - l2 * sba
+        B[S + _J1 * W + j] = l1 * ca - l2 * cba
+        B[S + _J2 * W + j] = l2 * sba
+        B[S + _J3 * W + j] = l2 * cba
+        B[S + _BEST * W + j] = 1e300
+        B[S + _ACC * W + j] = 1.0
+        B[K + _NEAR * W + j] = 0.0
     for i in range(n):
         o = i * W
         fi = float(i)
         for j in range(W):
             q = o + j
-            dx, dy = S[_RX * W + j] - OX[q], S[_RY * W + j] - OY[q]
+            dx, dy = B[S + _RX * W + j] - B[OX + q], B[S + _RY * W + j] - B[OY + q]
             d2 = dx * dx + dy * dy
-            DX[q], DY[q] = dx, dy
-            best = S[_BEST * W + j]
+            B[DX + q], B[DY + q] = dx, dy
+            best = B[S + _BEST * W + j]
             closer = d2 < best
-            S[_BEST * W + j] = d2 if closer else best
-            K[_NEAR * W + j] = fi if closer else K[_NEAR * W + j]
-            bb = BIAS[q]
-            s_r, k_r = PB[S_R * W + j], PB[KAPPA_R * W + j]
+            B[S + _BEST * W + j] = d2 if closer else best
+            B[K + _NEAR * W + j] = fi if closer else B[K + _NEAR * W + j]
+            bb = B[BIAS + q]
+            s_r, k_r = B[PB + S_R * W + j], B[PB + KAPPA_R * W + j]
             x = math.sqrt(d2 + bb * bb) / s_r
             th = tanh(x)
             t = k_r * th
             t2 = t * t
-            T2[q] = t2
+            B[T2 + q] = t2
             # tanhc(x) = tanh(x)/x, x >= 0: both sides computed, then selected, so that the
             # loop has no branch around a division (LLVM would not vectorise it)
             small = x < 1e-4
             tc_small = 1.0 - x * x / 3.0
             tc_big = th / (1.0 if small else x)
             tc = tc_small if small else tc_big
-            G[q] = 2.0 * k_r * k_r * (1.0 - th * th) * tc / (s_r * s_r)
-            acc = S[_ACC * W + j]
-            PRE[q] = acc
-            S[_ACC * W + j] = acc * t2
+            B[G + q] = 2.0 * k_r * k_r * (1.0 - th * th) * tc / (s_r * s_r)
+            acc = B[S + _ACC * W + j]
+            B[PRE + q] = acc
+            B[S + _ACC * W + j] = acc * t2
     for j in range(W):
-        S[_GX * W + j], S[_GY * W + j], S[_SUF * W + j] = 0.0, 0.0, 1.0
+        B[S + _GX * W + j], B[S + _GY * W + j], B[S + _SUF * W + j] = 0.0, 0.0, 1.0
     for i in range(n - 1, -1, -1):
         o = i * W
         for j in range(W):
             q = o + j
-            suf = S[_SUF * W + j]
-            w = G[q] * PRE[q] * suf
-            S[_GX * W + j] += w * DX[q]
-            S[_GY * W + j] += w * DY[q]
-            S[_SUF * W + j] = suf * T2[q]
+            suf = B[S + _SUF * W + j]
+            w = B[G + q] * B[PRE + q] * suf
+            B[S + _GX * W + j] += w * B[DX + q]
+            B[S + _GY * W + j] += w * B[DY + q]
+            B[S + _SUF * W + j] = suf * B[T2 + q]
     for j in range(W):
-        um = PB[U_M * W + j]
-        u = um * S[_ACC * W + j]
-        gx, gy = S[_GX * W + j], S[_GY * W + j]
-        j0, j1, j2, j3 = S[_J0 * W + j], S[_J1 * W + j], S[_J2 * W + j], S[_J3 * W + j]
+        um = B[PB + U_M * W + j]
+        u = um * B[S + _ACC * W + j]
+        gx, gy = B[S + _GX * W + j], B[S + _GY * W + j]
+        j0, j1, j2, j3 = B[S + _J0 * W + j], B[S + _J1 * W + j], B[S + _J2 * W + j], B[S + _J3 * W + j]
         gu_a = um * (gx * j0 + gy * j1)
         gu_b = um * (gx * j2 + gy * j3)
-        v = var[j]
-        d0, d1 = X[4 * W + j], X[5 * W + j]
-        e = exp(-PB[MU * W + j] * u)
-        e_t = PB[E_T * W + j]
+        v = B[var + j]
+        d0, d1 = B[X + 4 * W + j], B[X + 5 * W + j]
+        e = exp(-B[PB + MU * W + j] * u)
+        e_t = B[PB + E_T * W + j]
         # Eqs. (6)-(8) and DT for every lane, then selected by the lane's variant (no branches
         # around divisions, see above); same expressions as model.dissipation(_rates)
-        f0 = PB[F_0 * W + j]
-        r_ed = (e_t - u) / PB[TAU_F * W + j]
-        r_tp0 = (e_t - d1) / PB[TAU_F * W + j]
-        r_tp1 = (u - d1) / PB[TAU_T * W + j]
-        r_at = (e_t - u) / PB[TAU_THETA * W + j]
+        f0 = B[PB + F_0 * W + j]
+        r_ed = (e_t - u) / B[PB + TAU_F * W + j]
+        r_tp0 = (e_t - d1) / B[PB + TAU_F * W + j]
+        r_tp1 = (u - d1) / B[PB + TAU_T * W + j]
+        r_at = (e_t - u) / B[PB + TAU_THETA * W + j]
         f_at = f0 * (d0 - u) * e
         is_ed, is_tp, is_at = v == ED, v == TP, v == AT
         f = d0 * e if is_ed else (d0 if is_tp else (f_at if is_at else f0))
         dd0 = r_ed if is_ed else (r_tp0 if is_tp else (r_at if is_at else 0.0))
         dd1 = r_tp1 if is_tp else 0.0
-        kv, sv = PB[KAPPA_V * W + j], PB[S_V * W + j]
-        ta = kv * tanh(X[2 * W + j] / sv)
-        tb = kv * tanh(X[3 * W + j] / sv)
-        K[_DA * W + j], K[_DB * W + j] = ta, tb
-        K[_DVA * W + j], K[_DVB * W + j] = f * ta - gu_a, f * tb - gu_b
-        K[_DD0 * W + j], K[_DD1 * W + j] = dd0, dd1
-        K[_U * W + j], K[_F * W + j] = u, f
-        K[_VX * W + j] = j0 * ta + j2 * tb
-        K[_VY * W + j] = j1 * ta + j3 * tb
+        kv, sv = B[PB + KAPPA_V * W + j], B[PB + S_V * W + j]
+        ta = kv * tanh(B[X + 2 * W + j] / sv)
+        tb = kv * tanh(B[X + 3 * W + j] / sv)
+        B[K + _DA * W + j], B[K + _DB * W + j] = ta, tb
+        B[K + _DVA * W + j], B[K + _DVB * W + j] = f * ta - gu_a, f * tb - gu_b
+        B[K + _DD0 * W + j], B[K + _DD1 * W + j] = dd0, dd1
+        B[K + _U * W + j], B[K + _F * W + j] = u, f
+        B[K + _VX * W + j] = j0 * ta + j2 * tb
+        B[K + _VY * W + j] = j1 * ta + j3 * tb
 
 
 @njit(inline='always', **_OPT)
-def _stage_state(m, XS, X, K, c, PB):
+def _stage_state(B, XS, X, K, c):
     """XS = X + c dt K for the six state rows (RK4 stages)."""
     W = BLOCK
     for r in range(6):
         for j in range(W):
-            XS[r * W + j] = X[r * W + j] + c * PB[DT * W + j] * K[r * W + j]
+            B[XS + r * W + j] = B[X + r * W + j] + c * B[PB + DT * W + j] * B[K + r * W + j]
 
 
 @njit(inline='always', **_OPT)
-def _stage_objects(m, n, SX, SY, TX, TY, VX, VY, c, PB):
+def _stage_objects(B, n, c):
     """Objects where their velocity puts them after c dt (RK4 stages)."""
     W = BLOCK
     for i in range(n):
         for j in range(W):
             q = i * W + j
-            SX[q] = TX[q] + c * PB[DT * W + j] * VX[q]
-            SY[q] = TY[q] + c * PB[DT * W + j] * VY[q]
+            B[SX + q] = B[TX + q] + c * B[PB + DT * W + j] * B[VX + q]
+            B[SY + q] = B[TY + q] + c * B[PB + DT * W + j] * B[VY + q]
 
 
 @njit(inline='always', **_OPT)
-def step_block(m, n, method, PB, var, X, TX, TY, VX, VY, BIAS, S, DX, DY, T2, G, PRE,
-               K1, K2, K3, K4, XS, SX, SY, OBS):
+def step_block(B, n, method):
     """One step dt of Eq. (5) for the block, in place in ``X``; the observables at the start
     of the step go to OBS rows (U, f, |v_arm|, nearest). Same scheme as :func:`model.step_arm`.
     """
     W = BLOCK
-    rates_block(m, n, PB, var, X, TX, TY, BIAS, S, DX, DY, T2, G, PRE, K1)
+    rates_block(B, n, X, TX, TY, K1)
     for j in range(W):
-        vx, vy = K1[_VX * W + j], K1[_VY * W + j]
-        OBS[0 * W + j], OBS[1 * W + j] = K1[_U * W + j], K1[_F * W + j]
-        OBS[2 * W + j] = math.sqrt(vx * vx + vy * vy)
-        OBS[3 * W + j] = K1[_NEAR * W + j]
+        vx, vy = B[K1 + _VX * W + j], B[K1 + _VY * W + j]
+        B[OBS + 0 * W + j], B[OBS + 1 * W + j] = B[K1 + _U * W + j], B[K1 + _F * W + j]
+        B[OBS + 2 * W + j] = math.sqrt(vx * vx + vy * vy)
+        B[OBS + 3 * W + j] = B[K1 + _NEAR * W + j]
     if method == EULER:
         for r in range(6):
             for j in range(W):
-                X[r * W + j] = X[r * W + j] + PB[DT * W + j] * K1[r * W + j]
+                B[X + r * W + j] = B[X + r * W + j] + B[PB + DT * W + j] * B[K1 + r * W + j]
         return
-    _stage_objects(m, n, SX, SY, TX, TY, VX, VY, 0.5, PB)
-    _stage_state(m, XS, X, K1, 0.5, PB)
-    rates_block(m, n, PB, var, XS, SX, SY, BIAS, S, DX, DY, T2, G, PRE, K2)
-    _stage_state(m, XS, X, K2, 0.5, PB)
-    rates_block(m, n, PB, var, XS, SX, SY, BIAS, S, DX, DY, T2, G, PRE, K3)
-    _stage_objects(m, n, SX, SY, TX, TY, VX, VY, 1.0, PB)
-    _stage_state(m, XS, X, K3, 1.0, PB)
-    rates_block(m, n, PB, var, XS, SX, SY, BIAS, S, DX, DY, T2, G, PRE, K4)
+    _stage_objects(B, n, 0.5)
+    _stage_state(B, XS, X, K1, 0.5)
+    rates_block(B, n, XS, SX, SY, K2)
+    _stage_state(B, XS, X, K2, 0.5)
+    rates_block(B, n, XS, SX, SY, K3)
+    _stage_objects(B, n, 1.0)
+    _stage_state(B, XS, X, K3, 1.0)
+    rates_block(B, n, XS, SX, SY, K4)
     for r in range(6):
         for j in range(W):
             q = r * W + j
-            w = PB[DT * W + j] / 6.0
-            X[q] = X[q] + w * (K1[q] + 2.0 * K2[q] + 2.0 * K3[q] + K4[q])
-
-
-@njit(inline='always', **_OPT)
-def _track(stats, counts, episodes, k, following, nearest):
-    """:func:`following.track` for arm ``k`` of the ensemble arrays, without taking row views
-    (each view costs two atomic reference-count updates, more than the bookkeeping itself).
-    The rare episode end calls :func:`following.close_episode` itself."""
-    step = stats[k, fl.N_STEPS]
-    stats[k, fl.N_STEPS] = step + 1
-    if following:
-        stats[k, fl.N_CLOSE] += 1
-        if stats[k, fl.IN_EPISODE] == 0:
-            stats[k, fl.IN_EPISODE] = 1
-            stats[k, fl.EPISODE_START] = step
-            for i in range(counts.shape[1]):
-                counts[k, i] = 0
-        counts[k, nearest] += 1
-    elif stats[k, fl.IN_EPISODE] == 1:
-        fl.close_episode(stats[k], counts[k], episodes[k], step)
+            w = B[PB + DT * W + j] / 6.0
+            B[X + q] = B[X + q] + w * (B[K1 + q] + 2.0 * B[K2 + q] + 2.0 * B[K3 + q] + B[K4 + q])
 
 
 @njit(**_OPT)
@@ -229,43 +255,31 @@ def advance_block(k0, m, target, done, variant, motion, method, P, arm, diss, tx
     csr = flush_subnormals_on()
     n = tx.shape[1]
     W = BLOCK
-    PB = np.zeros(N_P * W)
-    var = np.zeros(W, np.int64)
-    mov = np.zeros(W, np.int64)
-    X = np.zeros(6 * W)
-    TX, TY, VX, VY, BIAS, LEFT = (np.zeros(n * W), np.zeros(n * W), np.zeros(n * W),
-                                  np.zeros(n * W), np.zeros(n * W), np.zeros(n * W))
+    if n > N_MAX:
+        raise ValueError('fast kernel: more than N_MAX objects per arm')
+    B = np.zeros(B_SIZE)
     for j in range(m):
         k = k0 + j
         for r in range(N_P):
-            PB[r * W + j] = P[k, r]
-        var[j] = variant[k]
-        mov[j] = 1 if motion[k] == M_PV or motion[k] == M_CV else 0
+            B[PB + r * W + j] = P[k, r]
+        B[var + j] = variant[k]
+        B[mov + j] = 1 if motion[k] == M_PV or motion[k] == M_CV else 0
         for r in range(4):
-            X[r * W + j] = arm[k, r]
-        X[4 * W + j], X[5 * W + j] = diss[k, 0], diss[k, 1]
+            B[X + r * W + j] = arm[k, r]
+        B[X + 4 * W + j], B[X + 5 * W + j] = diss[k, 0], diss[k, 1]
         for i in range(n):
             q = i * W + j
-            TX[q], TY[q], VX[q], VY[q] = tx[k, i], ty[k, i], vx[k, i], vy[k, i]
-            BIAS[q], LEFT[q] = bias[k, i], left[k, i]
+            B[TX + q], B[TY + q], B[VX + q], B[VY + q] = tx[k, i], ty[k, i], vx[k, i], vy[k, i]
+            B[BIAS + q], B[LEFT + q] = bias[k, i], left[k, i]
     for j in range(m, W):   # padding lanes: copies of lane 0 whose objects stay put; computed
         for r in range(N_P):  # with the others (every loop over lanes runs BLOCK wide, so LLVM
-            PB[r * W + j] = PB[r * W]   # emits one SIMD body and no scalar remainder), never
-        var[j] = var[0]                 # read back
+            B[PB + r * W + j] = B[PB + r * W]   # emits one SIMD body and no scalar remainder), never
+        B[var + j] = B[var + 0]                 # read back
         for r in range(6):
-            X[r * W + j] = X[r * W]
+            B[X + r * W + j] = B[X + r * W]
         for i in range(n):
             q = i * W
-            TX[q + j], TY[q + j], BIAS[q + j], LEFT[q + j] = TX[q], TY[q], BIAS[q], LEFT[q]
-    S = np.zeros(11 * W)
-    DX, DY, T2, G, PRE = (np.zeros(n * W), np.zeros(n * W), np.zeros(n * W),
-                          np.zeros(n * W), np.zeros(n * W))
-    K1, K2, K3, K4 = np.zeros(N_K * W), np.zeros(N_K * W), np.zeros(N_K * W), np.zeros(N_K * W)
-    XS = np.zeros(6 * W)
-    SX, SY, RR = np.zeros(n * W), np.zeros(n * W), np.zeros(n * W)
-    OBS = np.zeros(4 * W)
-    FOL = np.zeros(W, np.int64)
-    HX, HY = np.zeros(W), np.zeros(W)
+            B[TX + q + j], B[TY + q + j], B[BIAS + q + j], B[LEFT + q + j] = B[TX + q], B[TY + q], B[BIAS + q], B[LEFT + q]
     b1 = np.empty(n)
     d_vx, d_vy, d_left = np.empty(1), np.empty(1), np.empty(1)
     nbins = hist.shape[1]
@@ -286,90 +300,102 @@ def advance_block(k0, m, target, done, variant, motion, method, P, arm, diss, tx
                 row = trace[k0 + j, step // every]
                 row[0] = step * P[k0 + j, DT]
                 for r in range(6):
-                    row[1 + r] = X[r * W + j]
-        step_block(m, n, method, PB, var, X, TX, TY, VX, VY, BIAS, S, DX, DY, T2, G, PRE,
-                   K1, K2, K3, K4, XS, SX, SY, OBS)
+                    row[1 + r] = B[X + r * W + j]
+        step_block(B, n, method)
         for j in range(W):   # Eq. (9), as model.is_following
-            FOL[j] = 1 if (OBS[0 * W + j] < PB[E_T * W + j] and OBS[1 * W + j] < 0.0 and
-                           OBS[2 * W + j] < PB[V_TAR_MAX * W + j]) else 0
+            B[FOL + j] = 1 if (B[OBS + 0 * W + j] < B[PB + E_T * W + j] and B[OBS + 1 * W + j] < 0.0 and
+                           B[OBS + 2 * W + j] < B[PB + V_TAR_MAX * W + j]) else 0
         for j in range(m):
             k = k0 + j
-            follow = FOL[j] == 1
-            nearest = int(OBS[3 * W + j])
-            _track(stats, counts, episodes, k, follow, nearest)
-            if var[j] == DT_VARIANT:
+            follow = B[FOL + j] == 1
+            nearest = int(B[OBS + 3 * W + j])
+            # following.track for arm k, written out on the ensemble arrays: a call or row
+            # views would cost atomic reference counts per arm and step (more than all this)
+            t_step = stats[k, fl.N_STEPS]
+            stats[k, fl.N_STEPS] = t_step + 1
+            if follow:
+                stats[k, fl.N_CLOSE] += 1
+                if stats[k, fl.IN_EPISODE] == 0:
+                    stats[k, fl.IN_EPISODE] = 1
+                    stats[k, fl.EPISODE_START] = t_step
+                    for i in range(n):
+                        counts[k, i] = 0
+                counts[k, nearest] += 1
+            elif stats[k, fl.IN_EPISODE] == 1:      # rare: the episode ends
+                fl.close_episode(stats[k], counts[k], episodes[k], t_step)
+            if B[var + j] == DT_VARIANT:
                 for i in range(n):
-                    b1[i] = BIAS[i * W + j]
+                    b1[i] = B[BIAS + i * W + j]
                 step_bias(b1, weights[k], follow, nearest, P[k])
                 for i in range(n):
-                    BIAS[i * W + j] = b1[i]
+                    B[BIAS + i * W + j] = b1[i]
             if tr:
                 p = P[k]
                 row = trace[k, step // every]
                 rx, ry = hand_position(row[1], row[2], p[L1], p[L2])
-                row[7], row[8], row[9] = OBS[0 * W + j], OBS[1 * W + j], OBS[2 * W + j]
+                row[7], row[8], row[9] = B[OBS + 0 * W + j], B[OBS + 1 * W + j], B[OBS + 2 * W + j]
                 row[10], row[11] = follow, nearest
                 for i in range(n):
                     q = i * W + j
-                    row[12 + 3 * i] = TX[q]
-                    row[13 + 3 * i] = TY[q]
-                    row[14 + 3 * i] = math.hypot(rx - TX[q], ry - TY[q])
-                    row[12 + 3 * n + i] = BIAS[q]
+                    row[12 + 3 * i] = B[TX + q]
+                    row[13 + 3 * i] = B[TY + q]
+                    row[14 + 3 * i] = math.hypot(rx - B[TX + q], ry - B[TY + q])
+                    row[12 + 3 * n + i] = B[BIAS + q]
         # the objects, as objects.move_objects: a step, reflection at the disc, new segments
         events = 0
         for i in range(n):
             for j in range(W):
                 q = i * W + j
-                h = PB[DT * W + j]
-                x, y = TX[q] + h * VX[q], TY[q] + h * VY[q]
+                h = B[PB + DT * W + j]
+                x, y = B[TX + q] + h * B[VX + q], B[TY + q] + h * B[VY + q]
                 r = math.sqrt(x * x + y * y)
-                lf = LEFT[q] - h
-                moving = mov[j] == 1
-                RR[q] = r
-                TX[q] = x if moving else TX[q]
-                TY[q] = y if moving else TY[q]
-                LEFT[q] = lf if moving else LEFT[q]
-                events += 1 if moving and (r > PB[R_AREA * W + j] or lf <= 0.0) else 0
+                lf = B[LEFT + q] - h
+                moving = B[mov + j] == 1
+                B[RR + q] = r
+                B[TX + q] = x if moving else B[TX + q]
+                B[TY + q] = y if moving else B[TY + q]
+                B[LEFT + q] = lf if moving else B[LEFT + q]
+                events += 1 if moving and (r > B[PB + R_AREA * W + j] or lf <= 0.0) else 0
         if events > 0:       # rare: in object order per arm, as the reference
             for j in range(m):
-                if mov[j] == 0:
+                if B[mov + j] == 0:
                     continue
                 k = k0 + j
-                r_area = PB[R_AREA * W + j]
+                r_area = B[PB + R_AREA * W + j]
                 for i in range(n):
                     q = i * W + j
-                    r = RR[q]
+                    r = B[RR + q]
                     if r > r_area:
-                        x, y = TX[q], TY[q]
+                        x, y = B[TX + q], B[TY + q]
                         nx, ny = x / r, y / r
-                        vn = VX[q] * nx + VY[q] * ny
-                        VX[q] -= 2.0 * vn * nx
-                        VY[q] -= 2.0 * vn * ny
+                        vn = B[VX + q] * nx + B[VY + q] * ny
+                        B[VX + q] -= 2.0 * vn * nx
+                        B[VY + q] -= 2.0 * vn * ny
                         back = 2.0 * r_area - r
-                        TX[q], TY[q] = nx * back, ny * back
-                    if LEFT[q] <= 0.0:
+                        B[TX + q], B[TY + q] = nx * back, ny * back
+                    if B[LEFT + q] <= 0.0:
                         c = cursor[k]
                         draw_segment(0, d_vx, d_vy, d_left, motion[k], P[k], rand[k, c],
                                      rand[k, c + 1], rand[k, c + 2])
-                        VX[q], VY[q], LEFT[q] = d_vx[0], d_vy[0], d_left[0]
+                        B[VX + q], B[VY + q], B[LEFT + q] = d_vx[0], d_vy[0], d_left[0]
                         cursor[k] = c + DRAWS_PER_SEGMENT
         if nbins > 0:  # rho(R_i) of the state after the step (arm and objects at t + dt)
             for j in range(W):
-                l1, l2 = PB[L1 * W + j], PB[L2 * W + j]
-                sa, ca = sincos(X[0 * W + j])
-                sba, cba = sincos(X[1 * W + j] - X[0 * W + j])
-                HX[j] = l1 * ca - l2 * cba
-                HY[j] = l1 * sa + l2 * sba
+                l1, l2 = B[PB + L1 * W + j], B[PB + L2 * W + j]
+                sa, ca = sincos(B[X + 0 * W + j])
+                sba, cba = sincos(B[X + 1 * W + j] - B[X + 0 * W + j])
+                B[HX + j] = l1 * ca - l2 * cba
+                B[HY + j] = l1 * sa + l2 * sba
             for i in range(n):
                 for j in range(W):
                     q = i * W + j
-                    dx, dy = HX[j] - TX[q], HY[j] - TY[q]
-                    RR[q] = math.sqrt(dx * dx + dy * dy)
+                    dx, dy = B[HX + j] - B[TX + q], B[HY + j] - B[TY + q]
+                    B[RR + q] = math.sqrt(dx * dx + dy * dy)
             for j in range(m):
                 k = k0 + j
-                hmax = PB[R_AREA * W + j] + PB[L1 * W + j] + PB[L2 * W + j]
+                hmax = B[PB + R_AREA * W + j] + B[PB + L1 * W + j] + B[PB + L2 * W + j]
                 for i in range(n):
-                    hb = int(RR[i * W + j] / hmax * nbins)
+                    hb = int(B[RR + i * W + j] / hmax * nbins)
                     if hb >= nbins:
                         hb = nbins - 1
                     hist[k, hb] += 1
@@ -378,10 +404,10 @@ def advance_block(k0, m, target, done, variant, motion, method, P, arm, diss, tx
         k = k0 + j
         done[k] = step
         for r in range(4):
-            arm[k, r] = X[r * W + j]
-        diss[k, 0], diss[k, 1] = X[4 * W + j], X[5 * W + j]
+            arm[k, r] = B[X + r * W + j]
+        diss[k, 0], diss[k, 1] = B[X + 4 * W + j], B[X + 5 * W + j]
         for i in range(n):
             q = i * W + j
-            tx[k, i], ty[k, i], vx[k, i], vy[k, i] = TX[q], TY[q], VX[q], VY[q]
-            bias[k, i], left[k, i] = BIAS[q], LEFT[q]
+            tx[k, i], ty[k, i], vx[k, i], vy[k, i] = B[TX + q], B[TY + q], B[VX + q], B[VY + q]
+            bias[k, i], left[k, i] = B[BIAS + q], B[LEFT + q]
     restore(csr)
