@@ -100,12 +100,13 @@ def ensemble_rate(R: int, steps: int, repeats: int, kernel: str) -> float:
     """Median arm-steps/s of ``Ensemble.advance(steps)`` over ``repeats`` after a warm-up."""
     ens = Ensemble([preset('ED', seed=s) for s in range(R)], kernel=kernel, episode_capacity=100)
     ens.advance(max(1, steps // 10))                    # warm-up (and compile if not cached)
-    rates = []
+    rates, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         ens.advance(steps)
         rates.append(R * steps / (time.perf_counter() - t0))
-    return statistics.median(rates)
+        cpu.append(R * steps / max(time.process_time() - c0, 1e-9))
+    return statistics.median(rates), statistics.median(cpu)
 
 
 def reproduction(steps: int, seeds: int = 8):
@@ -141,16 +142,19 @@ def main(argv=None) -> int:
         fast[R] = ensemble_rate(R, steps, reps, 'fast')
         ref = ensemble_rate(R, max(steps // 4, 10), reps, 'reference')
         label = 'single arm (steps/s)' if R == 1 else f'ensemble {R:>6,} arms'
-        rows.append((label, fast[R], ref))
+        rows.append((label, fast[R][0], ref[0], fast[R][1], ref[1]))
     base = statistics.median(numpy_baseline([preset('ED', seed=s) for s in range(10_000)],
                                             20 if q else 50) for _ in range(reps))
     w = max(len(r[0]) for r in rows) + 2
-    print(f'\n{"case":<{w}}{"fast kernel":>14}{"reference":>14}{"fast/ref":>10}')
-    for label, f, r in rows:
-        print(f'{label:<{w}}{f:>14.3g}{r:>14.3g}{f / r:>10.1f}')
+    print(f'\n{"case":<{w}}{"fast kernel":>14}{"reference":>14}{"fast/ref":>10}'
+          f'{"fast /CPU-s":>14}{"ref /CPU-s":>14}')
+    for label, f, r, fc, rc in rows:
+        print(f'{label:<{w}}{f:>14.3g}{r:>14.3g}{f / r:>10.1f}{fc:>14.3g}{rc:>14.3g}')
     print(f'{"numpy baseline, 10,000 arms":<{w}}{base:>14.3g}{"":>14}'
-          f'{"fast/np":>6} {fast[10_000] / base:.1f}')
-    print('  (arm-steps/s; target >= 2e7 for a large ensemble, >= 1e6 for a single arm)')
+          f'{"fast/np":>6} {fast[10_000][0] / base:.1f}')
+    print('  (arm-steps/s of wall time; /CPU-s: per second of CPU time summed over threads,\n'
+          '   which other jobs on the machine do not dilute; target >= 2e7 for a large\n'
+          '   ensemble on 2 cores, >= 1e6 for a single arm)')
     if not args.no_repro:
         steps = 100_000 if q else 1_000_000
         wall, total, out = reproduction(steps)
