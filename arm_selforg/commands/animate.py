@@ -3,7 +3,7 @@ dissipation f and the potential U running beside it (like the paper's videos S1-
 
 Two sources: ``--config YAML`` simulates with the engine (its trace), a bag path replays what
 the nodes recorded (``joint_states``, ``targets``, ``controller/internals``; read with
-:mod:`arm_selforg.bag.reader`, CDR decoded with ``rosbags``). MP4 needs ``imageio-ffmpeg``.
+:mod:`arm_selforg.bag.reader`, CDR decoded by :mod:`arm_selforg.bag.decode`). MP4 needs ``imageio-ffmpeg``.
 """
 from __future__ import annotations
 
@@ -94,26 +94,25 @@ def movie_from_config(args) -> Movie:
 
 
 def movie_from_bag(args) -> Movie:
+    from ..bag.decode import DecodeError, deserialize
     from ..bag.reader import BagError, open_bag
     from ..cli import UserError
     from ..topics import (INTERNALS_FIELDS, TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_TARGETS,
                           angles_from_joint_positions)
     try:
-        from rosbags.typesys import Stores, get_typestore
-    except ImportError:
-        raise UserError('reading a bag needs the rosbags package (pip install rosbags)') from None
-    try:
         bag = open_bag(args.bag)
     except BagError as exc:
         raise UserError(str(exc)) from None
-    store = get_typestore(Stores.ROS2_HUMBLE)
     names = {t.lstrip('/') for t in (TOPIC_JOINT_STATES, TOPIC_TARGETS, TOPIC_INTERNALS)}
     joints, targets, internals = [], [], []
     for m in bag.messages():
         topic = m.topic.lstrip('/')
         if topic not in names:
             continue
-        msg = store.deserialize_cdr(m.data, m.type)
+        try:
+            msg = deserialize(m.data, m.type)
+        except DecodeError as exc:
+            raise UserError(f'{args.bag}: {m.topic} at {m.log_time} ns: {exc}') from None
         t = m.log_time * 1e-9
         if topic == TOPIC_JOINT_STATES:
             a, b = angles_from_joint_positions(float(msg.position[0]), float(msg.position[1]))
