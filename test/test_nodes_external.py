@@ -29,7 +29,8 @@ def test_external_driver_loop_has_episodes_then_stale_gives_zero_velocity(ros_en
     try:
         def events():
             return [json.loads(m.data) for m in probe.messages(TOPIC_EPISODES)]
-        ok = wait_for(lambda: any(e['event'] == 'end' for e in events()), timeout=120)
+        ok = wait_for(lambda: any(e['event'] == 'end' for e in events())
+                      and len(probe.messages(TOPIC_COMMANDS)) > 100, timeout=120)
         assert ok, [log_text(p)[-1500:] for p in [driver] + others]
         ev = events()
         assert ev[0]['event'] == 'start' and 0 <= ev[0]['target'] < 3

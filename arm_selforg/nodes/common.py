@@ -274,19 +274,21 @@ def selforg_node():
 
 
 # --- main -------------------------------------------------------------------------------------
-def make_executor():
-    """EventsExecutor (about 3x the message rate of the SingleThreadedExecutor here);
-    ARM_SELFORG_EXECUTOR=single selects the classic one."""
-    if os.environ.get('ARM_SELFORG_EXECUTOR', 'events') == 'single':
+def make_executor(kind: str | None = None):
+    """EventsExecutor (about 3x the message rate of the SingleThreadedExecutor here) unless
+    ``kind`` or ARM_SELFORG_EXECUTOR is 'single'."""
+    if (kind or os.environ.get('ARM_SELFORG_EXECUTOR', 'events')) == 'single':
         from rclpy.executors import SingleThreadedExecutor
         return SingleThreadedExecutor()
     from rclpy.experimental import EventsExecutor
     return EventsExecutor()
 
 
-def run(name: str, factory: Callable[[], Any], args: list[str] | None = None) -> int:
+def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
+        executor_kind: str | None = None, user_errors: tuple = ()) -> int:
     """Init, build the node, spin until Ctrl-C/SIGTERM/shutdown, clean up in the order that
-    leaves no shared-memory segments behind. Returns the exit status."""
+    leaves no shared-memory segments behind. Returns the exit status: 0, 2 for a start-up
+    error (StartupError, ParameterError or one of ``user_errors``, printed as one line)."""
     import signal
 
     import rclpy
@@ -301,15 +303,20 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None) ->
     status = 0
     try:
         node = factory()
-        executor = make_executor()
+        executor = make_executor(executor_kind)
         executor.add_node(node)
         # spin_once in a loop: EventsExecutor.spin() does not return on SIGINT/SIGTERM here
         context = node.context
         while context.ok():
-            executor.spin_once(timeout_sec=0.1)
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:
+                if context.ok():
+                    raise
+                break   # a callback was publishing when Ctrl-C/SIGTERM shut the context down
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (StartupError, ParameterError) as exc:
+    except (StartupError, ParameterError, *user_errors) as exc:
         print(f'{name}: error: {exc}', file=sys.stderr, flush=True)
         status = 2
     finally:

@@ -12,7 +12,6 @@ max_bag_size, max_bag_duration, duration, qos_depth, discovery_period, params_fi
 from __future__ import annotations
 
 import json
-import os
 import re
 import sys
 import time
@@ -192,49 +191,15 @@ def _recorder_class():
     return Recorder
 
 
-def spin(node) -> None:
-    """Spin until shutdown (SIGINT/SIGTERM or the node's own stop) on a
-    SingleThreadedExecutor: the EventsExecutor of the rclpy wheels here fires no timers in
-    spin() and delivers nothing to subscriptions created after add_node (docs/CHOICES.md)."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    executor = SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        while rclpy.ok(context=node.context):
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-
-
 def main(args: list[str] | None = None, **overrides) -> int:
-    """Console script ``recorder`` (ROS parameters) and ``arm_selforg record`` (overrides)."""
-    import rclpy
+    """Console script ``recorder`` (ROS parameters) and ``arm_selforg record`` (overrides).
 
+    Spins a SingleThreadedExecutor: the EventsExecutor of the rclpy wheels here delivers
+    nothing to subscriptions created after add_node, which is how topics are discovered."""
     from ..bag import BagWriteError
-    rclpy.init(args=sys.argv if args is None else args)
-    node = None
-    status = 0
-    try:
-        node = _recorder_class()(**overrides)
-        spin(node)
-    except KeyboardInterrupt:
-        pass
-    except (BagWriteError, ValueError, OSError) as exc:
-        print(f'recorder: error: {exc}', file=sys.stderr, flush=True)
-        status = 2
-    finally:
-        if node is not None:
-            try:
-                node.on_shutdown()
-            except Exception as exc:
-                print(f'recorder: error while closing the bag: {exc!r}', file=sys.stderr)
-                status = status or 1
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    from .common import run
+    return run('recorder', lambda: _recorder_class()(**overrides), args, executor_kind='single',
+               user_errors=(BagWriteError, ValueError, OSError))
 
 
 if __name__ == '__main__':
