@@ -1,4 +1,4 @@
-"""ament_python package arm_selforg: a self-organized task-switching robot arm (Koglin, Sandor, Gros)."""
+"""ament_python package arm_selforg: self-organized task switching of a robot arm."""
 from glob import glob
 
 from setuptools import find_packages, setup

@@ -36,19 +36,20 @@ def one(env, tmp, name, compression, pub_args, duration):
     pub = subprocess.Popen([sys.executable, os.path.join(HERE, 'load_publisher.py'),
                             '--duration', str(duration), *pub_args], env=env,
                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    cpu0 = None
-    t_start = None
-    out = ''
+    cpu0 = wall0 = None      # recorder CPU from the moment its bag exists (start-up excluded)
     while pub.poll() is None:
         time.sleep(0.05)
         if cpu0 is None and os.path.exists(os.path.join(bag, 'metadata.yaml')):
-            pass
+            c = proc.cpu_times()
+            cpu0, wall0 = c.user + c.system, time.monotonic()
     out = pub.stdout.read()
     try:
         res = json.loads(out.strip().splitlines()[-1])
     except (ValueError, IndexError):
         res = {'error': 'load publisher failed'}
     ct = proc.cpu_times()
+    cpu_s = ct.user + ct.system - (cpu0 or 0.0)
+    cpu_wall = time.monotonic() - wall0 if wall0 is not None else float('nan')
     rec.send_signal(signal.SIGINT)
     rec.communicate(timeout=120)
     if 'published' not in res:
@@ -64,8 +65,7 @@ def one(env, tmp, name, compression, pub_args, duration):
             'published': published, 'written': written, 'lost': published - written,
             'msgs_per_s': round(written / elapsed), 'payload_MB_per_s':
             round(payload / elapsed / 1e6, 3), 'file_MB_per_s': round(size / elapsed / 1e6, 3),
-            'recorder_cpu_percent_of_one_core': round(100 * (ct.user + ct.system) /
-                                                      (elapsed + 2.0), 1),
+            'recorder_cpu_percent_of_one_core': round(100 * cpu_s / cpu_wall, 1),
             'per_topic_lost': {k: v - reader.topics().get(k).message_count
                                if reader.topics().get(k) else v
                                for k, v in res['published'].items()}}

@@ -10,6 +10,7 @@ _domains = itertools.count(0)
 def pytest_configure(config):
     config.addinivalue_line('markers', 'ros: needs rclpy and spawns ROS 2 processes')
     config.addinivalue_line('markers', 'slow: takes more than ~20 s')
+    config.addinivalue_line('markers', 'linter: style checks')
 
 
 @pytest.fixture

@@ -49,7 +49,7 @@ def test_round_trip_content_and_timestamps(tmp_path, compression):
     js = TS.deserialize_cdr(first_js.data, 'sensor_msgs/msg/JointState')
     assert list(js.name) == ['shoulder_joint', 'elbow_joint']
     assert [m.type for m in reader.messages()][:2] == ['sensor_msgs/msg/JointState',
-                                                      'std_msgs/msg/String']
+                                                       'std_msgs/msg/String']
     # chunked, indexed, compressed as asked
     scan = reader.scans[0]
     assert len(scan.summary.chunk_indexes) > 5

@@ -51,8 +51,10 @@ def test_gradient_is_finite_and_exact_with_hand_on_a_target():
     h = 1e-6
     a2 = a + 1e-4
     _, ga2, gb2, _, _, _ = _potential(params, a2, b, tx, ty)
-    fa = (_potential(params, a2 + h, b, tx, ty)[0] - _potential(params, a2 - h, b, tx, ty)[0]) / (2 * h)
-    fb = (_potential(params, a2, b + h, tx, ty)[0] - _potential(params, a2, b - h, tx, ty)[0]) / (2 * h)
+    fa = (_potential(params, a2 + h, b, tx, ty)[0]
+          - _potential(params, a2 - h, b, tx, ty)[0]) / (2 * h)
+    fb = (_potential(params, a2, b + h, tx, ty)[0]
+          - _potential(params, a2, b - h, tx, ty)[0]) / (2 * h)
     assert ga2 == pytest.approx(fa, rel=1e-5, abs=1e-12)
     assert gb2 == pytest.approx(fb, rel=1e-5, abs=1e-12)
 
@@ -80,8 +82,9 @@ def test_reach_and_kinematics():
     # the Jacobian is the derivative of the hand position
     a, b, h = 0.4, 2.2, 1e-7
     j = model.jacobian(a, b, 1.0, 1.0)
-    da = np.subtract(model.hand_position(a + h, b, 1, 1), model.hand_position(a - h, b, 1, 1)) / (2 * h)
-    db = np.subtract(model.hand_position(a, b + h, 1, 1), model.hand_position(a, b - h, 1, 1)) / (2 * h)
+    hp = model.hand_position
+    da = np.subtract(hp(a + h, b, 1, 1), hp(a - h, b, 1, 1)) / (2 * h)
+    db = np.subtract(hp(a, b + h, 1, 1), hp(a, b - h, 1, 1)) / (2 * h)
     assert j == pytest.approx((da[0], da[1], db[0], db[1]), abs=1e-8)
 
 

@@ -3,7 +3,8 @@ dissipation f and the potential U running beside it (like the paper's videos S1-
 
 Two sources: ``--config YAML`` simulates with the engine (its trace), a bag path replays what
 the nodes recorded (``joint_states``, ``targets``, ``controller/internals``; read with
-:mod:`arm_selforg.bag.reader`, CDR decoded by :mod:`arm_selforg.bag.decode`). MP4 needs ``imageio-ffmpeg``.
+:mod:`arm_selforg.bag.reader`, CDR decoded by :mod:`arm_selforg.bag.decode`).
+MP4 needs ``imageio-ffmpeg``.
 """
 from __future__ import annotations
 

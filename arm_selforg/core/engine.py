@@ -233,9 +233,9 @@ class Ensemble:
             if kernel is _advance_fast and self.arm.shape[0] <= BLOCK:
                 kernel = _advance_fast_serial
             kernel(target, self.done, self.variant, self.motion, self.method, self.P,
-                     self.arm, self.diss, self.tx, self.ty, self.vx, self.vy, self.left,
-                     self.bias, self.weights, self.rand, self.cursor, self.stats, self.counts,
-                     self.episodes, self.hist, self.trace, self.trace_every)
+                   self.arm, self.diss, self.tx, self.ty, self.vx, self.vy, self.left,
+                   self.bias, self.weights, self.rand, self.cursor, self.stats, self.counts,
+                   self.episodes, self.hist, self.trace, self.trace_every)
             short = np.nonzero(self.done < target)[0]
             if short.size == 0:
                 return

@@ -163,7 +163,8 @@ def rates_block(B, n, X, OX, OY, K):
         um = B[PB + U_M * W + j]
         u = um * B[S + _ACC * W + j]
         gx, gy = B[S + _GX * W + j], B[S + _GY * W + j]
-        j0, j1, j2, j3 = B[S + _J0 * W + j], B[S + _J1 * W + j], B[S + _J2 * W + j], B[S + _J3 * W + j]
+        j0, j1 = B[S + _J0 * W + j], B[S + _J1 * W + j]
+        j2, j3 = B[S + _J2 * W + j], B[S + _J3 * W + j]
         gu_a = um * (gx * j0 + gy * j1)
         gu_b = um * (gx * j2 + gy * j3)
         v = B[var + j]
@@ -271,15 +272,19 @@ def advance_block(k0, m, target, done, variant, motion, method, P, arm, diss, tx
             q = i * W + j
             B[TX + q], B[TY + q], B[VX + q], B[VY + q] = tx[k, i], ty[k, i], vx[k, i], vy[k, i]
             B[BIAS + q], B[LEFT + q] = bias[k, i], left[k, i]
-    for j in range(m, W):   # padding lanes: copies of lane 0 whose objects stay put; computed
-        for r in range(N_P):  # with the others (every loop over lanes runs BLOCK wide, so LLVM
-            B[PB + r * W + j] = B[PB + r * W]   # emits one SIMD body and no scalar remainder), never
-        B[var + j] = B[var + 0]                 # read back
+    # padding lanes: copies of lane 0 whose objects stay put; computed with the others (every
+    # loop over lanes runs BLOCK wide, so LLVM emits one SIMD body and no scalar remainder),
+    # never read back
+    for j in range(m, W):
+        for r in range(N_P):
+            B[PB + r * W + j] = B[PB + r * W]
+        B[var + j] = B[var + 0]
         for r in range(6):
             B[X + r * W + j] = B[X + r * W]
         for i in range(n):
             q = i * W
-            B[TX + q + j], B[TY + q + j], B[BIAS + q + j], B[LEFT + q + j] = B[TX + q], B[TY + q], B[BIAS + q], B[LEFT + q]
+            B[TX + q + j], B[TY + q + j] = B[TX + q], B[TY + q]
+            B[BIAS + q + j], B[LEFT + q + j] = B[BIAS + q], B[LEFT + q]
     b1 = np.empty(n)
     d_vx, d_vy, d_left = np.empty(1), np.empty(1), np.empty(1)
     nbins = hist.shape[1]
@@ -303,8 +308,9 @@ def advance_block(k0, m, target, done, variant, motion, method, P, arm, diss, tx
                     row[1 + r] = B[X + r * W + j]
         step_block(B, n, method)
         for j in range(W):   # Eq. (9), as model.is_following
-            B[FOL + j] = 1 if (B[OBS + 0 * W + j] < B[PB + E_T * W + j] and B[OBS + 1 * W + j] < 0.0 and
-                           B[OBS + 2 * W + j] < B[PB + V_TAR_MAX * W + j]) else 0
+            B[FOL + j] = 1 if (B[OBS + 0 * W + j] < B[PB + E_T * W + j]
+                               and B[OBS + 1 * W + j] < 0.0
+                               and B[OBS + 2 * W + j] < B[PB + V_TAR_MAX * W + j]) else 0
         for j in range(m):
             k = k0 + j
             follow = B[FOL + j] == 1

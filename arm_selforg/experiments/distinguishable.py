@@ -184,7 +184,8 @@ def run(ctx) -> str:
               cmp_rows), '',
         '*Episode*: a maximal run of close samples (it flickers when |v_arm| crosses '
         'v_tar_max); *visit*: consecutive episodes on the same object merged, time per visit = '
-        'run time / visits. *Cyclic fraction*: among visits a -> b -> c to different objects in a row, the share '
+        'run time / visits. *Cyclic fraction*: among visits a -> b -> c to different objects '
+        'in a row, the share '
         'with c != a: 0.5 when the next object is picked at random among the other two, 1 for '
         'a strict cycle a -> b -> c -> a.', '',
         '**Share of time set by the weights** (objects 1-3, share of the run spent close to '

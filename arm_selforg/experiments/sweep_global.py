@@ -15,7 +15,7 @@ def sweeps() -> list[Sweep]:
         Sweep('U_m', '$U_m$ (J)', [5.0, 8.0, 11.0, 14.0, 17.0, 20.0, 25.0, 30.0, 40.0], 17.0,
               lambda v: preset('ED', U_m=v),
               alt=('E_t, mu fixed', lambda v: preset('ED', U_m=v, E_t_over_U_m=E_T_REF / v,
-                                                    mu_U_m=MU_REF * v))),
+                                                     mu_U_m=MU_REF * v))),
         Sweep('s_R', '$s_R$ (m)', [0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.7, 2.0], 1.0,
               lambda v: preset('ED', s_R=v)),
         Sweep('kappa_v', r'$\kappa_v$ (rad/s)', [1.0, 1.5, 2.0, 2.8, 3.5, 4.5, 6.0], 2.8,

@@ -66,7 +66,7 @@ def run(ctx) -> str:
     fig.suptitle(f'Eq. (9) statistics, n = 3, M-PV, {points[0][1]:.0e} steps per run')
     pl.save(fig, ctx.path('table.png'))
     steps = points[0][1]
-    md = [f'## Table: P_close and P_new for ED, TP, AT', '',
+    md = ['## Table: P_close and P_new for ED, TP, AT', '',
           f'{len(points[0][2])} seeds per variant, {steps:.0e} steps of dt = 0.01 s each '
           f'(explicit Euler, n = 3, M-PV, v_max = 0.1 m/s); mean ± seed standard deviation. '
           'Files: `table.png`, `table.csv`.', '',

@@ -47,7 +47,7 @@ def run(ctx) -> str:
     ctx.write_csv('timeseries.csv', ['t', 'v_alpha', 'v_beta', 'v_arm', 'f', 'U', 'following']
                   + [f'R_{i + 1}' for i in range(params.n_targets)],
                   [[*(tr[k, COL[c]] for c in ('t', 'v_alpha', 'v_beta', 'v_arm', 'f', 'U',
-                                               'following')), *R[k]]
+                                              'following')), *R[k]]
                    for k in range(0, len(tr), 10)])
     return '\n'.join([
         '## Time series, ED (Fig. 3)', '',
