@@ -103,7 +103,7 @@ def test_corrupt_chunk_does_not_hide_the_others(good_bag):
     assert os.path.exists(good_bag / 'good_0.mcap.orig')
 
 
-def test_unknown_message_type(tmp_path):
+def test_unknown_message_type(tmp_path, ros_env):
     w = BagWriter(str(tmp_path / 'b'))
     with pytest.raises(UnknownMessageType, match='foo_msgs/msg/Bar'):
         w.add_topic('/x', 'foo_msgs/msg/Bar', [qos_profile()])
@@ -118,9 +118,8 @@ def test_unknown_message_type(tmp_path):
                     definition=MessageDefinition('foo_msgs/msg/Bar', 'ros2msg', 'int32 a\n', ''))
         w.write('/controller/internals', b'\x00\x01\x00\x00\x01\x00\x00\x00', 1, 1)
     one_line_error(cli('analyze', str(bag)), '/controller/internals', 'foo_msgs/msg/Bar')
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID='69')
     res = subprocess.run([sys.executable, '-m', 'arm_selforg', 'play', str(bag)],
-                         capture_output=True, text=True, timeout=60, env=env)
+                         capture_output=True, text=True, timeout=60, env=ros_env)
     assert res.returncode == 2
     assert 'foo_msgs/msg/Bar' in res.stderr and 'not installed' in res.stderr
 

@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 from rosbags.rosbag2 import Reader as RosbagsReader
@@ -111,7 +110,13 @@ def test_replay_into_metrics_reproduces_the_analysis(ros_env, tmp_path):
     pout, perr = finish(play, 120)
     assert play.returncode == 0, perr
     assert 'played 1500 messages' in pout
-    time.sleep(1.0)
+
+    def seen():      # metrics writes its summary each second: wait until it has every step
+        try:
+            return json.loads(summary_file.read_text())['steps'] >= 1500
+        except (OSError, ValueError):
+            return False
+    wait_for(seen, timeout=30)
     metrics.send_signal(signal.SIGINT)
     mout, merr = finish(metrics, 60)
     assert summary_file.exists(), merr
