@@ -8,7 +8,8 @@ import sys
 import pytest
 import yaml
 
-from arm_selforg.core.params import SPECS, ParameterError, load_params, make_params
+from arm_selforg.core.params import (SPECS, ParameterError, load_params, make_params,
+                                     read_parameter_file)
 from arm_selforg.core.presets import PAPER_RESULTS, TABLE_1, preset, preset_path
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -154,3 +155,12 @@ def test_statistics_smoke_test():
         assert abs(pc - PAPER_RESULTS[variant]['p_close']) < 0.06, (variant, pc)
         assert abs(pn - PAPER_RESULTS[variant]['p_new']) < 0.06, (variant, pn)
         assert all(r.n_episodes > 50 for r in runs)
+
+
+def test_unreadable_parameter_file_is_a_parameter_error(tmp_path):
+    binary = tmp_path / 'binary.yaml'
+    binary.write_bytes(b'\xff\xfe\x00')
+    with pytest.raises(ParameterError, match='not UTF-8'):
+        read_parameter_file(str(binary))
+    with pytest.raises(ParameterError, match='cannot be read'):
+        read_parameter_file(str(tmp_path))

@@ -259,6 +259,11 @@ def read_parameter_file(path: str) -> dict:
             doc = yaml.safe_load(fh)
     except FileNotFoundError:
         raise ParameterError(f'parameter file {path!r} does not exist') from None
+    except UnicodeDecodeError:
+        raise ParameterError(f'parameter file {path!r} is not UTF-8 text') from None
+    except OSError as exc:
+        raise ParameterError(f'parameter file {path!r} cannot be read: '
+                             f'{exc.strerror or exc}') from None
     except yaml.YAMLError as exc:
         raise ParameterError(f'parameter file {path!r} is not valid YAML: '
                              f'{str(exc).splitlines()[0]}') from None
