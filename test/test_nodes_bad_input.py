@@ -64,12 +64,12 @@ def test_bad_targets_and_internals(ros_env, tmp_path):
             time.sleep(0.1)
         time.sleep(1.0)
         assert probe.messages(TOPIC_JOINT_STATES) == []    # no valid targets: no step
-        text = log_text(controller)
-        assert 'NaN/inf' in text and 'expected n_targets = 3' in text
+        assert wait_for(lambda: 'NaN/inf' in log_text(controller) and
+                        'expected n_targets = 3' in log_text(controller), timeout=10)
         # far outside the workspace: used (the arm cannot reach them), warned, finite
         pub.publish(pose_array([(1e6, 0.0), (0.0, -1e6), (-1e6, 1e6)]))
         assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= 50, timeout=30)
-        assert 'workspace' in log_text(controller)
+        assert wait_for(lambda: 'workspace' in log_text(controller), timeout=10)
         pub.publish(pose_array([(0.5, 0.5), (-1.0, 0.2), (0.3, -1.2)]))
         # malformed internals into metrics: wrong length, NaN, a label without U
         good = list(probe.messages(TOPIC_INTERNALS)[-1].data)
@@ -120,9 +120,13 @@ def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
             pub_clock.publish(Clock(clock=stamp_ns(step * 10_000_000)))
             time.sleep(0.3)
         assert wait_for(lambda: 'jumped back' in log_text(targets), timeout=10)
-        stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
-                  for m in probe.messages(TOPIC_TARGETS)]
-        assert stamps and stamps == sorted(stamps) and max(stamps) == 105 * 10_000_000
+
+        def stamps():
+            return [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                    for m in probe.messages(TOPIC_TARGETS)]
+        # the window of step 100 reaches the probe (bounded wait), and nothing beyond it
+        assert wait_for(lambda: 105 * 10_000_000 in stamps(), timeout=10), stamps()[-5:]
+        assert stamps() == sorted(stamps()) and max(stamps()) == 105 * 10_000_000
         # joint_states of the wrong length, unknown names, NaN: zero velocity, warnings
         bad = [JointState(name=['shoulder_joint', 'elbow_joint'], position=[0.1]),
                JointState(name=['a', 'b'], position=[0.1, 0.2]),
@@ -132,8 +136,9 @@ def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
             for msg in bad:
                 pub_js.publish(msg)
             time.sleep(0.05)
-        text = log_text(controller)
-        assert 'positions: ignored' in text and 'without joints' in text and 'NaN/inf' in text
+        assert wait_for(lambda: all(w in log_text(controller) for w in (
+            'positions: ignored', 'without joints', 'NaN/inf')), timeout=10), \
+            log_text(controller)[-2000:]
         cmds = probe.messages(TOPIC_COMMANDS)
         assert len(cmds) > 20 and all(list(c.data) == [0.0, 0.0] for c in cmds)
         assert controller.poll() is None and targets.poll() is None
