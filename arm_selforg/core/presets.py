@@ -22,7 +22,7 @@ PAPER_RESULTS = {
     'TP': {'p_close': 0.69, 'p_new': 0.07},
     'AT': {'p_close': 0.44, 'p_new': 0.14},
 }
-"""Section "Robustness with respect to target properties": P_close and P_new, n = 3, M-PV."""
+"""Section "Robustness with respect to parameter changes": P_close and P_new, n = 3, M-PV."""
 
 
 def config_dir() -> str:

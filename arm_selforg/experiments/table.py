@@ -1,6 +1,6 @@
 """``table``: P_close and P_new for ED, TP and AT with the paper's parameters (n = 3, M-PV).
 
-Paper (section "Robustness with respect to target properties"): P_close = 0.44/0.69/0.44,
+Paper (section "Robustness with respect to parameter changes"): P_close = 0.44/0.69/0.44,
 P_new = 0.17/0.07/0.14 for ED/TP/AT.
 """
 from __future__ import annotations
