@@ -164,3 +164,12 @@ def test_unreadable_parameter_file_is_a_parameter_error(tmp_path):
         read_parameter_file(str(binary))
     with pytest.raises(ParameterError, match='cannot be read'):
         read_parameter_file(str(tmp_path))
+
+
+def test_simulate_variant_dt_without_config_uses_its_preset_file(tmp_path):
+    out_file = tmp_path / 'dt.json'
+    out = _simulate('--variant', 'DT', '--steps', '1000', '--json', str(out_file))
+    assert out.returncode == 0, out.stderr
+    params = json.loads(out_file.read_text())['params']
+    assert params == load_params(preset_path('DT')).public()
+    assert params['variant'] == 'DT' and params['f_0'] < 0      # dissipative, config/dt.yaml

@@ -42,16 +42,14 @@ def parse_assignments(items: list[str]) -> dict:
 def build_params(args):
     """The validated parameter set from --config/--variant and the overrides."""
     from ..core.params import load_params, make_params
-    from ..core.presets import TABLE_1, preset_path, with_variant
+    from ..core.presets import preset_path, with_variant
     if args.config:
         params = load_params(args.config)
         if args.variant and args.variant != params.variant:
             params = with_variant(params, args.variant)
     else:
-        variant = args.variant or 'ED'
-        params = load_params(preset_path(variant if variant in TABLE_1 else 'ED'))
-        if variant != params.variant:
-            params = with_variant(params, variant)
+        # every variant has its preset file; DT's (config/dt.yaml) carries its f_0 < 0
+        params = load_params(preset_path(args.variant or 'ED'))
     changes = parse_assignments(args.set)
     for name in ('seed', 'integrator', 'dt'):
         if getattr(args, name) is not None:
