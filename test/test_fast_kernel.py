@@ -70,11 +70,15 @@ VARIANTS = [preset('ED', seed=1), preset('TP', seed=2), preset('AT', seed=3),
 @pytest.mark.parametrize('k', range(len(VARIANTS)))
 def test_trajectory_agrees_with_the_reference_over_500_steps(k, integrator):
     params = VARIANTS[k].replace(integrator=integrator)
-    ref, fast = _pair(params, 500)
+    ref, fast = _pair(params, 500, hist_bins=40, trace_every=7, trace_rows=100)
     assert np.max(np.abs(fast.arm - ref.arm)) < 1e-9
     assert np.max(np.abs(fast.diss - ref.diss)) < 1e-9
     assert np.max(np.abs(fast.bias - ref.bias)) < 1e-9
     assert np.array_equal(fast.stats, ref.stats)
+    # the fast kernel writes its own histogram and trace rows: same bins, same columns
+    assert np.array_equal(fast.hist, ref.hist) and fast.hist.sum() == 500 * params.n_targets
+    assert fast.trace.shape == ref.trace.shape
+    assert np.max(np.abs(fast.trace - ref.trace)) < 1e-9
 
 
 @pytest.mark.parametrize('motion', ['M-PV', 'M-CV'])
