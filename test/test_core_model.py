@@ -141,7 +141,7 @@ def test_constant_negative_dissipation_comes_to_rest_in_a_bend_fixpoint():
         rx, ry = model.hand_position(a, b, 1.0, 1.0)
         assert math.hypot(rx - 0.75, ry - 0.75) < 1e-6       # the hand rests on the object
         ends.append(math.sin(b))                              # sign of sin(beta): bend side
-    # both bends occur: elbow right (sin beta > 0) and left (sin beta < 0)
+    # both bends occur: left (sin beta > 0) and right (sin beta < 0), as experiments/fixed.py
     assert min(ends) < -0.1 and max(ends) > 0.1
 
 

@@ -1,10 +1,10 @@
 """The ensemble engine: many independent arms advanced together by one compiled kernel.
 
 A single run is an ensemble of one; the numbers of an arm do not depend on which other arms
-run beside it (``test_engine.py`` shows it). Arms are split over the machine's cores with
-numba's ``prange``; each arm's random numbers come, in order, from its own
-``numpy.random.Generator(PCG64(seed))``, buffered in blocks so that the kernel never calls
-Python.
+run beside it (``test/test_core_model.py`` and ``test/test_fast_kernel.py`` show it). Arms are
+split over the machine's cores with numba's ``prange``; each arm's random numbers come, in
+order, from its own ``numpy.random.Generator(PCG64(seed))``, buffered in blocks so that the
+kernel never calls Python.
 """
 from __future__ import annotations
 
