@@ -141,6 +141,21 @@ def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
             log_text(controller)[-2000:]
         cmds = probe.messages(TOPIC_COMMANDS)
         assert len(cmds) > 20 and all(list(c.data) == [0.0, 0.0] for c in cmds)
+        # good joint_states (never stale: long timeout) move the arm; one malformed message
+        # then stops it: zero velocity until the next good one
+        assert probe.set_parameters('controller', joint_states_timeout=30.0)[0].successful
+        good = JointState(name=['shoulder_joint', 'elbow_joint'], position=[0.3, 1.2])
+
+        def moving():
+            pub_js.publish(good)
+            return any(list(c.data) != [0.0, 0.0] for c in probe.messages(TOPIC_COMMANDS)[-5:])
+        assert wait_for(moving, timeout=20)
+        pub_js.publish(bad[1])
+        assert wait_for(lambda: list(probe.messages(TOPIC_COMMANDS)[-1].data) == [0.0, 0.0],
+                        timeout=10)
+        n = len(probe.messages(TOPIC_COMMANDS))
+        assert wait_for(lambda: len(probe.messages(TOPIC_COMMANDS)) >= n + 20, timeout=10)
+        assert all(list(c.data) == [0.0, 0.0] for c in probe.messages(TOPIC_COMMANDS)[n:])
         assert controller.poll() is None and targets.poll() is None
     finally:
         codes = stop(controller, targets)

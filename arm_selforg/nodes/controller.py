@@ -251,16 +251,19 @@ def make_node():
                 self.get_logger().warning(
                     f'joint_states without joints {names} (got {list(msg.name)}): ignored',
                     throttle_duration_sec=2.0)
+                self.measured = None    # malformed: zero velocity until a good one arrives
                 return
             if len(msg.position) != len(msg.name):
                 self.get_logger().warning(
                     f'joint_states with {len(msg.name)} names but {len(msg.position)} '
                     'positions: ignored', throttle_duration_sec=2.0)
+                self.measured = None
                 return
             q = [msg.position[i] for i in idx]
             if not common.all_finite(q):
                 self.get_logger().warning('joint_states with NaN/inf positions: ignored',
                                           throttle_duration_sec=2.0)
+                self.measured = None
                 return
             ns = common.ns_of(msg.header.stamp)
             if ns < self.last_js_stamp:
@@ -392,7 +395,7 @@ def make_node():
             fresh = self.measured is not None and now - self.measured[2] <= timeout_ns
             if not fresh or self.latest is None:
                 why = 'no targets yet' if fresh else (
-                    'no joint_states yet' if self.measured is None else
+                    'no valid joint_states' if self.measured is None else
                     f'joint_states stale (> {self.cfg["joint_states_timeout"]} s)')
                 self.get_logger().warning(f'{why}: commanding zero velocity',
                                           throttle_duration_sec=2.0)
