@@ -145,8 +145,13 @@ def _player_class():
             if self.cfg['delay'] > 0:     # after the wait: lets the subscribers match us too
                 time.sleep(self.cfg['delay'])
             t0 = time.monotonic()
-            while self.play_once() and self.cfg['loop']:
-                pass
+            while True:
+                before = self.played
+                if not self.play_once() or not self.cfg['loop']:
+                    break
+                if self.played == before:   # nothing at or after start_offset: no busy loop
+                    self.get_logger().warning('--loop: nothing to play; stopping')
+                    break
             time.sleep(0.2)          # let reliable publishers hand out the tail
             print(f'played {self.played} messages from {self.reader.path} in '
                   f'{time.monotonic() - t0:.2f} s', flush=True)
