@@ -129,3 +129,10 @@ def test_existing_output_refused(tmp_path):
     d.mkdir()
     (d / 'x').write_text('x')
     assert main(['record', '--output', str(d)]) == 2
+
+
+def test_unwritable_outputs_are_one_line(good_bag, tmp_path):
+    f = tmp_path / 'a_file'
+    f.write_text('x')
+    one_line_error(cli('analyze', str(good_bag), '--plots', str(f)), 'a_file')
+    one_line_error(cli('analyze', str(good_bag), '--json', str(tmp_path)), str(tmp_path))

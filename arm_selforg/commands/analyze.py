@@ -70,14 +70,18 @@ def run(args) -> int:
     print(f'steps {summary["steps"]}  P_close {num(summary["p_close"])}  '
           f'P_new {num(summary["p_new"])}  episodes {summary["episodes"]}  '
           f'missed steps {summary["missed_steps"]}')
-    if args.plots:
-        for p in plot(summary, args.plots):
-            print(f'wrote {p}')
-    if args.json:
-        out = json_summary(summary)
-        out['params'] = params.public()
-        with open(args.json, 'w', encoding='utf-8') as fh:
-            json.dump(out, fh, indent=2, default=float)
+    try:
+        if args.plots:
+            for p in plot(summary, args.plots):
+                print(f'wrote {p}')
+        if args.json:
+            out = json_summary(summary)
+            out['params'] = params.public()
+            with open(args.json, 'w', encoding='utf-8') as fh:
+                json.dump(out, fh, indent=2, default=float)
+    except OSError as exc:      # e.g. --plots names a file, --json a directory
+        raise UserError(f'cannot write {exc.filename or "output"}: '
+                        f'{exc.strerror or exc}') from None
     if summary['steps'] == 0:
         raise UserError(f'{args.bag}: controller/internals holds no usable message')
     return 0
