@@ -113,10 +113,14 @@ def make_node():
             self._written_steps = steps
             summary = dict(self.monitor.summary(), final=final)
             tmp = path + '.tmp'
-            with open(tmp, 'w', encoding='utf-8') as fh:
-                json.dump({k: (None if isinstance(v, float) and math.isnan(v) else v)
-                           for k, v in summary.items()}, fh, indent=1)
-            os.replace(tmp, path)
+            try:
+                with open(tmp, 'w', encoding='utf-8') as fh:
+                    json.dump({k: (None if isinstance(v, float) and math.isnan(v) else v)
+                               for k, v in summary.items()}, fh, indent=1)
+                os.replace(tmp, path)
+            except OSError as exc:     # a bad summary_file must not stop the metrics
+                self.get_logger().error(f'summary_file {path!r} not written: {exc}',
+                                        throttle_duration_sec=10.0)
 
         def on_shutdown(self):
             self.monitor.finish()
