@@ -269,6 +269,7 @@ def make_node():
             if ns < self.last_js_stamp:
                 self.get_logger().warning('joint_states stamp jumped back: ignored',
                                           throttle_duration_sec=2.0)
+                self.measured = None
                 return
             self.last_js_stamp = ns
             a, b = angles_from_joint_positions(q[0], q[1])
