@@ -47,6 +47,13 @@ def test_user_errors(tmp_path, capsys):
     assert main(['animate', str(tmp_path / 'nobag'), '--out', str(tmp_path / 'x.gif')]) == 2
     err = capsys.readouterr().err
     assert 'exactly one' in err and '.gif or .mp4' in err and 'nobag' in err
+    gif = str(tmp_path / 'x.gif')
+    for extra, words in ((['--dpi', '0'], '--dpi 0: allowed 10..600'),
+                         (['--frame', str(tmp_path / 'f.txt')], 'must end in .png'),
+                         (['--frame', str(tmp_path / 'no' / 'f.png')], 'does not exist'),
+                         (['--duration', '1e9'], 'allowed <= 10000 s')):
+        assert main(['animate', '--config', ED_YAML, '--out', gif, *extra]) == 2, extra
+        assert words in capsys.readouterr().err, extra
 
 
 def write_bag(path, seconds=8.0):

@@ -17,6 +17,10 @@ import numpy as np
 HELP = 'render a GIF/MP4 of the arm, the objects, the hand trail and f, U (from a run or a bag)'
 
 
+MAX_END_S = 1e4
+"""Latest simulated second shown: the run is traced from t = 0 every 0.05 s (1e4 s = 2e5 rows)."""
+
+
 def add_arguments(p) -> None:
     p.add_argument('bag', nargs='?', help='a bag recorded by `arm_selforg record` (directory or '
                    '.mcap); or use --config')
@@ -282,12 +286,20 @@ def run(args) -> int:
         raise UserError(f'--start {args.start}: allowed >= 0')
     if not 1 <= args.fps <= 60:
         raise UserError(f'--fps {args.fps}: allowed 1..60')
+    if not 10 <= args.dpi <= 600:
+        raise UserError(f'--dpi {args.dpi}: allowed 10..600')
+    if args.config and args.start + args.duration > MAX_END_S:
+        raise UserError(f'--start + --duration = {args.start + args.duration:g} s: allowed '
+                        f'<= {MAX_END_S:g} s (the run is traced from t = 0)')
     if args.bag and (args.set or args.variant or args.seed is not None):
         raise UserError('--set, --variant and --seed apply to --config only')
+    for opt, path in (('--out', args.out), ('--frame', args.frame)):
+        folder = os.path.dirname(os.path.abspath(path)) if path else None
+        if folder and not os.path.isdir(folder):
+            raise UserError(f'{opt} {path}: folder {folder} does not exist')
+    if args.frame and os.path.splitext(args.frame)[1].lower() != '.png':
+        raise UserError(f'--frame {args.frame}: the name must end in .png')
     movie = movie_from_bag(args) if args.bag else movie_from_config(args)
-    folder = os.path.dirname(os.path.abspath(args.out))
-    if not os.path.isdir(folder):
-        raise UserError(f'--out {args.out}: folder {folder} does not exist')
     frames = render(movie, args.out, fps=args.fps, trail=args.trail, window=args.window,
                     dpi=args.dpi, frame_png=args.frame)
     print(f'wrote {args.out}: {frames} frames, {frames / args.fps:.1f} s of video for '
