@@ -103,6 +103,8 @@ def test_simulate_bad_yaml_gives_one_clear_line(tmp_path):
     assert out.returncode == 2 and 'does not exist' in out.stderr
     out = _simulate('--set', 'n_targets=0')
     assert out.returncode == 2 and "'n_targets'" in out.stderr
+    out = _simulate('--json', str(tmp_path / 'no' / 'out.json'))   # refused before the run
+    assert out.returncode == 2 and 'does not exist' in out.stderr and not out.stdout
 
 
 def test_simulate_writes_json_with_mean_and_per_run(tmp_path):

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import statistics
 import sys
 import time
@@ -64,6 +65,9 @@ def run(args) -> int:
         raise UserError(f'--steps {args.steps}: allowed 1 or more')
     if args.runs < 1:
         raise UserError(f'--runs {args.runs}: allowed 1 or more')
+    if args.json and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
+        raise UserError(f'--json {args.json}: folder '
+                        f'{os.path.dirname(os.path.abspath(args.json))} does not exist')
     params = build_params(args)
     plist = [params.replace(seed=params.seed + i) for i in range(args.runs)]
     total = args.steps * args.runs
