@@ -6,7 +6,8 @@ cd "$(dirname "$0")/.."
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
-if [ ! -f .venv/.deps-installed ] || [ requirements.txt -nt .venv/.deps-installed ]; then
+if [ ! -f .venv/.deps-installed ] || [ requirements.txt -nt .venv/.deps-installed ] \
+    || [ requirements-python.txt -nt .venv/.deps-installed ]; then
   .venv/bin/pip install --disable-pip-version-check -q -r requirements.txt
   touch .venv/.deps-installed
 fi
