@@ -187,3 +187,11 @@ def test_cli_user_errors(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         main(['experiments', '--only', 'nonsense'])
     assert exc.value.code == 2
+    a_file = tmp_path / 'a_file'
+    a_file.write_text('x')
+    for opt in ('--out', '--cache'):
+        assert main(['experiments', opt, str(a_file), '--only', 'table', '--quick']) == 2
+        assert 'is not a folder' in capsys.readouterr().err
+    assert main(['experiments', '--out', str(tmp_path / 'o'), '--scheduler', 'nonsense',
+                 '--only', 'table', '--quick']) == 2
+    assert '--scheduler nonsense' in capsys.readouterr().err

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 HELP = ('run the paper\'s experiments (figures, sweeps, table, convergence, distinguishable '
@@ -34,6 +35,9 @@ def run(args) -> int:
         raise UserError(f'--workers {args.workers}: allowed 1 or more')
     if not 0 < args.scale <= 10:
         raise UserError(f'--scale {args.scale}: allowed (0, 10]')
+    for opt, folder in (('--out', args.out), ('--cache', args.cache)):
+        if folder and os.path.exists(folder) and not os.path.isdir(folder):
+            raise UserError(f'{opt} {folder}: exists and is not a folder')
     summary = run_experiments(args.out, args.only, quick=args.quick, scheduler=args.scheduler,
                               workers=args.workers, scale=args.scale,
                               progress=not args.no_progress, cache_dir=args.cache,

@@ -125,7 +125,7 @@ class DaskExecutor:
         self.address = address
         try:
             self.client = Client(address, timeout='20s')
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:   # ValueError: malformed address
             from ..cli import UserError
             raise UserError(f'--scheduler {address}: cannot connect ({exc})') from None
         self.workers = workers or max(1, sum(self.client.nthreads().values()))
