@@ -175,3 +175,16 @@ def test_simulate_variant_dt_without_config_uses_its_preset_file(tmp_path):
     params = json.loads(out_file.read_text())['params']
     assert params == load_params(preset_path('DT')).public()
     assert params['variant'] == 'DT' and params['f_0'] < 0      # dissipative, config/dt.yaml
+
+
+def test_exponent_notation_is_a_number_in_files_and_set(tmp_path):
+    """PyYAML (YAML 1.1) would read 2e1 as the string '2e1'; ROS 2's parser reads a double."""
+    f = tmp_path / 'e.yaml'
+    f.write_text("/**:\n  ros__parameters:\n    U_m: 2e1\n    dt: 1.0e-3\n    variant: 'ED'\n")
+    params = load_params(str(f))
+    assert params.U_m == 20.0 and params.dt == 0.001
+    out = _simulate('--set', 'tau_f=1e0', '--set', 'n_targets=2', '--steps', '100',
+                    '--json', str(tmp_path / 'o.json'))
+    assert out.returncode == 0, out.stderr
+    got = json.loads((tmp_path / 'o.json').read_text())['params']
+    assert got['tau_f'] == 1.0 and got['n_targets'] == 2

@@ -28,15 +28,14 @@ def add_arguments(p) -> None:
 
 def parse_assignments(items: list[str]) -> dict:
     """``['U_m=20', 'variant=TP']`` -> {'U_m': 20.0, 'variant': 'TP'} (YAML scalars)."""
-    import yaml
-
     from ..cli import UserError
+    from ..core.params import load_yaml
     out = {}
     for item in items:
         name, sep, value = item.partition('=')
         if not sep or not name:
             raise UserError(f'--set {item!r}: expected NAME=VALUE')
-        out[name.strip()] = yaml.safe_load(value)
+        out[name.strip()] = load_yaml(value)
     return out
 
 

@@ -11,6 +11,7 @@ Parameter files are standard ROS 2 parameter YAML (``/**: ros__parameters: {...}
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -252,11 +253,29 @@ def make_params(given: dict | None = None) -> Params:
     return Params(values)
 
 
+class YamlLoader(yaml.SafeLoader):
+    """yaml.SafeLoader that also reads ``1e-3``, ``2e1``, ``1.5e3`` as numbers.
+
+    PyYAML follows YAML 1.1, where a float needs a dot and a signed exponent, so ``2e1`` would
+    be the string '2e1'; ROS 2's own parameter parser (and YAML 1.2) read it as a double."""
+
+
+YamlLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$'),
+    list('-+0123456789.'))
+
+
+def load_yaml(stream):
+    """Parse YAML text or a file object with :class:`YamlLoader`."""
+    return yaml.load(stream, Loader=YamlLoader)
+
+
 def read_parameter_file(path: str) -> dict:
     """Merge every ``ros__parameters`` block of a ROS 2 parameter YAML file ('/**' first)."""
     try:
         with open(path, encoding='utf-8') as fh:
-            doc = yaml.safe_load(fh)
+            doc = load_yaml(fh)
     except FileNotFoundError:
         raise ParameterError(f'parameter file {path!r} does not exist') from None
     except UnicodeDecodeError:
