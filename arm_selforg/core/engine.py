@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit, prange
 
 from . import following as fl
-from .model import (DT, DT_VARIANT, FIXED, INTEGRATOR_CODE, MOTION_CODE, N_P, R_AREA,
+from .model import (DT, DT_VARIANT, INTEGRATOR_CODE, MOTION_CODE, N_P, R_AREA,
                     VARIANT_CODE, L1, L2, hand_position, is_following, parameter_vector,
                     step_arm, step_bias)
 from .fast import BLOCK, advance_block
@@ -296,8 +296,3 @@ def run_many(params_list: list[Params], steps: int, *, chunk: int = 100_000, pro
         for i, res in zip(idx, ens.results()):
             results[i] = res
     return results  # type: ignore[return-value]
-
-
-def fixed_target_params(params: Params) -> bool:
-    """True when the objects do not move."""
-    return MOTION_CODE[params.target_motion] == FIXED
