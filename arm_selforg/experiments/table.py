@@ -80,9 +80,9 @@ def run(ctx) -> str:
           'depends on details the paper leaves open -- how an episode\'s target is assigned '
           '(we take the object nearest most often) and, mainly, what counts as one episode: '
           'Eq. (9) flickers when |v_arm| crosses v_tar_max, which splits one visit into '
-          'several episodes on the same object, and every such pair counts as "not new". '
-          'The initial state and the '
-          'object start positions. Our definitions are in docs/CHOICES.md. Larger gaps in '
+          'several episodes on the same object, and every such pair counts as "not new"; '
+          'the initial state and the object start positions are not given either. Our '
+          'definitions are in docs/CHOICES.md. Larger gaps in '
           'P_close follow from the time step: the paper\'s explicit Euler at dt = 0.01 is not '
           'converged (section "Time-step convergence").']
     return '\n'.join(md)
