@@ -4,5 +4,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/env.sh
+# Foxglove's MCAP and ROS 2 message readers (Node.js) for test_bag_foxglove.py
+if [ ! -d .venv/npm/node_modules ] || [ test/js/package.json -nt .venv/npm/package.json ]; then
+  mkdir -p .venv/npm && cp test/js/package.json .venv/npm/package.json
+  (cd .venv/npm && npm install --silent --no-audit --no-fund)
+fi
 export ROS_HOME="$(mktemp -d)/ros"; export ROS_LOG_DIR="$ROS_HOME/log"; mkdir -p "$ROS_LOG_DIR"
 exec .venv/bin/python -m pytest test "$@"
