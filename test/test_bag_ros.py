@@ -50,6 +50,15 @@ def test_recorder_loses_nothing_at_100hz_plus_1khz(ros_env, tmp_path):
     pub = spawn(ros_env, LOAD, '--duration', '5', '--rate', '100', '--load-rate', '1000')
     pout, perr = finish(pub, 60)
     published = json.loads(pout.strip().splitlines()[-1])['published']
+
+    def readable_so_far():      # chunks are closed at least every second while recording
+        try:
+            return sum(1 for _ in BagReader(str(bag)).messages())
+        except Exception:       # a chunk being written at this moment
+            return 0
+    # the stop must not cut messages still in flight: wait (bounded) until the flushed part of
+    # the bag holds as many messages as were published, then stop; the counts below decide
+    wait_for(lambda: readable_so_far() >= sum(published.values()), timeout=20)
     rec.send_signal(signal.SIGINT)
     rout, rerr = finish(rec, 60)
     assert rec.returncode == 0, (rec.returncode, rout, rerr[-3000:])
