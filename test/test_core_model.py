@@ -159,9 +159,14 @@ def test_ed_with_one_resting_object_settles_into_a_recurrent_cycle():
     # bounded, not assumed strictly periodic: every cycle between 0.5x and 2x the median
     med = np.median(periods)
     assert 0.5 * med < periods.min() and periods.max() < 2.0 * med
-    # each cycle rests near a bend fixpoint and escapes from it
+    # each cycle rests near a bend fixpoint and escapes from it: at rest on the object
+    # (U < E_t, |v_arm| < 0.01 m/s) for at least a quarter of the cycle (measured: 0.61), the
+    # arm bent while it rests (|sin beta| > 0.5; measured >= 0.9), and away from it (U > E_t)
+    speed, beta = tr[:, 9], tr[:, 2]
     for k0, k1 in zip(late[:-1], late[1:]):
-        assert rest[k0:k1].any() and (~rest[k0:k1]).any()
+        still = rest[k0:k1] & (speed[k0:k1] < 0.01)
+        assert still.mean() > 0.25 and (~rest[k0:k1]).any()
+        assert np.abs(np.sin(beta[k0:k1][still])).min() > 0.5
 
 
 def test_same_seed_gives_bit_identical_runs_and_other_seeds_differ():
