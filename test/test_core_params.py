@@ -188,3 +188,10 @@ def test_exponent_notation_is_a_number_in_files_and_set(tmp_path):
     assert out.returncode == 0, out.stderr
     got = json.loads((tmp_path / 'o.json').read_text())['params']
     assert got['tau_f'] == 1.0 and got['n_targets'] == 2
+
+
+def test_dt_preset_and_switch_to_dt_are_dissipative():
+    from arm_selforg.core.presets import with_variant
+    assert preset('DT') == load_params(preset_path('DT'))      # preset == config/dt.yaml
+    switched = with_variant(load_params(preset_path('ED')), 'DT')
+    assert switched.variant == 'DT' and switched.f_0 == preset('DT').f_0 < 0

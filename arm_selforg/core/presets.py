@@ -17,6 +17,11 @@ TABLE_1 = {
 }
 """Table 1: kappa_v, s_v and each variant's own parameters."""
 
+DT_ROW = {'f_0': -1.0}
+"""DT (our extension, not in Table 1): the constant dissipation of ``config/dt.yaml`` (a test
+keeps them equal). Without it DT would get the SPECS default f_0 = 0.5 (AT's scale): f > 0
+pumps energy in and the arm never settles on an object."""
+
 PAPER_RESULTS = {
     'ED': {'p_close': 0.44, 'p_new': 0.17},
     'TP': {'p_close': 0.69, 'p_new': 0.07},
@@ -50,14 +55,18 @@ def preset(variant: str = 'ED', **changes) -> Params:
     """The paper's parameters for ``variant`` with ``changes`` applied (no file needed)."""
     given = {'variant': variant}
     given.update(TABLE_1.get(variant, TABLE_1['ED']))
+    if variant == 'DT':
+        given.update(DT_ROW)
     given.update(changes)
     return make_params(given)
 
 
 def with_variant(params: Params, variant: str) -> Params:
-    """Switch a parameter set to another paper variant together with its Table 1 row."""
-    return params.replace(variant=variant, **TABLE_1.get(variant, {}))
+    """Switch a parameter set to another variant together with its Table 1 row (DT: DT_ROW)."""
+    return params.replace(variant=variant, **TABLE_1.get(variant, DT_ROW if variant == 'DT'
+                                                         else {}))
 
 
-__all__ = ['TABLE_1', 'PAPER_RESULTS', 'config_dir', 'preset_path', 'preset', 'with_variant',
+__all__ = ['TABLE_1', 'DT_ROW', 'PAPER_RESULTS', 'config_dir', 'preset_path', 'preset',
+           'with_variant',
            'load_params']
