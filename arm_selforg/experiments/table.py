@@ -76,7 +76,7 @@ def run(ctx) -> str:
           'Why they differ where they do: the paper gives no error bars, so a difference of a '
           'few hundredths is within what a different seed set, run length or initial state '
           'gives (see the seed spread). Our P_new is systematically a little lower than the '
-          'paper\'s (by 0.01-0.02, several standard errors with ~2000 episodes per run). P_new '
+          'paper\'s (by up to 0.02, most for ED and TP; the distances above give each). P_new '
           'depends on details the paper leaves open -- how an episode\'s target is assigned '
           '(we take the object nearest most often) and, mainly, what counts as one episode: '
           'Eq. (9) flickers when |v_arm| crosses v_tar_max, which splits one visit into '
