@@ -23,7 +23,7 @@ def params_for(reader, args):
     import tempfile
 
     from ..core.params import load_params
-    from ..core.presets import TABLE_1, preset_path, with_variant
+    from ..core.presets import preset_path, with_variant
     from .simulate import parse_assignments
     stored = reader.custom_data().get('arm_selforg.params')
     if args.config:
@@ -38,7 +38,7 @@ def params_for(reader, args):
             os.unlink(tmp)
     else:
         variant = args.variant or 'ED'
-        params = load_params(preset_path(variant if variant in TABLE_1 else 'ED'))
+        params = load_params(preset_path(variant))
         source = f'the {variant} preset (the bag stores no parameters)'
     if args.variant and args.variant != params.variant:
         params = with_variant(params, args.variant)

@@ -47,26 +47,28 @@ def config_dir() -> str:
 
 
 def preset_path(variant: str) -> str:
-    """Path of the preset YAML of a paper variant (ED, TP, AT)."""
+    """Path of the preset YAML of a variant (ed.yaml, tp.yaml, at.yaml, dt.yaml)."""
     return os.path.join(config_dir(), variant.lower() + '.yaml')
 
 
 def preset(variant: str = 'ED', **changes) -> Params:
     """The paper's parameters for ``variant`` with ``changes`` applied (no file needed)."""
     given = {'variant': variant}
-    given.update(TABLE_1.get(variant, TABLE_1['ED']))
-    if variant == 'DT':
-        given.update(DT_ROW)
+    given.update(TABLE_1['ED'] if variant == 'DT' else {})   # DT keeps ED's kappa_v, s_v
+    given.update(variant_row(variant))
     given.update(changes)
     return make_params(given)
 
 
+def variant_row(variant: str) -> dict:
+    """The variant's own parameter values: its Table 1 row, or DT_ROW for DT."""
+    return dict(DT_ROW) if variant == 'DT' else dict(TABLE_1[variant])
+
+
 def with_variant(params: Params, variant: str) -> Params:
-    """Switch a parameter set to another variant together with its Table 1 row (DT: DT_ROW)."""
-    return params.replace(variant=variant, **TABLE_1.get(variant, DT_ROW if variant == 'DT'
-                                                         else {}))
+    """Switch a parameter set to another variant together with its own row (variant_row)."""
+    return params.replace(variant=variant, **variant_row(variant))
 
 
 __all__ = ['TABLE_1', 'DT_ROW', 'PAPER_RESULTS', 'config_dir', 'preset_path', 'preset',
-           'with_variant',
-           'load_params']
+           'variant_row', 'with_variant', 'load_params']
