@@ -125,11 +125,12 @@ def plot(summary: dict, outdir: str) -> list[str]:
         if len(t) and not (tj.min() <= t.max() and tj.max() >= t.min()):
             tj = t[0] + (js[:, 1] - js[0, 1]) * 1e-9     # stamps on another clock: log time
         # topics.py: shoulder velocity = d alpha/dt, elbow velocity = -d beta/dt
-        axes[0].plot(tj, js[:, 2], lw=0.8, label=r'$v_\alpha$')
-        axes[0].plot(tj, -js[:, 3], lw=0.8, label=r'$v_\beta$')
+        # these are T(v_alpha), T(v_beta) of Eq. (5), not the unsquashed v of the paper's Fig. 3
+        axes[0].plot(tj, js[:, 2], lw=0.8, label=r'$\dot\alpha = T(v_\alpha)$')
+        axes[0].plot(tj, -js[:, 3], lw=0.8, label=r'$\dot\beta = T(v_\beta)$')
         axes[0].legend(loc='upper right')
     axes[0].set_ylabel('rad/s')
-    axes[0].set_title('angular velocities (joint_states)')
+    axes[0].set_title('joint angular velocities (joint_states)')
     if len(t):
         axes[1].plot(t, arr[:, ix['v_arm']], lw=0.8, color='k')
         ax2 = axes[2]
