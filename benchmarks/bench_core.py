@@ -6,10 +6,11 @@
 Rows, all measured in this one run, each the median of several repeats after a warm-up (the
 compiled kernels come from numba's cache or are compiled during the warm-up):
 
-* single arm, steps/s: ``Ensemble([params]).advance`` (what ``engine.run`` does);
-* ensembles of 1, 100 and 10,000 arms, arm-steps/s, on all cores (numba prange);
-* the same through the reference kernel (one arm at a time through ``model.step_arm``) and
-  through a plain vectorised-numpy baseline (``numpy_baseline`` below), for the ratios;
+* single arm, steps/s, and ensembles of 100 and 10,000 arms, arm-steps/s, on all cores,
+  through both loops of :mod:`arm_selforg.core.kernels`: the SIMD block loop (``fast``) and
+  the per-arm loop (``reference``); they compute the same bits, and the engine's default
+  (``auto``) takes the reference loop for a single arm and the block loop otherwise;
+* a plain vectorised-numpy baseline (``numpy_baseline`` below) of 10,000 arms, for the ratio;
 * the wall time of the paper reproduction: ED, TP, AT, Euler, n = 3, M-PV, 8 seeds x 10^6
   steps each through ``engine.run_many`` (--quick: 10^5 steps), with P_close and P_new.
 
@@ -28,9 +29,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from arm_selforg.core import engine  # noqa: E402
+from arm_selforg.core.config import preset  # noqa: E402
 from arm_selforg.core.engine import Ensemble, run_many  # noqa: E402
-from arm_selforg.core.presets import PAPER_RESULTS, preset  # noqa: E402
+from arm_selforg.core.kernels import BLOCK  # noqa: E402
+from arm_selforg.experiments.paper import PAPER_RESULTS  # noqa: E402
 
 
 # --- BASELINE: the same Euler step as plain vectorised numpy (arrays over arms) -------------
@@ -43,7 +45,7 @@ def numpy_baseline(params, steps: int, seed: int = 0) -> float:
     n = p.n_targets
     rng = np.random.default_rng(seed)
     l1, l2, s_r, k_r, um = p.l1, p.l2, p.s_R, p.kappa_R, p.U_m
-    mu, e_t, tau_f, kv, sv, h = p.mu, p.E_t, p.tau_f, p.kappa_v, p.s_v, p.dt
+    mu, e_t, tau_f, kv, sv, h = p.mu_U_m / p.U_m, p.E_t, p.tau_f, p.kappa_v, p.s_v, p.dt
     a, b = np.zeros(R), np.full(R, math.pi / 2)
     va, vb, f0 = np.zeros(R), np.zeros(R), np.zeros(R)
     r0 = p.r_area * np.sqrt(rng.random((R, n)))
@@ -132,7 +134,7 @@ def main(argv=None) -> int:
     reps = 3 if q else 5
     import numba
     print(f'numba {numba.__version__}, {numba.get_num_threads()} threads, '
-          f'block {engine.BLOCK} arms, os.cpu_count() = {os.cpu_count()}, '
+          f'block {BLOCK} arms, os.cpu_count() = {os.cpu_count()}, '
           f'load average {os.getloadavg()[0]:.1f}')
     rows = []
     cases = [(1, 100_000 if q else 400_000), (100, 5_000 if q else 20_000),

@@ -1,1 +1,6 @@
-"""The ROS-free core: parameters, model, moving objects, following criterion, ensemble engine."""
+"""The ROS-free core (numba): each equation once (``equations``, the variants in ``variants``,
+the transcendentals in ``mathfn``), the loops that run them (``kernels``: the per-arm loop, the
+SIMD block loop, the nodes' single step), the ensemble engine (``engine``), one arm stepped by
+the nodes (``stepper``), the objects' start and random numbers (``objects``), Eq. (9)'s
+bookkeeping (``following``), the parameters (``params``) and their resolution from files
+(``config``), and how all of it is compiled and cached (``jit``)."""

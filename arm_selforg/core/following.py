@@ -1,9 +1,9 @@
-"""Following phases, Eq. (9): P_close, P_new and the list of episodes (compiled, no ROS).
+"""Following phases of Eq. (9): P_close, P_new and the list of episodes (compiled, no ROS).
 
 Definitions (docs/CHOICES.md):
 
-* A step is *following* when Eq. (9) holds at the start of the step:
-  U < E_t, f < 0 and |v_arm| < v_tar_max.
+* A step is *following* when Eq. (9) holds at the start of the step
+  (:func:`.equations.is_following`).
 * P_close = following steps / all steps.
 * An *episode* is a maximal run of consecutive following steps: [start, end) in steps.
 * *The target of an episode* is the object that was nearest to the hand (Euclidean R_i) in
@@ -12,77 +12,86 @@ Definitions (docs/CHOICES.md):
   with fewer than two episodes.
 * An episode still open when a run ends is closed at the run's last step (``finish``).
 
-The tracker state lives in small integer arrays so the same code runs inside the ensemble
-kernel and, one step at a time, in the metrics node and the bag analyser.
+The tracker state of arm ``k`` is row ``k`` of three integer arrays (``stats``, ``counts``,
+``episodes``), so the same inlined code runs in both loops of the ensemble kernels and, one
+step at a time, in :class:`FollowingTracker` (the metrics node and the bag analyser).
 """
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-# layout of the tracker's ``stats`` vector
+from .jit import entry, equation
+
+# layout of a tracker's ``stats`` row
 N_STEPS, N_CLOSE, N_EPISODES, N_SWITCH, IN_EPISODE, EPISODE_START, LAST_TARGET, \
     OVERFLOW = range(8)
 N_STATS = 8
 
 
-@njit(cache=True)
-def close_episode(stats, counts, episodes, end):
-    """Close the open episode at step ``end`` (exclusive); returns its target."""
+@equation
+def close_episode(stats, counts, episodes, k, end):
+    """Close arm k's open episode at step ``end`` (exclusive); returns its target."""
     target = 0
-    for i in range(counts.shape[0]):
-        if counts[i] > counts[target]:
+    for i in range(counts.shape[1]):
+        if counts[k, i] > counts[k, target]:
             target = i
-    k = stats[N_EPISODES]
-    if k < episodes.shape[0]:
-        episodes[k, 0] = stats[EPISODE_START]
-        episodes[k, 1] = end
-        episodes[k, 2] = target
+    e = stats[k, N_EPISODES]
+    if e < episodes.shape[1]:
+        episodes[k, e, 0] = stats[k, EPISODE_START]
+        episodes[k, e, 1] = end
+        episodes[k, e, 2] = target
     else:
-        stats[OVERFLOW] = 1
-    if k > 0 and stats[LAST_TARGET] != target:
-        stats[N_SWITCH] += 1
-    stats[LAST_TARGET] = target
-    stats[N_EPISODES] = k + 1
-    stats[IN_EPISODE] = 0
+        stats[k, OVERFLOW] = 1
+    if e > 0 and stats[k, LAST_TARGET] != target:
+        stats[k, N_SWITCH] += 1
+    stats[k, LAST_TARGET] = target
+    stats[k, N_EPISODES] = e + 1
+    stats[k, IN_EPISODE] = 0
     return target
 
 
-@njit(cache=True)
-def track(stats, counts, episodes, following, nearest):
-    """Account for one step; returns 1 when an episode started, -1 when one ended, else 0."""
-    step = stats[N_STEPS]
-    stats[N_STEPS] = step + 1
+@equation
+def track(stats, counts, episodes, k, following, nearest):
+    """Account for one step of arm k; returns 1 when an episode started, -1 when one ended."""
+    step = stats[k, N_STEPS]
+    stats[k, N_STEPS] = step + 1
     if following:
-        stats[N_CLOSE] += 1
+        stats[k, N_CLOSE] += 1
         started = 0
-        if stats[IN_EPISODE] == 0:
-            stats[IN_EPISODE] = 1
-            stats[EPISODE_START] = step
-            counts[:] = 0
+        if stats[k, IN_EPISODE] == 0:
+            stats[k, IN_EPISODE] = 1
+            stats[k, EPISODE_START] = step
+            for i in range(counts.shape[1]):
+                counts[k, i] = 0
             started = 1
-        counts[nearest] += 1
+        counts[k, nearest] += 1
         return started
-    if stats[IN_EPISODE] == 1:
-        close_episode(stats, counts, episodes, step)
+    if stats[k, IN_EPISODE] == 1:
+        close_episode(stats, counts, episodes, k, step)
         return -1
     return 0
 
 
-@njit(cache=True)
-def finish(stats, counts, episodes):
-    """Close an episode still open at the end of a run."""
-    if stats[IN_EPISODE] == 1:
-        close_episode(stats, counts, episodes, stats[N_STEPS])
+@entry
+def track_one(stats, counts, episodes, following, nearest):
+    """:func:`track` for row 0 (one tracker, from Python)."""
+    return track(stats, counts, episodes, 0, following, nearest)
+
+
+@entry
+def finish(stats, counts, episodes, k):
+    """Close arm k's episode still open at the end of a run."""
+    if stats[k, IN_EPISODE] == 1:
+        close_episode(stats, counts, episodes, k, stats[k, N_STEPS])
 
 
 def p_close(stats) -> float:
-    """Fraction of steps in the following phase."""
+    """Fraction of steps in the following phase (one stats row)."""
     return float(stats[N_CLOSE]) / stats[N_STEPS] if stats[N_STEPS] else float('nan')
 
 
 def p_new(stats) -> float:
-    """Probability that two consecutive episodes follow different objects."""
+    """Probability that two consecutive episodes follow different objects (one stats row)."""
     n = int(stats[N_EPISODES])
     return float(stats[N_SWITCH]) / (n - 1) if n > 1 else float('nan')
 
@@ -94,16 +103,21 @@ class FollowingTracker:
     """
 
     def __init__(self, n_targets: int, capacity: int = 100_000):
-        self.stats = np.zeros(N_STATS, dtype=np.int64)
-        self.counts = np.zeros(n_targets, dtype=np.int64)
-        self._episodes = np.zeros((capacity, 3), dtype=np.int64)
+        self._stats = np.zeros((1, N_STATS), dtype=np.int64)
+        self._counts = np.zeros((1, n_targets), dtype=np.int64)
+        self._episodes = np.zeros((1, capacity, 3), dtype=np.int64)
+
+    @property
+    def stats(self) -> np.ndarray:
+        return self._stats[0]
 
     def update(self, following: bool, nearest: int) -> int:
         """One step; returns 1 (episode started), -1 (episode ended) or 0."""
-        return int(track(self.stats, self.counts, self._episodes, bool(following), int(nearest)))
+        return int(track_one(self._stats, self._counts, self._episodes, bool(following),
+                             int(nearest)))
 
     def finish(self) -> None:
-        finish(self.stats, self.counts, self._episodes)
+        finish(self._stats, self._counts, self._episodes, 0)
 
     @property
     def following(self) -> bool:
@@ -112,7 +126,7 @@ class FollowingTracker:
     @property
     def current_target(self) -> int:
         """Object most often nearest so far in the open episode (-1 when exploring)."""
-        return int(np.argmax(self.counts)) if self.following else -1
+        return int(np.argmax(self._counts[0])) if self.following else -1
 
     @property
     def last_target(self) -> int:
@@ -121,8 +135,8 @@ class FollowingTracker:
     @property
     def episodes(self) -> np.ndarray:
         """Closed episodes as rows (start step, end step exclusive, target)."""
-        k = min(int(self.stats[N_EPISODES]), self._episodes.shape[0])
-        return self._episodes[:k].copy()
+        k = min(int(self.stats[N_EPISODES]), self._episodes.shape[1])
+        return self._episodes[0, :k].copy()
 
     @property
     def p_close(self) -> float:

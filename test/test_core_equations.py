@@ -4,19 +4,21 @@ import math
 import numpy as np
 import pytest
 
-from arm_selforg.core import model
-from arm_selforg.core.engine import Ensemble, run
-from arm_selforg.core.objects import initial_objects, move_objects
-from arm_selforg.core.params import make_params
-from arm_selforg.core.presets import preset
+from arm_selforg.core import equations as eq
+from arm_selforg.core.config import preset
+from arm_selforg.core.engine import Ensemble, run, run_many
+from arm_selforg.core.kernels import evaluate
+from arm_selforg.core.objects import ObjectStream, initial_objects
 
 
 def _potential(params, alpha, beta, tx, ty, bias=None):
-    p = model.parameter_vector(params)
-    n = len(tx)
-    bias = np.zeros(n) if bias is None else bias
-    return model.potential_and_gradient(alpha, beta, np.asarray(tx, float), np.asarray(ty, float),
-                                        bias, p, np.empty(n), np.empty(n))
+    """(U, dU/dalpha, dU/dbeta, nearest) through the kernels' right-hand side."""
+    r = evaluate(params, [alpha, beta, 0.0, 0.0], [0.0], tx, ty, bias)
+    return r['U'], r['dU_alpha'], r['dU_beta'], r['nearest']
+
+
+def hand_position(a, b, l1=1.0, l2=1.0):
+    return eq.hand(a, b, l1, l2)[:2]
 
 
 @pytest.mark.parametrize('n', [1, 3, 8])
@@ -27,7 +29,7 @@ def test_gradient_matches_central_differences(n):
         a, b = rng.uniform(-math.pi, math.pi, 2)
         tx, ty = rng.uniform(-1.4, 1.4, (2, n))
         bias = rng.uniform(0.0, 0.5, n) if n > 1 else np.zeros(n)
-        u, ga, gb, _, _, _ = _potential(params, a, b, tx, ty, bias)
+        u, ga, gb, _ = _potential(params, a, b, tx, ty, bias)
         h = 1e-6
         fa = (_potential(params, a + h, b, tx, ty, bias)[0] -
               _potential(params, a - h, b, tx, ty, bias)[0]) / (2 * h)
@@ -40,9 +42,9 @@ def test_gradient_matches_central_differences(n):
 def test_gradient_is_finite_and_exact_with_hand_on_a_target():
     params = preset('ED')
     a, b = 0.3, 1.9
-    rx, ry = model.hand_position(a, b, 1.0, 1.0)
+    rx, ry = hand_position(a, b)
     tx, ty = [rx, 0.5, -1.0], [ry, -0.8, 0.2]          # object 0 exactly under the hand
-    u, ga, gb, _, _, nearest = _potential(params, a, b, tx, ty)
+    u, ga, gb, nearest = _potential(params, a, b, tx, ty)
     assert u == 0.0 and nearest == 0
     assert math.isfinite(ga) and math.isfinite(gb)
     # the well of object 0 is quadratic (U ~ R^2): its gradient vanishes at the bottom
@@ -50,7 +52,7 @@ def test_gradient_is_finite_and_exact_with_hand_on_a_target():
     # a little away from the bottom the analytic gradient still matches differences
     h = 1e-6
     a2 = a + 1e-4
-    _, ga2, gb2, _, _, _ = _potential(params, a2, b, tx, ty)
+    _, ga2, gb2, _ = _potential(params, a2, b, tx, ty)
     fa = (_potential(params, a2 + h, b, tx, ty)[0]
           - _potential(params, a2 - h, b, tx, ty)[0]) / (2 * h)
     fb = (_potential(params, a2, b + h, tx, ty)[0]
@@ -63,7 +65,7 @@ def test_potential_is_Um_times_product_of_squashed_distances():
     params = preset('ED')
     a, b = 1.1, 2.5
     tx, ty = [0.2, -0.7, 1.3], [0.9, 0.1, -0.4]
-    rx, ry = model.hand_position(a, b, 1.0, 1.0)
+    rx, ry = hand_position(a, b)
     expected = 17.0 * np.prod([math.tanh(math.hypot(rx - x, ry - y) / params.s_R) ** 2
                                for x, y in zip(tx, ty)])
     assert _potential(params, a, b, tx, ty)[0] == pytest.approx(expected, rel=1e-13)
@@ -72,47 +74,55 @@ def test_potential_is_Um_times_product_of_squashed_distances():
 def test_reach_and_kinematics():
     rng = np.random.default_rng(3)
     for a, b in rng.uniform(-10, 10, (1000, 2)):
-        rx, ry = model.hand_position(a, b, 1.0, 1.0)
+        rx, ry = hand_position(a, b)
         assert math.hypot(rx, ry) <= 2.0 + 1e-12
+        # Eqs. (1)-(2) as written in the paper
+        assert (rx, ry) == pytest.approx((math.cos(a) - math.cos(b - a),
+                                          math.sin(a) + math.sin(b - a)), abs=1e-14)
     # beta = pi is the straight arm: reach L along alpha
-    rx, ry = model.hand_position(0.7, math.pi, 1.0, 1.0)
+    rx, ry = hand_position(0.7, math.pi)
     assert (rx, ry) == pytest.approx((2 * math.cos(0.7), 2 * math.sin(0.7)))
     # beta = 0 folds the forearm back onto the upper arm
-    assert model.hand_position(0.7, 0.0, 1.0, 1.0) == pytest.approx((0.0, 0.0), abs=1e-15)
+    assert hand_position(0.7, 0.0) == pytest.approx((0.0, 0.0), abs=1e-15)
     # the Jacobian is the derivative of the hand position
     a, b, h = 0.4, 2.2, 1e-7
-    j = model.jacobian(a, b, 1.0, 1.0)
-    hp = model.hand_position
-    da = np.subtract(hp(a + h, b, 1, 1), hp(a - h, b, 1, 1)) / (2 * h)
-    db = np.subtract(hp(a, b + h, 1, 1), hp(a, b - h, 1, 1)) / (2 * h)
+    j = eq.hand(a, b, 1.0, 1.0)[2:]
+    hp = hand_position
+    da = np.subtract(hp(a + h, b), hp(a - h, b)) / (2 * h)
+    db = np.subtract(hp(a, b + h), hp(a, b - h)) / (2 * h)
     assert j == pytest.approx((da[0], da[1], db[0], db[1]), abs=1e-8)
 
 
 def test_squashing_function():
-    assert model.squash(0.0, 2.8, 1.0) == 0.0
-    assert model.squash(50.0, 2.8, 1.0) == pytest.approx(2.8)
-    assert model.squash(-0.1, 4.0, 2.0) == pytest.approx(4.0 * math.tanh(-0.05))
-    assert model.tanhc(0.0) == 1.0
-    assert model.tanhc(1e-5) == pytest.approx(math.tanh(1e-5) / 1e-5, rel=1e-15)
+    assert eq.squash(0.0, 2.8, 1.0) == 0.0
+    assert eq.squash(50.0, 2.8, 1.0) == pytest.approx(2.8)
+    assert eq.squash(-0.1, 4.0, 2.0) == pytest.approx(4.0 * math.tanh(-0.05), rel=1e-15)
+    # one object's well: T^2 and its slope g = d(T^2)/dR / R, finite at R = 0
+    t2, g = eq.well(0.0, 0.0, 0.0, 1.0, 1.0)
+    assert t2 == 0.0 and g == 2.0
+    R = 0.3
+    t2, g = eq.well(R, 0.0, 0.0, 1.0, 1.0)
+    assert t2 == pytest.approx(math.tanh(R) ** 2, rel=1e-15)
+    assert g * R == pytest.approx(2 * math.tanh(R) * (1 - math.tanh(R) ** 2), rel=1e-14)
+    # Eq. (10): the bias enters as R -> sqrt(R^2 + b^2)
+    assert eq.well(0.3, 0.0, 0.4, 1.0, 1.0)[0] == pytest.approx(math.tanh(0.5) ** 2, rel=1e-15)
 
 
 @pytest.mark.parametrize('motion', ['M-PV', 'M-CV'])
 def test_objects_never_leave_the_disc_and_respect_the_speed(motion):
     params = preset('ED', target_motion=motion, n_targets=8, v_max=0.5, t_max=2.0)
-    rng = np.random.default_rng(5)
-    tx, ty, vx, vy, left = initial_objects(params, rng)
-    p = model.parameter_vector(params)
-    rand = rng.random(3 * 8 * 200_001)
-    cursor = 0
-    worst, fastest = 0.0, 0.0
-    for _ in range(200_000):
-        cursor = move_objects(tx, ty, vx, vy, left, model.MOTION_CODE[motion], p, rand, cursor)
-        worst = max(worst, float(np.max(np.hypot(tx, ty))))
-        fastest = max(fastest, float(np.max(np.hypot(vx, vy))))
+    objects = ObjectStream(params)
+    worst, fastest, draws = 0.0, 0.0, 0
+    for _ in range(100_000):
+        before = objects.cursor
+        objects.advance()
+        draws += objects.cursor != before
+        worst = max(worst, float(np.max(np.hypot(objects.tx, objects.ty))))
+        fastest = max(fastest, float(np.max(np.hypot(objects.vx, objects.vy))))
     assert worst <= params.r_area
     assert worst > 0.95 * params.r_area        # they do reach the boundary and come back
     assert fastest <= params.v_tar_max + 1e-12
-    assert cursor > 0                          # segments were redrawn
+    assert draws > 1000                        # segments were redrawn (mean t_max / 2 = 1 s)
 
 
 def test_initial_objects_are_spread_over_the_disc():
@@ -126,9 +136,8 @@ def test_initial_objects_are_spread_over_the_disc():
 
 def _constant_dissipation(alpha0, beta0):
     """One resting object, f = f_0 = -1 constant (DT variant with no bias)."""
-    return make_params({'variant': 'DT', 'f_0': -1.0, 'b_max': 0.0, 'n_targets': 1,
-                        'target_motion': 'fixed', 'target_positions': [0.75, 0.75],
-                        'alpha0': alpha0, 'beta0': beta0})
+    return preset('DT', f_0=-1.0, b_max=0.0, n_targets=1, target_motion='fixed',
+                  target_positions=[0.75, 0.75], alpha0=alpha0, beta0=beta0)
 
 
 def test_constant_negative_dissipation_comes_to_rest_in_a_bend_fixpoint():
@@ -138,7 +147,7 @@ def test_constant_negative_dissipation_comes_to_rest_in_a_bend_fixpoint():
         res = run(_constant_dissipation(alpha0, beta0), 20_000, trace_every=100, trace_rows=200)
         a, b, va, vb = res.final_arm
         assert abs(va) < 1e-6 and abs(vb) < 1e-6
-        rx, ry = model.hand_position(a, b, 1.0, 1.0)
+        rx, ry = hand_position(a, b)
         assert math.hypot(rx - 0.75, ry - 0.75) < 1e-6       # the hand rests on the object
         ends.append(math.sin(b))                              # sign of sin(beta): bend side
     # both bends occur: left (sin beta > 0) and right (sin beta < 0), as experiments/fixed.py
@@ -148,8 +157,8 @@ def test_constant_negative_dissipation_comes_to_rest_in_a_bend_fixpoint():
 def test_ed_with_one_resting_object_settles_into_a_recurrent_cycle():
     params = preset('ED', n_targets=1, target_motion='fixed', target_positions=[0.75, 0.75])
     res = run(params, 400_000, trace_every=10, trace_rows=40_000)
-    tr = res.trace
-    t, f, u = tr[:, 0], tr[:, 8], tr[:, 7]
+    tr, col = res.trace, res.columns
+    t, f, u = tr[:, col['t']], tr[:, col['f']], tr[:, col['U']]
     rest = u < params.E_t
     # escapes: f turns positive while resting at the object, then the hand leaves (U > E_t)
     ups = np.nonzero((f[1:] > 0) & (f[:-1] <= 0))[0]
@@ -162,7 +171,7 @@ def test_ed_with_one_resting_object_settles_into_a_recurrent_cycle():
     # each cycle rests near a bend fixpoint and escapes from it: at rest on the object
     # (U < E_t, |v_arm| < 0.01 m/s) for at least a quarter of the cycle (measured: 0.61), the
     # arm bent while it rests (|sin beta| > 0.5; measured >= 0.9), and away from it (U > E_t)
-    speed, beta = tr[:, 9], tr[:, 2]
+    speed, beta = tr[:, col['v_arm']], tr[:, col['beta']]
     for k0, k1 in zip(late[:-1], late[1:]):
         still = rest[k0:k1] & (speed[k0:k1] < 0.01)
         assert still.mean() > 0.25 and (~rest[k0:k1]).any()
@@ -189,13 +198,14 @@ def test_advancing_in_chunks_equals_one_go():
 
 
 def test_ensemble_equals_single_runs():
-    plist = [preset('ED', seed=1), preset('TP', seed=2), preset('AT', seed=3, U_m=20.0),
-             preset('ED', seed=4, v_max=0.5), preset('ED', seed=5, target_motion='M-CV'),
-             preset('DT', seed=6, f_0=-0.5)]
-    ens = Ensemble(plist, hist_bins=40)
+    """An arm's numbers do not depend on the arms beside it: one ensemble of differently
+    parametrised ED arms, and run_many across variants, equal the runs one at a time."""
+    same = [preset('ED', seed=1), preset('ED', seed=3, U_m=20.0), preset('ED', seed=4, v_max=0.5),
+            preset('ED', seed=5, target_motion='M-CV')]
+    ens = Ensemble(same, hist_bins=40)
     ens.advance(40_000)
-    together = ens.results()
-    for prm, res in zip(plist, together):
+    mixed = [preset('TP', seed=2), preset('AT', seed=3), preset('DT', seed=6, f_0=-0.5)]
+    for prm, res in zip(same + mixed, ens.results() + run_many(mixed, 40_000, hist_bins=40)):
         alone = run(prm, 40_000, hist_bins=40)
         assert np.array_equal(res.stats, alone.stats), prm.variant
         assert np.array_equal(res.episodes, alone.episodes)
@@ -210,7 +220,7 @@ def test_integrators_converge_at_their_order():
 
     def final(integrator, dt):
         res = run(preset('ED', integrator=integrator, dt=dt, **objects), int(round(2.0 / dt)))
-        return np.concatenate([res.final_arm, res.final_diss[:1]])
+        return np.concatenate([res.final_arm, res.final_state[:1]])
 
     ref = final('rk4', 0.0005)
     assert np.max(np.abs(final('rk4', 0.01) - ref)) < 1e-5

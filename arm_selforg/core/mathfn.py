@@ -1,67 +1,84 @@
-"""Vectorisable exp, expm1, tanh and sincos for the fast ensemble kernel (compiled, no ROS).
+"""The transcendentals of the model: exp, expm1, tanh, sincos -- bound once, used by every path.
 
-The libm functions that numba calls from ``math`` are opaque to LLVM's loop vectoriser, and the
-pip build of llvmlite has no SVML (``numba -s``: "llvmlite Using SVML Patched LLVM: False"), so
-a loop over arms that calls ``math.tanh`` runs one arm at a time. These replacements are built
-only from +, -, *, /, sqrt, fused multiply-add and integer/bit operations, with no branches
-(range checks are selects), so LLVM turns a loop over arms into SIMD code.
+Every equation of :mod:`.equations` calls these (never ``math.exp`` & co.), so the per-arm
+loop, the SIMD loop over a block's lanes, the nodes' stepper and ``NUMBA_DISABLE_JIT=1``
+compute the same bits. Why not libm: the libm functions that numba calls from ``math`` are
+opaque to LLVM's loop vectoriser, and the pip build of llvmlite has no SVML (``numba -s``:
+"llvmlite Using SVML Patched LLVM: False"), so a loop over arms that calls ``math.tanh`` runs
+one arm at a time. These replacements are built only from +, -, *, /, sqrt, fused
+multiply-add and integer/bit operations, with no branches (range checks are selects), so LLVM
+turns a loop over arms into SIMD code.
 
 Two properties the engine relies on:
 
 * **Same bits on every code path.** Every operation used is exactly rounded by IEEE 754
   (no fast-math flags are set, FMA is an explicit ``llvm.fma`` call), so the SIMD body of a
   loop and its scalar remainder give identical results: an arm's numbers do not depend on its
-  position in a block nor on the arms beside it.
+  position in a block nor on the arms beside it. Under ``NUMBA_DISABLE_JIT=1`` the three
+  intrinsics (fma and the two bit casts) are plain Python, exactly rounded too.
 * **Accurate.** Range reduction by Cody-Waite with FMA, Taylor polynomials of degree 13 (exp),
   15/16 (sin/cos) on the reduced interval: a few ulp of the correctly rounded value
-  (``test_fast_kernel.py`` checks against ``math`` at < 4 ulp, usually <= 1). sin/cos keep that
-  accuracy for |x| < ~1e6 rad; beyond it the reduction slowly loses digits (arm angles stay far
-  below that).
+  (``test/test_core_kernels.py`` checks against ``math`` at < 4 ulp, usually <= 1). sin/cos
+  keep that accuracy for |x| < ~1e6 rad; beyond it the reduction slowly loses digits (arm
+  angles stay far below that).
 """
 from __future__ import annotations
 
+import math
 import platform
+import struct
+from fractions import Fraction
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-_OPT = dict(cache=True, error_model='numpy')
+from .jit import DISABLED, equation, entry
 
+if DISABLED:        # plain Python, same bits: exactly rounded fma, bit casts through struct
+    def fma(a, b, c):
+        """a * b + c with one rounding."""
+        if math.isfinite(a) and math.isfinite(b) and math.isfinite(c):
+            return float(Fraction(a) * Fraction(b) + Fraction(c))
+        return a * b + c
 
-@intrinsic
-def fma(typingctx, a, b, c):
-    """a * b + c with one rounding (``llvm.fma.f64``; an FMA instruction on this CPU)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
+    def _f64_bits(x):
+        return struct.unpack('<q', struct.pack('<d', x))[0]
 
-    def codegen(context, builder, signature, args):
-        dbl = ir.DoubleType()
-        fn = builder.module.declare_intrinsic('llvm.fma', [dbl],
-                                              ir.FunctionType(dbl, [dbl, dbl, dbl]))
-        return builder.call(fn, args)
-    return sig, codegen
+    def _bits_f64(i):
+        return struct.unpack('<d', struct.pack('<q', i))[0]
+else:
+    @intrinsic
+    def fma(typingctx, a, b, c):
+        """a * b + c with one rounding (``llvm.fma.f64``; an FMA instruction on this CPU)."""
+        sig = types.float64(types.float64, types.float64, types.float64)
 
+        def codegen(context, builder, signature, args):
+            dbl = ir.DoubleType()
+            fn = builder.module.declare_intrinsic('llvm.fma', [dbl],
+                                                  ir.FunctionType(dbl, [dbl, dbl, dbl]))
+            return builder.call(fn, args)
+        return sig, codegen
 
-@intrinsic
-def _f64_bits(typingctx, x):
-    """The IEEE bits of a float64 as int64."""
-    sig = types.int64(types.float64)
+    @intrinsic
+    def _f64_bits(typingctx, x):
+        """The IEEE bits of a float64 as int64."""
+        sig = types.int64(types.float64)
 
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(64))
-    return sig, codegen
+        def codegen(context, builder, signature, args):
+            return builder.bitcast(args[0], ir.IntType(64))
+        return sig, codegen
 
+    @intrinsic
+    def _bits_f64(typingctx, i):
+        """The float64 whose IEEE bits are the int64 ``i``."""
+        sig = types.float64(types.int64)
 
-@intrinsic
-def _bits_f64(typingctx, i):
-    """The float64 whose IEEE bits are the int64 ``i``."""
-    sig = types.float64(types.int64)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.DoubleType())
-    return sig, codegen
+        def codegen(context, builder, signature, args):
+            return builder.bitcast(args[0], ir.DoubleType())
+        return sig, codegen
 
 
 _MAGIC = 6755399441055744.0            # 1.5 * 2**52: x + MAGIC - MAGIC rounds x to an integer
@@ -72,7 +89,7 @@ _LN2_LO = 1.9082149292705877e-10
 _EXP_CLAMP = 708.0
 
 
-@njit(inline='always', **_OPT)
+@equation
 def _expm1_reduced(x):
     """(k, 2**k, expm1(r)) with x = k ln2 + r, |r| <= ln2/2, for |x| <= 708."""
     t = x * _LOG2E + _MAGIC
@@ -98,7 +115,7 @@ def _expm1_reduced(x):
     return two_k, em1
 
 
-@njit(inline='always', **_OPT)
+@equation
 def exp(x):
     """e**x (x clamped to [-708, 708]: no overflow, no subnormal results)."""
     if x > _EXP_CLAMP:
@@ -109,7 +126,7 @@ def exp(x):
     return fma(two_k, em1, two_k)
 
 
-@njit(inline='always', **_OPT)
+@equation
 def expm1(x):
     """e**x - 1, accurate near 0 (x clamped to [-708, 708])."""
     if x > _EXP_CLAMP:
@@ -120,7 +137,7 @@ def expm1(x):
     return fma(two_k, em1, two_k - 1.0)
 
 
-@njit(inline='always', **_OPT)
+@equation
 def tanh(x):
     """tanh(x) = e / (e + 2) with e = expm1(2|x|), sign restored (|x| > 20 gives +-1,
     |x| < 1e-9 gives x)."""
@@ -143,7 +160,7 @@ _PIO2_2 = 6.077100506303966e-11
 _PIO2_3 = 2.0222662487959506e-21
 
 
-@njit(inline='always', **_OPT)
+@equation
 def sincos(x):
     """(sin x, cos x) from one reduction x = k pi/2 + r, |r| <= pi/4."""
     t = x * _TWO_OVER_PI + _MAGIC
@@ -181,6 +198,12 @@ def sincos(x):
     return sin_x, cos_x
 
 
+@equation
+def sqrt(x):
+    """Square root (exactly rounded by IEEE 754 on every path)."""
+    return math.sqrt(x)
+
+
 # --- subnormals ---------------------------------------------------------------------------
 # An arm resting exactly on a fixed object drives distances, T(R)^2 and U into the subnormal
 # range; x86 then takes a ~100-cycle microcode assist for every SIMD instruction touching one
@@ -188,7 +211,7 @@ def sincos(x):
 # zero: differences below 1e-308, far under every tolerance) and restores MXCSR on exit.
 _FTZ_DAZ = 0x8040
 
-if platform.machine().lower() in ('x86_64', 'amd64'):
+if platform.machine().lower() in ('x86_64', 'amd64') and not DISABLED:
     @intrinsic
     def _mxcsr(typingctx):
         sig = types.int32()
@@ -214,21 +237,21 @@ if platform.machine().lower() in ('x86_64', 'amd64'):
             return context.get_dummy_value()
         return sig, codegen
 
-    @njit(**_OPT)
+    @entry
     def flush_subnormals_on():
         """Set FTZ/DAZ for this thread; returns the previous MXCSR for :func:`restore`."""
         old = _mxcsr()
         _set_mxcsr(old | _FTZ_DAZ)
         return old
 
-    @njit(**_OPT)
+    @entry
     def restore(old):
         _set_mxcsr(old)
-else:                                   # other CPUs: subnormals stay (only slower)
-    @njit(**_OPT)
+else:       # other CPUs and plain Python: subnormals stay (slower, and not bit for bit)
+    @entry
     def flush_subnormals_on():
         return np.int32(0)
 
-    @njit(**_OPT)
+    @entry
     def restore(old):
         pass

@@ -1,0 +1,275 @@
+"""One way from parameter files and overrides to a validated parameter set (no ROS).
+
+Every command, node and experiment resolves its parameters here, with the same messages:
+
+1. the variant is the last ``variant`` any layer sets (else ``config/model.yaml``'s);
+2. the base is ``config/model.yaml`` (the values every variant shares, from the paper's section
+   "Parameters" and "Moving objects") and the variant's preset (``config/<variant>.yaml``:
+   Table 1's row and the variant's own parameters);
+3. the layers (parameter files in order, then ``--set`` / ``-p`` overrides) are applied on top.
+   A layer that names another variant than the final one was written for that variant: its
+   values for the keys of that variant's preset are dropped (a note says which), so switching
+   ``--variant`` loads the new variant's preset values and keeps the user's own changes;
+4. unknown names are an error naming the closest known one; parameters of another variant are
+   ignored with a note; every value is checked against its Spec (an integer is not a
+   floating-point number, as in ROS 2); derived values are filled; cross-parameter rules run.
+
+:func:`resolve` returns the :class:`~arm_selforg.core.params.Params`, the values of the
+non-model parameters it was told about (node settings) and the notes (one line each).
+"""
+from __future__ import annotations
+
+import difflib
+import os
+import re
+import sys
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import yaml
+
+from . import variants
+from .params import COMMON, ParameterError, Params, Spec, check_common, derive
+
+ROS_RESERVED = ('use_sim_time', 'start_type_description_service')
+"""Parameters every ROS 2 node has; ``qos_overrides.*`` too."""
+
+
+class YamlLoader(yaml.SafeLoader):
+    """yaml.SafeLoader that also reads ``1e-3``, ``2e1`` as numbers (YAML 1.2 and ROS 2's
+    parser do; PyYAML's YAML 1.1 would make them strings)."""
+
+
+YamlLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$'),
+    list('-+0123456789.'))
+
+
+def load_yaml(stream):
+    """Parse YAML text or a file object with :class:`YamlLoader`."""
+    return yaml.load(stream, Loader=YamlLoader)
+
+
+@dataclass(frozen=True)
+class Layer:
+    """Parameter values from one source (a file, ``--set``, a node's overrides)."""
+
+    source: str
+    values: Mapping[str, Any]
+
+
+@dataclass
+class Resolved:
+    params: Params
+    extra: dict = field(default_factory=dict)       # known non-model parameters (node settings)
+    notes: list = field(default_factory=list)       # one line each
+
+
+def config_dir() -> str:
+    """The folder of model.yaml and the presets: the source tree's ``config/`` or an installed
+    ``share/arm_selforg/config`` (the package's prefix, then AMENT_PREFIX_PATH)."""
+    here = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+        os.path.abspath(__file__)))), 'config')
+    candidates = [here, os.path.join(sys.prefix, 'share', 'arm_selforg', 'config')]
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        if prefix:
+            candidates.append(os.path.join(prefix, 'share', 'arm_selforg', 'config'))
+    for path in candidates:
+        if os.path.isfile(os.path.join(path, 'model.yaml')):
+            return path
+    raise FileNotFoundError('no arm_selforg config folder (model.yaml) found; looked in ' +
+                            ', '.join(candidates))
+
+
+def model_file() -> str:
+    return os.path.join(config_dir(), 'model.yaml')
+
+
+def preset_file(variant: str) -> str:
+    """The preset parameter file of a variant (built-in or an import path)."""
+    path = variants.load(variant).preset_path()
+    if path is None:
+        raise ParameterError(f'variant {variant!r} has no preset file (<module>.yaml)')
+    return path
+
+
+def read_parameter_file(path: str) -> dict:
+    """Merge every ``ros__parameters`` block of a ROS 2 parameter file ('/**' first)."""
+    try:
+        with open(path, encoding='utf-8') as fh:
+            doc = load_yaml(fh)
+    except FileNotFoundError:
+        raise ParameterError(f'parameter file {path!r} does not exist') from None
+    except UnicodeDecodeError:
+        raise ParameterError(f'parameter file {path!r} is not UTF-8 text') from None
+    except OSError as exc:
+        raise ParameterError(f'parameter file {path!r} cannot be read: '
+                             f'{exc.strerror or exc}') from None
+    except yaml.YAMLError as exc:
+        raise ParameterError(f'parameter file {path!r} is not valid YAML: '
+                             f'{" ".join(str(exc).split())}') from None
+    if not isinstance(doc, dict):
+        raise ParameterError(f'parameter file {path!r}: expected a mapping of node names to '
+                             '{ros__parameters: {...}}')
+    blocks = []
+    for node, body in doc.items():
+        if not isinstance(body, dict) or not isinstance(body.get('ros__parameters'), dict):
+            raise ParameterError(f'parameter file {path!r}: node entry {node!r} has no '
+                                 "'ros__parameters' mapping")
+        blocks.append((0 if node == '/**' else 1, body['ros__parameters']))
+    merged: dict = {}
+    for _, block in sorted(blocks, key=lambda b: b[0]):
+        merged.update(block)
+    return merged
+
+
+def file_layer(path: str) -> Layer:
+    return Layer(path, read_parameter_file(path))
+
+
+def set_layer(items, source: str = '--set') -> Layer:
+    """``['U_m=20.0', 'variant=TP']`` as a layer; each VALUE is a YAML value."""
+    out = {}
+    for item in items:
+        name, sep, text = item.partition('=')
+        name = name.strip()
+        if not sep or not name:
+            raise ParameterError(f'{source} {item!r}: expected NAME=VALUE')
+        try:
+            out[name] = load_yaml(text)
+        except yaml.YAMLError as exc:
+            raise ParameterError(f'{source} {item!r}: the value is not valid YAML '
+                                 f'({" ".join(str(exc).split()[:8])})') from None
+    return Layer(source, out)
+
+
+def _known_model(variant) -> dict[str, Spec]:
+    return {**COMMON, **variant.parameters}
+
+
+def _reserved(name: str) -> bool:
+    return name in ROS_RESERVED or name.startswith('qos_overrides.')
+
+
+def unknown_error(name: str, known) -> ParameterError:
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    hint = f" (did you mean {close[0]!r}?)" if close else ''
+    return ParameterError(f'unknown parameter {name!r}{hint}')
+
+
+def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
+            strict: bool = True) -> Resolved:
+    """Resolve ``layers`` over model.yaml and the variant's preset (see the module doc).
+
+    ``extra``: non-model parameters that are known (node settings): their values are checked
+    and returned in ``Resolved.extra``. ``strict``: an unknown name is an error (else a note).
+    """
+    extra = dict(extra or {})
+    base = read_parameter_file(model_file())
+    name = base.get('variant')
+    for layer in layers:
+        if 'variant' in layer.values:
+            name = layer.values['variant']
+    variant = variants.load(name)
+    preset_path = variant.preset_path()
+    preset = read_parameter_file(preset_path) if preset_path else {}
+    values: dict[str, Any] = {**base, **preset}
+    reference = dict(values)
+    given: set[str] = set()
+    notes: list[str] = []
+    presets_of: dict[str, set] = {}
+    for layer in layers:
+        vals = dict(layer.values)
+        other = vals.get('variant')
+        if other is not None and other != name:
+            if other not in presets_of:
+                path = variants.load(other).preset_path()
+                presets_of[other] = set(read_parameter_file(path)) - {'variant'} if path \
+                    else set()
+            dropped = sorted(k for k in vals if k in presets_of[other])
+            for k in dropped:
+                del vals[k]
+            if dropped:
+                notes.append(f'{layer.source} is written for variant {other}; for {name} its '
+                             f'{", ".join(dropped)} come from the {name} preset')
+        values.update(vals)
+        given.update(vals)
+    known = _known_model(variant)
+    others = variants.all_parameters()
+    model_values, extra_values, ignored = {}, {}, []
+    for key, value in values.items():
+        if key in known:
+            model_values[key] = value
+        elif key in extra:
+            extra_values[key] = extra[key].check(value) if value is not None else None
+        elif _reserved(key):
+            continue
+        elif key in others:
+            ignored.append(key)
+        elif strict:
+            raise unknown_error(key, list(known) + list(extra) + list(others))
+        else:
+            notes.append(f'unknown parameter {key!r} ignored')
+    if ignored:
+        notes.append(f'variant {name} has no {", ".join(sorted(ignored))}: ignored')
+    checked: dict[str, Any] = {}
+    for key, spec in known.items():
+        value = model_values.get(key)
+        if value is None:
+            if spec.derived or spec.kind == 'floats':
+                checked[key] = None if spec.derived else []
+                continue
+            raise ParameterError(f'parameter {key!r} has no value: neither {model_file()} '
+                                 f'nor the {name} preset nor the given files set it')
+        checked[key] = spec.check(value)
+    checked = derive(checked)
+    check_common(checked)
+    variant.check(checked)
+    params = Params(checked, variant, frozenset(k for k in given if values.get(k) is not None))
+    changed = [f'{k} = {checked[k]!r} ({name} preset {reference[k]!r})' for k in known
+               if k in reference and k in given and checked[k] != reference[k]
+               and k != 'variant']
+    if changed:
+        notes.append(f'differs from the {name} preset: ' + ', '.join(changed))
+    return Resolved(params, extra_values, notes)
+
+
+def resolve_values(values: Mapping[str, Any]) -> Params:
+    """A parameter set from one complete or partial mapping (over the presets)."""
+    return resolve([Layer('values', values)], strict=True).params
+
+
+def preset(variant: str = 'ED', **changes) -> Params:
+    """The preset parameters of ``variant`` with ``changes`` (keyword overrides)."""
+    return resolve([Layer('preset', {'variant': variant}), Layer('changes', changes)]).params
+
+
+def with_variant(params: Params, variant: str) -> Params:
+    """Switch ``params`` to ``variant``: its preset values replace those of the old variant's
+    preset, other changes are kept."""
+    mine = {k: v for k, v in params.items() if k in params.given or k == 'variant'}
+    return resolve([Layer('parameters', mine), Layer('switch', {'variant': variant})]).params
+
+
+def as_parameter_file(values: Mapping[str, Any], header: str = '') -> str:
+    """A ``/**: ros__parameters:`` YAML text of ``values`` (floats stay floats)."""
+    body = yaml.safe_dump({'/**': {'ros__parameters': {k: v for k, v in values.items()
+                                                       if v is not None and v != []}}},
+                          sort_keys=False, default_flow_style=False)
+    return (header + '\n' if header else '') + body
+
+
+def command_line(configs=(), variant: str | None = None, sets=(), flags: Mapping | None = None,
+                 extra: Mapping[str, Spec] | None = None) -> Resolved:
+    """What the commands resolve: parameter files in order, then ``--variant``, then the
+    ``--set NAME=VALUE`` items, then named flags (e.g. ``--seed``) that were given."""
+    layers = [file_layer(path) for path in configs]
+    if variant is not None:
+        layers.append(Layer('--variant', {'variant': variant}))
+    if sets:
+        layers.append(set_layer(sets))
+    given = {k: v for k, v in (flags or {}).items() if v is not None}
+    if given:
+        layers.append(Layer('options', given))
+    return resolve(layers, extra=extra)

@@ -1,0 +1,126 @@
+"""The model of Koglin, Sandor & Gros, one scalar function per equation (compiled, no ROS).
+
+Every path calls these: the per-arm loop and the SIMD lane loop of :mod:`.kernels` (hence the
+ensemble engine and the experiments) and the nodes' stepper. They are inlined into their
+callers (:func:`.jit.equation`) and use only the transcendentals of :mod:`.mathfn`, so every
+path computes the same bits. The dissipation functions, Eqs. (6)-(8), are in
+:mod:`.variants` (one module each).
+
+Units: lengths m, angles rad, time s, energies J (the paper is dimensionless; we read its
+units as SI, docs/CHOICES.md). ``p`` is the parameter tuple of a kernel
+(:func:`.params.kernel_fields`: the numeric parameters by their names, plus ``E_t``).
+"""
+from __future__ import annotations
+
+from .jit import equation
+from .mathfn import sincos, sqrt, tanh
+
+
+# --- Eqs. (1)-(2): kinematics -----------------------------------------------------------------
+@equation
+def hand(alpha, beta, l1, l2):
+    """The hand r = (r1, r2) (m) and the Jacobian dr/d(alpha, beta) (m/rad), Eqs. (1)-(2).
+
+    Returns (r1, r2, dr1/dalpha, dr2/dalpha, dr1/dbeta, dr2/dbeta)."""
+    sa, ca = sincos(alpha)
+    sba, cba = sincos(beta - alpha)
+    r1 = l1 * ca - l2 * cba
+    r2 = l1 * sa + l2 * sba
+    return r1, r2, -l1 * sa - l2 * sba, l1 * ca - l2 * cba, l2 * sba, l2 * cba
+
+
+# --- Eq. (4): the squashing function T --------------------------------------------------------
+@equation
+def squash(z, kappa, s):
+    """T(z) = kappa tanh(z / s), Eq. (4)."""
+    return kappa * tanh(z / s)
+
+
+# --- Eq. (3), with the bias of Eq. (10): one object's well ----------------------------------
+@equation
+def well(dx, dy, b, s_R, kappa_R):
+    """Object i's factor of Eq. (3) and its slope.
+
+    (dx, dy) = r - m_i (m), b = b_i (m, Eq. (10); 0 for ED/TP/AT), R_i = sqrt(dx^2 + dy^2 + b^2).
+    Returns (T^2(R_i), g) with g = d(T^2)/dR / R_i (1/m^2), so that
+    d(T^2(R_i))/dr = g (r - m_i); finite and exact at R_i = 0 (tanh(x)/x -> 1)."""
+    x = sqrt(dx * dx + dy * dy + b * b) / s_R
+    th = tanh(x)
+    t = kappa_R * th
+    small = x < 1e-4
+    tanhc = (1.0 - x * x / 3.0) if small else th / (1.0 if small else x)   # tanh(x) / x
+    return t * t, 2.0 * kappa_R * kappa_R * (1.0 - th * th) * tanhc / (s_R * s_R)
+
+
+@equation
+def potential(U_m, product, gx, gy, j0, j1, j2, j3):
+    """U = U_m prod_i T^2(R_i) (J), Eq. (3), and (dU/dalpha, dU/dbeta) (J/rad) from the
+    gradient sum (gx, gy) = sum_i g_i (r - m_i) prod_{j != i} T_j^2 and the Jacobian."""
+    return U_m * product, U_m * (gx * j0 + gy * j1), U_m * (gx * j2 + gy * j3)
+
+
+# --- Eq. (5): the arm as an adaptive mechanical system --------------------------------------
+@equation
+def arm_rates(v_alpha, v_beta, f, dU_alpha, dU_beta, kappa_v, s_v):
+    """Eq. (5) for both angles: (d alpha/dt, d beta/dt, d v_alpha/dt, d v_beta/dt), with
+    d alpha/dt = T(v_alpha), d v_alpha/dt = f T(v_alpha) - dU/dalpha (same for beta)."""
+    ta = squash(v_alpha, kappa_v, s_v)
+    tb = squash(v_beta, kappa_v, s_v)
+    return ta, tb, f * ta - dU_alpha, f * tb - dU_beta
+
+
+@equation
+def hand_velocity(j0, j1, j2, j3, da, db):
+    """v_arm = dr/dt (m/s) from the Jacobian and the joint speeds."""
+    return j0 * da + j2 * db, j1 * da + j3 * db
+
+
+@equation
+def norm(x, y):
+    """sqrt(x^2 + y^2), the same operations on every path (libm's hypot is not)."""
+    return sqrt(x * x + y * y)
+
+
+# --- Eq. (9): the following criterion ---------------------------------------------------------
+@equation
+def is_following(U, f, v_arm, E_t, v_tar_max):
+    """Eq. (9): U < E_t, f < 0 and |v_arm| < v_tar_max."""
+    return U < E_t and f < 0.0 and v_arm < v_tar_max
+
+
+# --- the moving objects (section "Moving objects") --------------------------------------------
+@equation
+def move_object(x, y, vx, vy, left, h):
+    """One step dt = h of an object in a straight line; the segment's remaining time is
+    reduced by h. Returns (x, y, left, |m|): the caller reflects when |m| > r_area."""
+    x1, y1 = x + h * vx, y + h * vy
+    return x1, y1, left - h, sqrt(x1 * x1 + y1 * y1)
+
+
+@equation
+def reflect(x, y, vx, vy, r, r_area):
+    """An object at (x, y), |m| = r > r_area, brought back into the disc: the velocity
+    mirrored at the boundary normal, the position mirrored back inside. Returns (x, y, vx, vy)."""
+    nx, ny = x / r, y / r
+    vn = vx * nx + vy * ny
+    back = 2.0 * r_area - r
+    return nx * back, ny * back, vx - 2.0 * vn * nx, vy - 2.0 * vn * ny
+
+
+M_PV, M_CV, FIXED = 0, 1, 2
+MOTIONS = ('M-PV', 'M-CV', 'fixed')
+"""Object motions: polar or Cartesian velocity draws, or resting objects; code = index."""
+
+
+@equation
+def draw_segment(motion, v_max, t_max, u1, u2, u3):
+    """A new segment from three uniform numbers in [0, 1): (vx, vy) (m/s) and its duration (s).
+
+    M-PV: |v| = v_max u1, angle 2 pi u2; M-CV: each component v_max (2 u - 1); fixed: at rest.
+    The duration is t_max u3 for both."""
+    if motion == M_PV:
+        s, c = sincos(6.283185307179586 * u2)
+        return v_max * u1 * c, v_max * u1 * s, t_max * u3
+    if motion == M_CV:
+        return v_max * (2.0 * u1 - 1.0), v_max * (2.0 * u2 - 1.0), t_max * u3
+    return 0.0, 0.0, t_max * u3

@@ -1,0 +1,33 @@
+"""Loading a tuple from, and storing one into, evenly spaced elements of a flat array.
+
+The kernels keep each quantity of a block as a row with the arm index innermost (element
+``offset + r * stride``), and hand the equations a parameter tuple (``p.tau_f``) and a state
+tuple. numba builds a tuple in registers only from explicit elements: a loop of
+``tuple_setitem`` or ``to_fixed_tuple`` of a strided view keeps it in memory, which was
+measured 40 times slower in the lane loop and stops LLVM from vectorising it. So the loader
+and the storer are written out for the tuple's length, once per tuple type, like
+``collections.namedtuple`` writes its own methods.
+"""
+from __future__ import annotations
+
+from .jit import helper
+
+
+def loader(n: int, make=None):
+    """``load(buf, offset, stride)`` -> ``make(buf[offset], buf[offset + stride], ...)`` for
+    ``n`` elements (``make`` a namedtuple class; None: a plain tuple)."""
+    items = ', '.join(f'buf[offset + {r} * stride]' for r in range(n))
+    body = f'make({items})' if make is not None else f'({items}{"," if n == 1 else ""})'
+    src = f'def load(buf, offset, stride):\n    return {body}\n'
+    scope = {'make': make}
+    exec(src, scope)     # noqa: S102 -- a fixed template, the only input is the length n
+    return helper(scope['load'])
+
+
+def storer(n: int):
+    """``store(buf, offset, stride, t)``: ``buf[offset + r * stride] = t[r]`` for r < n."""
+    lines = [f'    buf[offset + {r} * stride] = t[{r}]' for r in range(n)] or ['    pass']
+    src = 'def store(buf, offset, stride, t):\n' + '\n'.join(lines) + '\n'
+    scope: dict = {}
+    exec(src, scope)     # noqa: S102 -- a fixed template, the only input is the length n
+    return helper(scope['store'])

@@ -1,0 +1,90 @@
+"""One arm advanced one step at a time, for the controller node (no ROS).
+
+Each :meth:`Stepper.advance` is one call of the variant's compiled ``step`` entry
+(:mod:`.kernels`), the same equations as the engine's loops: a lockstep run through the
+graph gives the engine's numbers bit for bit.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .equations import hand, squash
+from .kernels import INTEGRATOR_CODE, SCRATCH_ROWS, build
+from .params import Params, kernel_vector
+
+
+@dataclass(frozen=True)
+class Observables:
+    """What Eq. (9) and the internals topic need, at the start of a step."""
+
+    U: float            # potential (J)
+    f: float            # dissipation (1/s)
+    v_arm: float        # hand speed (m/s)
+    nearest: int        # object nearest to the hand
+    following: bool     # Eq. (9)
+
+
+class Stepper:
+    """State of one arm (angles, velocities, the variant's state, the biases) and its step."""
+
+    def __init__(self, params: Params):
+        n = params.n_targets
+        variant = params.variant_module
+        self.arm = np.array([params.alpha0, params.beta0, params.v_alpha0, params.v_beta0])
+        self.state = np.array(variant.initial_state(params), dtype=float)
+        self.bias = np.zeros(n)
+        self._scratch = (np.empty((SCRATCH_ROWS, n)), np.empty((4, len(variant.state))),
+                         np.empty(len(variant.state)))
+        self._obs = np.zeros(5)
+        self.step = 0
+        self.set_params(params)
+
+    def set_params(self, params: Params) -> None:
+        """Take changed parameters from the next step on (variant and n_targets fixed)."""
+        self.params = params
+        self._kernels = build(params.variant_module)
+        self._p = np.array(kernel_vector(params))
+        self._method = INTEGRATOR_CODE[params.integrator]
+        self._weights = np.array(params.variant_module.weights(params), dtype=float)
+
+    def warm_up(self) -> None:
+        """Compile (or load from the cache) the step now, on a throw-away copy of the state:
+        a node must not spend its first step's time compiling."""
+        copy = Stepper(self.params)
+        n = self.params.n_targets
+        copy.advance(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return self.params.variant_module.state_names
+
+    def joint_speeds(self) -> tuple[float, float]:
+        """(d alpha/dt, d beta/dt) = (T(v_alpha), T(v_beta)) in rad/s, Eq. (5)."""
+        p = self.params
+        return (squash(self.arm[2], p.kappa_v, p.s_v), squash(self.arm[3], p.kappa_v, p.s_v))
+
+    def hand(self) -> tuple[float, float]:
+        """The hand position (m), Eqs. (1)-(2)."""
+        r = hand(self.arm[0], self.arm[1], self.params.l1, self.params.l2)
+        return float(r[0]), float(r[1])
+
+    def advance(self, tx, ty, vx, vy) -> Observables | None:
+        """One step with the objects at (tx, ty) moving with (vx, vy) (m, m/s; RK4 uses the
+        velocity). Returns the observables at its start, or None when the step would leave
+        non-finite numbers (the state is then kept)."""
+        saved = self.arm.copy(), self.state.copy(), self.bias.copy()
+        self._kernels.step(self._p, self._method, self.arm, self.state,
+                           np.ascontiguousarray(tx, float), np.ascontiguousarray(ty, float),
+                           np.ascontiguousarray(vx, float), np.ascontiguousarray(vy, float),
+                           self.bias, self._weights, *self._scratch, self._obs)
+        U, f, v_arm, nearest, follow = self._obs
+        if not (np.isfinite(self.arm).all() and np.isfinite(self.state).all() and
+                np.isfinite(self.bias).all() and math.isfinite(U) and math.isfinite(f) and
+                math.isfinite(v_arm)):
+            self.arm, self.state, self.bias = saved
+            return None
+        self.step += 1
+        return Observables(float(U), float(f), float(v_arm), int(nearest), bool(follow))

@@ -1,0 +1,37 @@
+"""AT, adapting threshold, Eq. (8):
+
+    f = f_0 (U_theta - U) exp(-mu U),        tau_theta dU_theta/dt = E_t - U,
+    mu = mu_U_m / U_m.
+
+f turns positive when U falls below the threshold U_theta, which itself sinks while the hand
+stays close to an object. Preset: ``config/at.yaml`` (Table 1).
+"""
+from ..jit import equation
+from ..mathfn import exp
+from ..params import Spec
+
+NAME = 'AT'
+STATE = (('U_theta', 'J', 'the adapting threshold'),)
+PARAMETERS = (
+    Spec('mu_U_m', '1', 'mu in units of 1/U_m', 'Table 1', lo=0.0, hi=1e4),
+    Spec('tau_theta', 's', 'time constant of the threshold U_theta', 'Table 1', lo=0.0,
+         hi=1e6, lo_open=True),
+    Spec('f_0', '1/s', 'overall scale of f', 'Table 1', lo=-1e3, hi=1e3),
+)
+
+
+def initial_state(params):
+    """U_theta = E_t (docs/CHOICES.md)."""
+    return (params.E_t,)
+
+
+@equation
+def dissipation(s, U, p):
+    """f (1/s) of Eq. (8)."""
+    return p.f_0 * (s[0] - U) * exp(-(p.mu_U_m / p.U_m) * U)
+
+
+@equation
+def rates(s, U, p):
+    """(dU_theta/dt,) of Eq. (8)."""
+    return ((p.E_t - U) / p.tau_theta,)
