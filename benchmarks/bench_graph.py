@@ -81,16 +81,16 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     import rclpy
 
-    from arm_selforg.nodes import common
-    from arm_selforg.nodes.controller import make_node
+    from arm_selforg.nodes import base
+    from arm_selforg.nodes.controller import Controller
     with tempfile.TemporaryDirectory() as d:
         procs = [spawn('metrics', env, d, 'use_sim_time:=true'),
                  spawn('targets', env, d, 'use_sim_time:=true')]
         rclpy.init(args=['bench', '--ros-args', '--params-file', CONFIG, '-p',
                          f'sched_priority:={priority}'])
         os.environ['ARM_SELFORG_EXECUTOR'] = executor
-        node = make_node()
-        ex = common.make_executor()
+        node = Controller()
+        ex = base.make_executor()
         ex.add_node(node)
         ticks = []
         inner = node.on_timer
@@ -102,18 +102,18 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
         node.timer = node.create_timer(node.params.dt, timed, clock=node.steady)
         try:
             end = time.monotonic() + 60
-            while node.latest is None and time.monotonic() < end:   # targets are in
+            while node.targets.latest is None and time.monotonic() < end:   # targets are in
                 ex.spin_once(timeout_sec=0.1)
             warm = time.monotonic() + 2.0
             while time.monotonic() < warm:
                 ex.spin_once(timeout_sec=0.1)
             ticks.clear()
-            steps0 = node.sim.step
+            steps0 = node.arm.step
             cpu0, wall0 = time.process_time(), time.monotonic()
             while time.monotonic() < wall0 + seconds:
                 ex.spin_once(timeout_sec=0.1)
             cpu, wall = time.process_time() - cpu0, time.monotonic() - wall0
-            steps = node.sim.step - steps0
+            steps = node.arm.step - steps0
         finally:
             ex.shutdown()
             node.destroy_node()

@@ -29,7 +29,8 @@ def main(argv=None) -> int:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-    from arm_selforg import topics as T
+    from arm_selforg.graph import internals
+    from arm_selforg.graph import topics as T
     rclpy.init()
     node = rclpy.create_node('load_publisher')
     q = QoSProfile(depth=1000)
@@ -51,7 +52,7 @@ def main(argv=None) -> int:
         return 1
     time.sleep(1.0)                       # let discovery settle on both sides
     counts = {p.topic_name: 0 for p in every}
-    labels = ','.join(T.INTERNALS_FIELDS + tuple(f'R{i}' for i in range(a.targets)))
+    labels = internals.labels(('f0',), a.targets)
     js = JointState(name=list(T.JOINT_NAMES), position=[0.0, 1.0], velocity=[0.0, 0.0])
     big = JointState(name=[f'j{i}' for i in range(12)], position=[0.0] * 12,
                      velocity=[0.0] * 12, effort=[0.0] * 12)
@@ -69,9 +70,10 @@ def main(argv=None) -> int:
             js.velocity = [math.cos(t), -math.sin(t)]
             pubs[T.TOPIC_JOINT_STATES].publish(js)
             pubs[T.TOPIC_HAND].publish(PointStamped(point=Point(x=math.cos(t), y=math.sin(t))))
-            msg = Float64MultiArray(data=[t, float(k), 1.0, -0.1, 0.01, 0.0, 0.0, 0.0] +
-                                    [0.5] * a.targets)
-            msg.layout.dim = [MultiArrayDimension(label=labels, size=8 + a.targets, stride=1)]
+            msg = Float64MultiArray(data=internals.encode(t, k, 1.0, -0.1, 0.01, 0.85, 0.1, 0,
+                                                          (0.0,), [0.5] * a.targets))
+            msg.layout.dim = [MultiArrayDimension(label=','.join(labels), size=len(labels),
+                                                  stride=len(labels))]
             pubs[T.TOPIC_INTERNALS].publish(msg)
             pubs[T.TOPIC_TARGETS].publish(PoseArray(poses=[Pose()] * a.targets))
             pubs[T.TOPIC_COMMANDS].publish(Float64MultiArray(data=[0.1, -0.1]))

@@ -79,7 +79,7 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
 
     def subscribe(self, msg_type, topic: str, qos=None):
-        from arm_selforg.nodes.common import qos_stream
+        from arm_selforg.nodes.base import qos_stream
         self.received[topic] = []
 
         def cb(msg, topic=topic):
@@ -119,6 +119,16 @@ class Probe:
         res = self.call(GetParameters, f'/{node}/get_parameters',
                         GetParameters.Request(names=list(names)))
         return [parameter_value_to_python(v) for v in res.values]
+
+    def dump(self, node: str) -> dict:
+        """Every parameter of ``node`` with its value, as ``ros2 param dump`` collects them
+        (list_parameters, then get_parameters; unset ones are left out, as dump writes them
+        as null)."""
+        from rcl_interfaces.srv import ListParameters
+        names = list(self.call(ListParameters, f'/{node}/list_parameters',
+                               ListParameters.Request()).result.names)
+        values = self.get_parameters(node, *names)
+        return {k: v for k, v in zip(names, values) if v is not None}
 
     def describe(self, node: str, *names):
         from rcl_interfaces.srv import DescribeParameters

@@ -7,7 +7,7 @@ import re
 import signal
 import subprocess
 import sys
-import time
+import tempfile
 
 import psutil
 import pytest
@@ -40,12 +40,24 @@ def mapped_by_anyone(path: str) -> bool:
 
 
 def start_up(env, *args):
-    return subprocess.Popen([sys.executable, '-m', 'arm_selforg', 'up', '--no-record', *args],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    """``arm_selforg up``; its stderr goes to a file (``proc.err_path``) so that the test can
+    wait on what it says."""
+    err = tempfile.NamedTemporaryFile('w', suffix='.err', delete=False)
+    proc = subprocess.Popen([sys.executable, '-m', 'arm_selforg', 'up', '--no-record', *args],
+                            env=env, stdout=subprocess.PIPE, stderr=err, text=True)
+    proc.err_path = err.name
+    err.close()
+    return proc
 
 
-def watch(proc, timeout=90.0):
-    """Wait until the nodes run; their pids and Fast DDS segments."""
+def err_text(proc) -> str:
+    with open(proc.err_path, encoding='utf-8', errors='replace') as fh:
+        return fh.read()
+
+
+def watch(proc, timeout=180.0):
+    """Wait until the suite steps (``up`` says so once metrics saw a step); the nodes' pids
+    and Fast DDS segments."""
     children = []
 
     def ready():
@@ -54,9 +66,9 @@ def watch(proc, timeout=90.0):
             children = psutil.Process(proc.pid).children(recursive=True)
         except psutil.NoSuchProcess:
             return False
-        return len(children) >= 3 and len(shm_files_of([c.pid for c in children])) >= 3
-    assert wait_for(ready, timeout=timeout)
-    time.sleep(2.0)
+        return len(children) >= 3 and len(shm_files_of([c.pid for c in children])) >= 3 and \
+            'stepping after' in err_text(proc)
+    assert wait_for(ready, timeout=timeout), err_text(proc)[-3000:]
     return children, shm_files_of([c.pid for c in children])
 
 
@@ -72,7 +84,8 @@ def test_up_runs_for_duration_prints_metrics_and_leaves_nothing(ros_env):
     proc = start_up(ros_env, '--config', f'{CONFIG}/ed.yaml', '--duration', '4',
                     '--set', 'time_mode=lockstep')
     children, segments = watch(proc)
-    out, err = proc.communicate(timeout=120)
+    out, _ = proc.communicate(timeout=120)
+    err = err_text(proc)
     assert proc.returncode == 0, err[-3000:]
     line = [s for s in out.splitlines() if s.startswith('metrics (ED)')]
     assert line, out
@@ -89,7 +102,8 @@ def test_up_stops_on_signal_cleanly(ros_env, sig):
     proc = start_up(ros_env, '--config', f'{CONFIG}/tp.yaml')
     children, segments = watch(proc)
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=60)
+    out, _ = proc.communicate(timeout=60)
+    err = err_text(proc)
     assert proc.returncode == 0, err[-3000:]
     assert re.search(r'metrics \(TP\): steps [1-9]\d*', out), out + err[-2000:]
     assert_clean(children, segments)

@@ -6,8 +6,9 @@ import time
 
 import pytest
 
-from arm_selforg.topics import (TOPIC_CLOCK, TOPIC_COMMANDS, TOPIC_HAND, TOPIC_INTERNALS,
-                                TOPIC_JOINT_STATES, TOPIC_P_CLOSE, TOPIC_TARGETS)
+from arm_selforg.graph.topics import (TOPIC_CLOCK, TOPIC_COMMANDS, TOPIC_HAND,
+                                      TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_P_CLOSE,
+                                      TOPIC_TARGETS)
 
 from common import wait_for
 from nodes_helpers import Probe, log_text, start_node, stop
@@ -17,7 +18,7 @@ pytestmark = pytest.mark.ros
 
 def pose_array(points, stamp_ns=0):
     from geometry_msgs.msg import Pose, PoseArray
-    from arm_selforg.nodes.common import stamp_ns as to_stamp
+    from arm_selforg.nodes.base import stamp_ns as to_stamp
     msg = PoseArray()
     msg.header.frame_id = 'base_link'
     msg.header.stamp = to_stamp(stamp_ns)
@@ -42,7 +43,7 @@ def test_bad_targets_and_internals(ros_env, tmp_path):
     from geometry_msgs.msg import PointStamped
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
-    from arm_selforg.nodes.common import qos_latched, qos_stream
+    from arm_selforg.nodes.base import qos_latched, qos_stream
     probe = Probe(ros_env)
     probe.subscribe(JointState, TOPIC_JOINT_STATES)
     probe.subscribe(PointStamped, TOPIC_HAND)
@@ -101,7 +102,7 @@ def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
-    from arm_selforg.nodes.common import qos_latched, qos_stream, stamp_ns
+    from arm_selforg.nodes.base import qos_latched, qos_stream, stamp_ns
     probe = Probe(ros_env)
     probe.subscribe(Float64MultiArray, TOPIC_COMMANDS)
     probe.subscribe(PoseArray, TOPIC_TARGETS, qos_latched(1000))

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from arm_selforg.topics import JOINT_NAMES, TOPIC_COMMANDS, TOPIC_EPISODES, TOPIC_JOINT_STATES
+from arm_selforg.graph.topics import JOINT_NAMES, TOPIC_COMMANDS, TOPIC_EPISODES, TOPIC_JOINT_STATES
 
 from common import wait_for
 from nodes_helpers import CONFIG, Probe, log_text, start_node, stop
@@ -16,7 +16,7 @@ pytestmark = pytest.mark.ros
 def test_external_driver_loop_has_episodes_then_stale_gives_zero_velocity(ros_env, tmp_path):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, String
-    from arm_selforg.nodes.common import qos_latched
+    from arm_selforg.nodes.base import qos_latched
     overlay = f'{CONFIG}/external.yaml'
     probe = Probe(ros_env)
     probe.subscribe(JointState, TOPIC_JOINT_STATES)

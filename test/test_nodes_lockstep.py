@@ -4,15 +4,14 @@ Eq. (9) statistics."""
 import json
 import math
 
-import numpy as np
 import pytest
 
+from arm_selforg.core.config import preset
 from arm_selforg.core.engine import run as engine_run
-from arm_selforg.core.params import load_params
-from arm_selforg.topics import TOPIC_INTERNALS, TOPIC_JOINT_STATES
+from arm_selforg.graph.topics import TOPIC_INTERNALS, TOPIC_JOINT_STATES
 
 from common import wait_for
-from nodes_helpers import CONFIG, Probe, log_text, start_node, stop, write_yaml
+from nodes_helpers import Probe, log_text, start_node, stop, write_yaml
 
 pytestmark = pytest.mark.ros
 
@@ -58,42 +57,16 @@ def test_lockstep_is_bit_identical_and_equals_the_engine(ros_env, tmp_path):
     assert first == second                    # bit-identical: exact float equality
     # stamps are exactly k * dt
     assert [s for s, _, _ in first[:3]] == [(0, 0), (0, 10_000_000), (0, 20_000_000)]
-    # the graph reproduces the core functions stepped in one process exactly ...
-    params = load_params(f'{CONFIG}/ed.yaml')
-    alpha, beta, tracker = reference(params, STEPS)
-    assert [p[0] for _, p, _ in first] == alpha
-    assert [p[1] for _, p, _ in first] == [math.pi - b for b in beta]
-    # ... and the ensemble engine's trajectory (its kernels may order operations differently)
+    # the graph reproduces the ensemble engine bit for bit: the same equations, the same
+    # transcendentals (core/kernels.py), the object velocity unused by Euler
+    params = preset('ED')
     ref = engine_run(params, STEPS, trace_every=1, trace_rows=STEPS)
-    assert max(abs(p[0] - a) for (_, p, _), a in zip(first, ref.trace[:, 1])) < 1e-9
+    col = ref.columns
+    assert [p[0] for _, p, _ in first] == list(ref.trace[:, col['alpha']])
+    assert [p[1] for _, p, _ in first] == [math.pi - b for b in ref.trace[:, col['beta']]]
     # metrics (from controller/internals only) gives the Eq. (9) numbers of the same steps
-    tracker.finish()
     for summary in (summary1, summary2):
         assert summary['steps'] == STEPS and summary['missed_steps'] == 0
-        assert summary['p_close'] == tracker.p_close
-        assert summary['episodes'] == tracker.n_episodes >= 1
+        assert summary['p_close'] == ref.p_close
+        assert summary['episodes'] == ref.n_episodes >= 1
         assert summary['final'] is True
-    assert abs(summary1['p_close'] - ref.p_close) <= 2.0 / STEPS
-
-
-def reference(params, steps):
-    """The controller's and targets' core calls in one loop, no ROS."""
-    from arm_selforg.core.following import FollowingTracker
-    from arm_selforg.core.model import is_following
-    from arm_selforg.nodes.controller import ArmSim
-    from arm_selforg.nodes.targets import TargetsSim
-    arm, objs = ArmSim(params), TargetsSim(params)
-    tracker = FollowingTracker(params.n_targets)
-    alpha, beta = [], []
-    prev = None
-    for _ in range(steps):
-        tx, ty = objs.tx.copy(), objs.ty.copy()
-        vx, vy = ((tx - prev[0]) / params.dt, (ty - prev[1]) / params.dt) if prev else \
-            (np.zeros_like(tx), np.zeros_like(ty))
-        alpha.append(float(arm.arm[0]))
-        beta.append(float(arm.arm[1]))
-        u, f, speed, nearest = arm.advance(tx, ty, vx, vy)
-        tracker.update(is_following(u, f, speed, arm.p), nearest)
-        prev = (tx, ty)
-        objs.advance()
-    return alpha, beta, tracker

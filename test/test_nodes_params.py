@@ -1,11 +1,13 @@
 """The suite's JointState (names, units, the alpha/beta mapping), YAML loading, parameter
-descriptors, rejected and accepted runtime changes, and start-up errors naming the parameter."""
+descriptors, what each node declares, ``ros2 param dump`` round trips, rejected and accepted
+runtime changes, and start-up errors naming the parameter."""
 import math
 
 import pytest
+import yaml
 
-from arm_selforg.topics import (INTERNALS_FIELDS, JOINT_NAMES, TOPIC_HAND, TOPIC_INTERNALS,
-                                TOPIC_JOINT_STATES)
+from arm_selforg.graph import internals
+from arm_selforg.graph.topics import JOINT_NAMES, TOPIC_HAND, TOPIC_INTERNALS, TOPIC_JOINT_STATES
 
 from common import wait_for
 from nodes_helpers import Probe, log_text, start_node, stop
@@ -44,7 +46,7 @@ def test_joint_states_names_units_and_yaml(suite):
     variant, kappa_v, tau_t, s_r = probe.get_parameters('controller', 'variant', 'kappa_v',
                                                         'tau_T', 's_R')
     assert (variant, kappa_v, tau_t) == ('TP', 4.3, 4.0)
-    assert s_r is None    # derived (sqrt(3/n) L/2), not set
+    assert s_r == 1.0     # derived (sqrt(3/n) L/2) and declared with its value
     matched = 0
     for msg in js:
         assert list(msg.name) == list(JOINT_NAMES)
@@ -65,15 +67,15 @@ def test_joint_states_names_units_and_yaml(suite):
     assert stamps[1] - stamps[0] == pytest.approx(0.01, abs=1e-6)  # sim time step = dt
     arm_moved = max(abs(m.position[0] - js[0].position[0]) for m in js)
     assert arm_moved > 1e-3
-    internals = probe.messages(TOPIC_INTERNALS)[-1]
-    assert internals.layout.dim[0].label.split(',') == list(INTERNALS_FIELDS) + [
-        'R_0', 'R_1', 'R_2']
-    assert len(internals.data) == len(INTERNALS_FIELDS) + 3
-    # descriptors carry unit, source and range
+    row = probe.messages(TOPIC_INTERNALS)[-1]
+    assert row.layout.dim[0].label.split(',') == internals.labels(('f', 'U_T'), 3)
+    assert internals.Decoder().decode(row.data, row.layout.dim[0].label).E_t == 0.05 * 17.0
+    # descriptors carry unit, source and range; an exclusive bound is the next double
     d_kappa, d_variant = probe.describe('controller', 'kappa_v', 'variant')
     assert '[rad/s]' in d_kappa.description and 'Table 1' in d_kappa.description
-    assert d_kappa.floating_point_range[0].from_value == 0.0
-    assert d_variant.read_only and 'ED' in d_variant.additional_constraints
+    assert d_kappa.floating_point_range[0].from_value == math.nextafter(0.0, 1.0)
+    assert '(0.0, 1000.0] rad/s' == d_kappa.additional_constraints
+    assert d_variant.read_only and 'ED, TP, AT' in d_variant.description
 
 
 def test_parameter_changes_rejected_with_reason_or_applied_next_step(suite):
@@ -82,7 +84,7 @@ def test_parameter_changes_rejected_with_reason_or_applied_next_step(suite):
     bad = probe.set_parameters('controller', kappa_v=-1.0)[0]
     assert not bad.successful and 'kappa_v' in bad.reason
     bad = probe.set_parameters('controller', tau_f=0.0)[0]   # (0, 1e6]: 0 is excluded
-    assert not bad.successful and 'tau_f' in bad.reason and '(0.0' in bad.reason
+    assert not bad.successful and 'tau_f' in bad.reason and 'out of range' in bad.reason
     bad = probe.set_parameters('controller', variant='XX')[0]
     assert not bad.successful and 'read-only' in bad.reason.lower()
     bad = probe.set_parameters('controller', integrator='leapfrog')[0]
@@ -98,11 +100,64 @@ def test_parameter_changes_rejected_with_reason_or_applied_next_step(suite):
     assert controller.poll() is None and targets.poll() is None
 
 
+def test_each_node_declares_only_what_it_uses_and_its_dump_restarts_it(
+        ros_env, tmp_path, suite):
+    """targets has the objects' parameters (no kappa_v), the controller the arm's and TP's
+    (no v_max, no ED's mu_U_m), metrics none of the model; a node's dump, fed back as its
+    only --params-file, starts it with the same parameters."""
+    probe, (targets, controller) = suite
+    assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= 10, timeout=60)
+    t_dump, c_dump = probe.dump('targets'), probe.dump('controller')
+    assert {'n_targets', 'v_max', 'seed', 'r_area'} <= set(t_dump)
+    assert not {'kappa_v', 'U_m', 'tau_f'} & set(t_dump)
+    assert {'kappa_v', 'tau_f', 'tau_T', 'v_tar_max', 's_R', 'time_mode'} <= set(c_dump)
+    assert not {'v_max', 'mu_U_m', 'seed', 'lockstep_window'} & set(c_dump)
+    for name, dump in (('controller', c_dump), ('targets', t_dump)):
+        folder = tmp_path / f'dump_{name}'
+        folder.mkdir()
+        f = folder / 'dump.yaml'
+        f.write_text(yaml.safe_dump({f'/{name}': {'ros__parameters': dump}}))
+        other = dict(ros_env, ROS_DOMAIN_ID=str(int(ros_env['ROS_DOMAIN_ID']) + 100))
+        again = Probe(other, f'probe_dump_{name}')
+        proc = start_node(name, other, folder, config=str(f))
+        try:
+            assert wait_for(lambda: _dump_or_none(again, name), timeout=60), \
+                log_text(proc)[-2000:]
+            assert again.dump(name) == dump
+        finally:
+            codes = stop(proc)
+            again.close()
+        assert codes == [0], log_text(proc)[-2000:]
+
+
+def _dump_or_none(probe, name):
+    try:
+        return probe.dump(name)
+    except TimeoutError:
+        return None
+
+
+def test_a_variant_switch_by_p_says_which_values_it_kept(ros_env, tmp_path):
+    """-p variant:=TP over ed.yaml: the node runs TP and logs the values it kept from the
+    file that differ from TP's preset, and the ED parameters it ignored."""
+    proc = start_node('controller', ros_env, tmp_path, params={'variant': 'TP'})
+    try:
+        assert wait_for(lambda: 'differs from the TP preset' in log_text(proc), timeout=60), \
+            log_text(proc)[-2000:]
+    finally:
+        stop(proc)
+    text = log_text(proc)
+    assert 'tau_f = 1.2 (TP preset 6.0)' in text and 'kappa_v = 2.8 (TP preset 4.3)' in text
+    assert 'variant TP has no mu_U_m: ignored' in text
+    assert 'variant TP' in text
+
+
 @pytest.mark.parametrize('override, name', [
     ({'variant': 'XX'}, 'variant'),
     ({'kappa_v': '-3.0'}, 'kappa_v'),
     ({'U_m': '17'}, 'U_m'),                     # an integer for a double
     ({'target_positions': '[0.1, 0.2]'}, 'target_positions'),   # 2 numbers for 3 objects
+    ({'U_mm': '17.0'}, 'U_mm'),                 # a typo: unknown, with the closest name
 ])
 def test_bad_yaml_value_is_a_clear_error_at_start(ros_env, tmp_path, override, name):
     proc = start_node('controller', ros_env, tmp_path, params=override)
@@ -113,3 +168,35 @@ def test_bad_yaml_value_is_a_clear_error_at_start(ros_env, tmp_path, override, n
     text = log_text(proc)
     assert proc.returncode == 2, text[-2000:]
     assert f"'{name}'" in text and 'Traceback' not in text
+    if name == 'U_mm':
+        assert "did you mean 'U_m'" in text
+
+
+def test_a_live_change_on_the_controller_reaches_metrics(ros_env, tmp_path):
+    """U_m set on the running controller: metrics evaluates Eq. (9) with the new
+    E_t = 0.05 U_m from the next row on (the rows carry it); v_max, which v_tar_max follows,
+    is read-only on targets."""
+    import json
+    summary = tmp_path / 'metrics.json'
+    procs = [start_node('targets', ros_env, tmp_path, params={'use_sim_time': 'true'}),
+             start_node('metrics', ros_env, tmp_path,
+                        params={'use_sim_time': 'true', 'summary_file': str(summary)}),
+             start_node('controller', ros_env, tmp_path)]
+    probe = Probe(ros_env)
+
+    def e_t():
+        try:
+            return json.loads(summary.read_text())['E_t']
+        except (OSError, ValueError, KeyError):
+            return None
+    try:
+        assert wait_for(lambda: e_t() == 0.05 * 17.0, timeout=60), log_text(procs[1])[-2000:]
+        ok = probe.set_parameters('controller', U_m=20.0)[0]
+        assert ok.successful, ok.reason
+        assert wait_for(lambda: e_t() == 0.05 * 20.0, timeout=30)
+        bad = probe.set_parameters('targets', v_max=0.5)[0]
+        assert not bad.successful and 'read-only' in bad.reason.lower()
+    finally:
+        codes = stop(*procs)
+        probe.close()
+    assert codes == [0, 0, 0], [log_text(p)[-2000:] for p in procs]

@@ -16,7 +16,11 @@ import re
 import sys
 import time
 
-from .. import topics as T
+from rclpy.node import Node
+
+from ..bag import BagWriter, UnknownMessageType
+from ..bag.rosqos import message_class, profile_from_rclpy, request_for_offers
+from ..graph import topics as T
 
 SUITE_TOPICS = [T.TOPIC_TARGETS, T.TOPIC_TARGET_MARKERS, T.TOPIC_JOINT_STATES, T.TOPIC_HAND,
                 T.TOPIC_INTERNALS, T.TOPIC_COMMANDS, T.TOPIC_CLOCK]
@@ -53,142 +57,134 @@ class Selection:
         return self.everything and name not in INTERNAL_TOPICS
 
 
-def _recorder_class():
-    from rclpy.node import Node
+class Recorder(Node):
+    def __init__(self, **overrides):
+        from rclpy.parameter import Parameter
+        super().__init__('recorder', parameter_overrides=[
+            Parameter(k, value=v) for k, v in overrides.items()])
+        p = {
+            'output': self.declare_parameter('output', '').value or default_output(),
+            'topics': list(self.declare_parameter('topics', SUITE_TOPICS).value or []),
+            'all': self.declare_parameter('all', False).value,
+            'include': self.declare_parameter('include', '').value,
+            'exclude': self.declare_parameter('exclude', '').value,
+            'compression': self.declare_parameter('compression', 'none').value,
+            'chunk_size': self.declare_parameter('chunk_size', 768 * 1024).value,
+            'chunk_interval': self.declare_parameter('chunk_interval', 1.0).value,
+            'max_bag_size': self.declare_parameter('max_bag_size', 0).value,
+            'max_bag_duration': self.declare_parameter('max_bag_duration', 0.0).value,
+            'duration': self.declare_parameter('duration', 0.0).value,
+            'qos_depth': self.declare_parameter('qos_depth', 1000).value,
+            'discovery_period': self.declare_parameter('discovery_period', 0.1).value,
+            'params_file': self.declare_parameter('params_file', '').value,
+        }
+        self.cfg = p
+        self.select = Selection(p['topics'], p['include'], p['exclude'], p['all'])
+        custom = {}
+        if p['params_file']:
+            with open(p['params_file'], encoding='utf-8') as fh:
+                custom['arm_selforg.params'] = fh.read()
+        self.bag = BagWriter(p['output'], compression=p['compression'],
+                             chunk_size=int(p['chunk_size']),
+                             chunk_interval=float(p['chunk_interval']),
+                             max_file_size=int(p['max_bag_size']),
+                             max_duration=float(p['max_bag_duration']), custom_data=custom)
+        self.stats: dict[str, dict] = {}
+        self._subs = {}
+        self._last_seq: dict = {}
+        self._skipped: set = set()
+        self._done = False
+        self._t_end = time.monotonic() + p['duration'] if p['duration'] > 0 else None
+        self.get_logger().info(f'recording into {self.bag.path}')
+        self._discover()
+        from rclpy.clock import Clock, ClockType
+        # steady: discovery must not wait for a /clock that starts only once we subscribed
+        self.create_timer(float(p['discovery_period']), self._tick,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    from ..bag import BagWriter, UnknownMessageType
-    from ..bag.rosqos import message_class, profile_from_rclpy, request_for_offers
+    # -- discovery ----------------------------------------------------------------
+    def _discover(self) -> None:
+        for name, types in self.get_topic_names_and_types():
+            if name in self._subs or name in self._skipped or not self.select(name):
+                continue
+            offers = [i.qos_profile for i in self.get_publishers_info_by_topic(name)]
+            if not offers or not types:
+                continue       # no publisher yet: its QoS is unknown, try again later
+            msg_type = types[0]
+            try:
+                cls = message_class(msg_type)
+                self.bag.add_topic(name, msg_type, [profile_from_rclpy(q) for q in offers])
+            except (LookupError, UnknownMessageType) as exc:
+                self._skipped.add(name)
+                self.get_logger().error(f'not recording {name}: {exc}')
+                continue
+            self.stats[name] = {'received': 0, 'written': 0, 'lost_upstream': 0,
+                                'before_subscribed': 0, 'write_errors': 0}
+            qos = request_for_offers(offers, int(self.cfg['qos_depth']))
+            self._subs[name] = self.create_subscription(
+                cls, name, self._callback_for(name), qos, raw=True)
+            self.get_logger().info(f'recording {name} [{msg_type}]')
 
-    class Recorder(Node):
-        def __init__(self, **overrides):
-            from rclpy.parameter import Parameter
-            super().__init__('recorder', parameter_overrides=[
-                Parameter(k, value=v) for k, v in overrides.items()])
-            p = {
-                'output': self.declare_parameter('output', '').value or default_output(),
-                'topics': list(self.declare_parameter('topics', SUITE_TOPICS).value or []),
-                'all': self.declare_parameter('all', False).value,
-                'include': self.declare_parameter('include', '').value,
-                'exclude': self.declare_parameter('exclude', '').value,
-                'compression': self.declare_parameter('compression', 'none').value,
-                'chunk_size': self.declare_parameter('chunk_size', 768 * 1024).value,
-                'chunk_interval': self.declare_parameter('chunk_interval', 1.0).value,
-                'max_bag_size': self.declare_parameter('max_bag_size', 0).value,
-                'max_bag_duration': self.declare_parameter('max_bag_duration', 0.0).value,
-                'duration': self.declare_parameter('duration', 0.0).value,
-                'qos_depth': self.declare_parameter('qos_depth', 1000).value,
-                'discovery_period': self.declare_parameter('discovery_period', 0.1).value,
-                'params_file': self.declare_parameter('params_file', '').value,
-            }
-            self.cfg = p
-            self.select = Selection(p['topics'], p['include'], p['exclude'], p['all'])
-            custom = {}
-            if p['params_file']:
-                with open(p['params_file'], encoding='utf-8') as fh:
-                    custom['arm_selforg.params'] = fh.read()
-            self.bag = BagWriter(p['output'], compression=p['compression'],
-                                 chunk_size=int(p['chunk_size']),
-                                 chunk_interval=float(p['chunk_interval']),
-                                 max_file_size=int(p['max_bag_size']),
-                                 max_duration=float(p['max_bag_duration']), custom_data=custom)
-            self.stats: dict[str, dict] = {}
-            self._subs = {}
-            self._last_seq: dict = {}
-            self._skipped: set = set()
-            self._done = False
-            self._t_end = time.monotonic() + p['duration'] if p['duration'] > 0 else None
-            self.get_logger().info(f'recording into {self.bag.path}')
-            self._discover()
-            from rclpy.clock import Clock, ClockType
-            # steady: discovery must not wait for a /clock that starts only once we subscribed
-            self.create_timer(float(p['discovery_period']), self._tick,
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+    def _tick(self) -> None:
+        if self._done:
+            return
+        self._discover()
+        self.bag.flush_if_due()
+        if self._t_end is not None and time.monotonic() >= self._t_end:
+            self._done = True
+            self.get_logger().info('duration reached: stopping')
+            self.context.try_shutdown()
 
-        # -- discovery ----------------------------------------------------------------
-        def _discover(self) -> None:
-            for name, types in self.get_topic_names_and_types():
-                if name in self._subs or name in self._skipped or not self.select(name):
-                    continue
-                offers = [i.qos_profile for i in self.get_publishers_info_by_topic(name)]
-                if not offers or not types:
-                    continue       # no publisher yet: its QoS is unknown, try again later
-                msg_type = types[0]
-                try:
-                    cls = message_class(msg_type)
-                    self.bag.add_topic(name, msg_type, [profile_from_rclpy(q) for q in offers])
-                except (LookupError, UnknownMessageType) as exc:
-                    self._skipped.add(name)
-                    self.get_logger().error(f'not recording {name}: {exc}')
-                    continue
-                self.stats[name] = {'received': 0, 'written': 0, 'lost_upstream': 0,
-                                    'before_subscribed': 0, 'write_errors': 0}
-                qos = request_for_offers(offers, int(self.cfg['qos_depth']))
-                self._subs[name] = self.create_subscription(
-                    cls, name, self._callback_for(name), qos, raw=True)
-                self.get_logger().info(f'recording {name} [{msg_type}]')
+    def _callback_for(self, name: str):
+        stats = self.stats[name]
+        write = self.bag.write
+        last = self._last_seq
 
-        def _tick(self) -> None:
+        def callback(data, info):
+            stats['received'] += 1
             if self._done:
                 return
-            self._discover()
-            self.bag.flush_if_due()
-            if self._t_end is not None and time.monotonic() >= self._t_end:
-                self._done = True
-                self.get_logger().info('duration reached: stopping')
-                self.context.try_shutdown()
+            log_time = info.get('received_timestamp') or time.time_ns()
+            seq = info.get('publication_sequence_number') or 0
+            gid = info.get('publisher_gid')
+            if seq and gid is not None:
+                key = (name, bytes(gid.get('data', b'')))
+                prev = last.get(key)
+                if prev is None:
+                    stats['before_subscribed'] += seq - 1
+                elif seq > prev + 1:
+                    stats['lost_upstream'] += seq - prev - 1
+                last[key] = seq
+            try:
+                write(name, data, log_time, info.get('source_timestamp') or log_time, seq)
+                stats['written'] += 1
+            except Exception as exc:   # counted and reported, never silent
+                stats['write_errors'] += 1
+                if stats['write_errors'] == 1:
+                    self.get_logger().error(f'{name}: write failed: {exc}')
+        return callback
 
-        def _callback_for(self, name: str):
-            stats = self.stats[name]
-            write = self.bag.write
-            last = self._last_seq
+    # -- end --------------------------------------------------------------------
+    def summary_lines(self) -> list[str]:
+        out = [f'bag {self.bag.path}: {self.bag.message_count} messages']
+        for name in sorted(self.stats):
+            s = self.stats[name]
+            out.append(f'  {name}: received {s["received"]}, written {s["written"]}, '
+                       f'lost upstream {s["lost_upstream"]}, write errors '
+                       f'{s["write_errors"]} (published before the recorder subscribed: '
+                       f'{s["before_subscribed"]})')
+        missing = sorted(n for n in self.select.names if n not in self.stats)
+        if missing:
+            out.append('  never published (not recorded): ' + ', '.join(missing))
+        return out
 
-            def callback(data, info):
-                stats['received'] += 1
-                if self._done:
-                    return
-                log_time = info.get('received_timestamp') or time.time_ns()
-                seq = info.get('publication_sequence_number') or 0
-                gid = info.get('publisher_gid')
-                if seq and gid is not None:
-                    key = (name, bytes(gid.get('data', b'')))
-                    prev = last.get(key)
-                    if prev is None:
-                        stats['before_subscribed'] += seq - 1
-                    elif seq > prev + 1:
-                        stats['lost_upstream'] += seq - prev - 1
-                    last[key] = seq
-                try:
-                    write(name, data, log_time, info.get('source_timestamp') or log_time, seq)
-                    stats['written'] += 1
-                except Exception as exc:   # counted and reported, never silent
-                    stats['write_errors'] += 1
-                    if stats['write_errors'] == 1:
-                        self.get_logger().error(f'{name}: write failed: {exc}')
-            return callback
-
-        # -- end --------------------------------------------------------------------
-        def summary_lines(self) -> list[str]:
-            out = [f'bag {self.bag.path}: {self.bag.message_count} messages']
-            for name in sorted(self.stats):
-                s = self.stats[name]
-                out.append(f'  {name}: received {s["received"]}, written {s["written"]}, '
-                           f'lost upstream {s["lost_upstream"]}, write errors '
-                           f'{s["write_errors"]} (published before the recorder subscribed: '
-                           f'{s["before_subscribed"]})')
-            missing = sorted(n for n in self.select.names if n not in self.stats)
-            if missing:
-                out.append('  never published (not recorded): ' + ', '.join(missing))
-            return out
-
-        def on_shutdown(self) -> None:
-            self._done = True
-            for sub in list(self._subs.values()):
-                self.destroy_subscription(sub)
-            self.bag.info.custom_data['arm_selforg.recorder'] = json.dumps(self.stats)
-            self.bag.close()
-            print('\n'.join(self.summary_lines()), flush=True)
-
-    return Recorder
+    def on_shutdown(self) -> None:
+        self._done = True
+        for sub in list(self._subs.values()):
+            self.destroy_subscription(sub)
+        self.bag.info.custom_data['arm_selforg.recorder'] = json.dumps(self.stats)
+        self.bag.close()
+        print('\n'.join(self.summary_lines()), flush=True)
 
 
 def main(args: list[str] | None = None, **overrides) -> int:
@@ -197,8 +193,8 @@ def main(args: list[str] | None = None, **overrides) -> int:
     Spins a SingleThreadedExecutor: the EventsExecutor of the rclpy wheels here delivers
     nothing to subscriptions created after add_node, which is how topics are discovered."""
     from ..bag import BagWriteError
-    from .common import run
-    return run('recorder', lambda: _recorder_class()(**overrides), args, executor_kind='single',
+    from .base import run
+    return run('recorder', lambda: Recorder(**overrides), args, executor_kind='single',
                user_errors=(BagWriteError, ValueError, OSError))
 
 

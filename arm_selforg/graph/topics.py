@@ -1,4 +1,4 @@
-"""Names shared by the nodes, the recorder and the analysers: topics, frames, joints, fields.
+"""Names shared by the nodes, the recorder and the analysers: topics, frames, joints.
 
 Joint angles: the paper's alpha is the shoulder angle; its beta is the angle between the
 forearm and the upper arm's extension such that beta = pi is a straight arm. With the usual
@@ -20,10 +20,10 @@ TOPIC_TARGETS = 'targets'                  # geometry_msgs/PoseArray, BASE_FRAME
 TOPIC_TARGET_MARKERS = 'targets/markers'   # visualization_msgs/MarkerArray
 TOPIC_JOINT_STATES = 'joint_states'        # sensor_msgs/JointState
 TOPIC_HAND = 'hand'                        # geometry_msgs/PointStamped, BASE_FRAME
-TOPIC_INTERNALS = 'controller/internals'   # std_msgs/Float64MultiArray, INTERNALS_FIELDS
+TOPIC_INTERNALS = 'controller/internals'   # std_msgs/Float64MultiArray, graph.internals
 TOPIC_COMMANDS = 'forward_velocity_controller/commands'  # std_msgs/Float64MultiArray
 TOPIC_CLOCK = '/clock'
-# metrics node outputs (Eq. (9), arm_selforg.metrics_logic)
+# metrics node outputs (Eq. (9), arm_selforg.graph.monitor)
 TOPIC_P_CLOSE = 'metrics/p_close'          # std_msgs/Float64, at metrics' publish_rate
 TOPIC_P_NEW = 'metrics/p_new'              # std_msgs/Float64, only once >= 2 episodes (no NaN)
 TOPIC_PHASE = 'metrics/phase'              # std_msgs/String 'following' | 'exploring', latched
@@ -31,12 +31,6 @@ TOPIC_TARGET = 'metrics/target'            # std_msgs/Int32 followed object, -1 
 TOPIC_EPISODES = 'metrics/episodes'        # std_msgs/String, one JSON object per event:
 # {"event": "start", "step": k, "t": s, "target": i} or
 # {"event": "end", "start": k0, "end": k1, "t": s, "target": i, "duration": s}
-
-INTERNALS_FIELDS = ('t', 'step', 'U', 'f', 'v_arm', 'd0', 'd1', 'nearest')
-"""Order of ``controller/internals`` data: time (s), step index, potential U (J), dissipation
-f (1/s), hand speed |v_arm| (m/s), the variant's state d0, d1 (see core.model), the index of
-the object nearest to the hand; then R_i (m) for each object. The array's
-``layout.dim[0].label`` lists the same names, comma separated, so plots are labelled."""
 
 
 def joint_positions_from_angles(alpha: float, beta: float) -> tuple[float, float]:
@@ -47,3 +41,8 @@ def joint_positions_from_angles(alpha: float, beta: float) -> tuple[float, float
 def angles_from_joint_positions(shoulder: float, elbow: float) -> tuple[float, float]:
     """The paper's (alpha, beta) in rad from (shoulder_joint, elbow_joint)."""
     return shoulder, math.pi - elbow
+
+
+def joint_velocities_from_rates(d_alpha: float, d_beta: float) -> tuple[float, float]:
+    """(shoulder_joint, elbow_joint) velocities in rad/s from d alpha/dt, d beta/dt."""
+    return d_alpha, -d_beta

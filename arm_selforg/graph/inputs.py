@@ -1,0 +1,48 @@
+"""Checks of the nodes' inputs as plain data (no ROS): a bad message is dropped with a reason.
+
+Each function returns the usable values or raises :class:`InputError` whose text names the
+topic's field and what was expected; the nodes log it (throttled) and keep running.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .topics import angles_from_joint_positions
+
+
+class InputError(ValueError):
+    """A message that cannot be used: the reason names the field; ``key`` is its kind (for
+    throttling one warning per kind)."""
+
+    def __init__(self, reason: str, key: str = ''):
+        super().__init__(reason)
+        self.key = key or reason.split(' with ')[0]
+
+
+def target_positions(xs, ys, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The objects' positions (m) from a PoseArray's poses."""
+    if len(xs) != n:
+        raise InputError(f'targets with {len(xs)} poses: expected n_targets = {n}', 'poses')
+    tx, ty = np.array(xs, dtype=float), np.array(ys, dtype=float)
+    if not (np.isfinite(tx).all() and np.isfinite(ty).all()):
+        raise InputError('targets with NaN/inf positions (poses[i].position)', 'positions')
+    return tx, ty
+
+
+def joint_angles(names, positions, joints) -> tuple[float, float]:
+    """The paper's (alpha, beta) (rad) from a JointState's name and position arrays."""
+    names = list(names)
+    try:
+        idx = [names.index(j) for j in joints]
+    except ValueError:
+        raise InputError(f'joint_states without joints {list(joints)} (name: {names})',
+                         'joint names') from None
+    if len(positions) != len(names):
+        raise InputError(f'joint_states with {len(names)} names but {len(positions)} '
+                         'positions', 'joint positions')
+    q = [float(positions[i]) for i in idx]
+    if not all(math.isfinite(v) for v in q):
+        raise InputError('joint_states with NaN/inf positions', 'joint values')
+    return angles_from_joint_positions(q[0], q[1])

@@ -1,0 +1,96 @@
+"""The ``controller/internals`` row: everything Eq. (9) and the figures need, per step.
+
+One ``std_msgs/Float64MultiArray`` per step, its ``layout.dim[0].label`` the comma-separated
+field names (PlotJuggler and Foxglove show them), ``data`` the values in that order:
+
+    t (s), step, U (J), f (1/s), v_arm (m/s), E_t (J), v_tar_max (m/s), nearest,
+    the variant's state (its names, e.g. f0 for ED), then R_0 ... R_{n-1} (m)
+
+E_t and v_tar_max are the controller's values at that step, so the metrics node and a bag's
+analysis evaluate Eq. (9) with the thresholds in force, also after a live parameter change.
+:func:`encode` is the one writer (controller), :class:`Decoder` the one reader (metrics node,
+``analyze``, ``animate``, tests).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+FIXED = ('t', 'step', 'U', 'f', 'v_arm', 'E_t', 'v_tar_max', 'nearest')
+
+
+class InternalsError(ValueError):
+    """A row that cannot be read: wrong layout, length or values (the reason says which)."""
+
+
+def labels(state_names: Sequence[str], n: int) -> list[str]:
+    """The field names of a row for a variant with ``state_names`` and ``n`` objects."""
+    return list(FIXED) + list(state_names) + [f'R_{i}' for i in range(n)]
+
+
+def encode(t, step, U, f, v_arm, E_t, v_tar_max, nearest, state, distances) -> list[float]:
+    """The row's values, in :func:`labels` order."""
+    return [float(t), float(step), float(U), float(f), float(v_arm), float(E_t),
+            float(v_tar_max), float(nearest), *map(float, state), *map(float, distances)]
+
+
+@dataclass(frozen=True)
+class Row:
+    """One decoded row."""
+
+    t: float
+    step: int
+    U: float
+    f: float
+    v_arm: float
+    E_t: float
+    v_tar_max: float
+    nearest: int
+    state: tuple
+    distances: tuple
+
+
+class Decoder:
+    """Reads rows whose labels it learns from the messages (one label string per layout)."""
+
+    def __init__(self):
+        self._label = None
+        self.state_names: tuple = ()
+        self.n = 0
+
+    def layout(self, label: str) -> None:
+        """Take a row label; InternalsError when it lacks a field."""
+        if label == self._label:
+            return
+        names = [s.strip() for s in (label or '').split(',')]
+        if names[:len(FIXED)] != list(FIXED):
+            raise InternalsError(f'internals label {label!r}: expected it to start with '
+                                 f'{", ".join(FIXED)}')
+        rest = names[len(FIXED):]
+        n = sum(1 for s in rest if s.startswith('R_'))
+        if rest[len(rest) - n:] != [f'R_{i}' for i in range(n)] or n == 0:
+            raise InternalsError(f'internals label {label!r}: expected the distances '
+                                 'R_0, R_1, ... last')
+        self._label, self.state_names, self.n = label, tuple(rest[:len(rest) - n]), n
+
+    def decode(self, data: Sequence[float], label: str | None = None) -> Row:
+        """The row of ``data`` (with ``label``, or the last one learnt)."""
+        if label:
+            self.layout(label)
+        if self._label is None:
+            raise InternalsError('internals row without a label')
+        width = len(FIXED) + len(self.state_names) + self.n
+        if len(data) != width:
+            raise InternalsError(f'internals row has {len(data)} values, expected {width} '
+                                 f'({self._label})')
+        if not all(math.isfinite(v) for v in data):
+            raise InternalsError('internals row holds a non-finite value')
+        t, step, U, f, v_arm, E_t, v_tar_max, nearest = (data[i] for i in range(len(FIXED)))
+        if not 0 <= nearest < self.n or nearest != int(nearest):
+            raise InternalsError(f'internals nearest object {nearest} outside 0..{self.n - 1}')
+        if step != int(step) or step < 0:
+            raise InternalsError(f'internals step {step} is not a step index')
+        ns = len(self.state_names)
+        return Row(t, int(step), U, f, v_arm, E_t, v_tar_max, int(nearest),
+                   tuple(data[len(FIXED):len(FIXED) + ns]), tuple(data[len(FIXED) + ns:]))

@@ -1,0 +1,169 @@
+"""Eq. (9) online, from the ``controller/internals`` rows one at a time (no ROS).
+
+The metrics node and the bag analyser feed the rows' ``data`` and label in arrival order into
+:class:`FollowingMonitor`. The criterion is the core's :func:`~arm_selforg.core.equations.
+is_following` with the thresholds the row carries (E_t, v_tar_max: the controller's values at
+that step), the bookkeeping the core's :class:`~arm_selforg.core.following.FollowingTracker`,
+so a lockstep run through the graph gives exactly the numbers of the engine for the same steps.
+
+Rows are accepted in step order: a repeated or older step is ignored (``out_of_order``), a jump
+forward is counted in ``missed_steps``; an unreadable row is ``rejected`` with its reason.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+from ..core.equations import is_following
+from ..core.following import N_CLOSE, N_STEPS, FollowingTracker
+from .internals import Decoder, InternalsError, encode, labels
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What one accepted row changed."""
+
+    step: int
+    t: float
+    following: bool
+    target: int            # current target while following, else -1
+    event: str             # 'start', 'end' or ''
+    episode: tuple | None  # (start step, end step exclusive, target) when event == 'end'
+
+
+class FollowingMonitor:
+    """Online Eq. (9): P_close, P_new, the phase, the current target and episode events."""
+
+    def __init__(self, capacity: int = 100_000):
+        self.capacity = capacity
+        self.decoder = Decoder()
+        self.tracker: FollowingTracker | None = None
+        self.last_step: int | None = None
+        self.first_t: float | None = None
+        self.first_step: int | None = None
+        self.last_t: float | None = None
+        self.dt = float('nan')
+        self.E_t = self.v_tar_max = float('nan')
+        self.missed_steps = 0
+        self.out_of_order = 0
+        self.rejected = 0
+        self.last_reject_reason = ''
+        self._finished = False
+
+    def update(self, data: Sequence[float], label: str | None = None) -> StepResult | None:
+        """Account for one internals row; None when it was ignored."""
+        try:
+            row = self.decoder.decode(data, label)
+        except InternalsError as exc:
+            self.rejected += 1
+            self.last_reject_reason = str(exc)
+            return None
+        if self.tracker is None:
+            self.tracker = FollowingTracker(self.decoder.n, self.capacity)
+        elif self.decoder.n != self.tracker._counts.shape[1]:
+            self.rejected += 1
+            self.last_reject_reason = (f'internals row with {self.decoder.n} objects, the run '
+                                       f'has {self.tracker._counts.shape[1]}')
+            return None
+        if self.last_step is not None and row.step <= self.last_step:
+            self.out_of_order += 1
+            return None
+        if self.last_step is not None:
+            self.missed_steps += row.step - self.last_step - 1
+            if row.step == self.last_step + 1:
+                self.dt = row.t - self.last_t
+        self.last_step = row.step
+        if self.first_t is None:
+            self.first_t, self.first_step = row.t, row.step
+        self.last_t = row.t
+        self.E_t, self.v_tar_max = row.E_t, row.v_tar_max
+        follow = bool(is_following(row.U, row.f, row.v_arm, row.E_t, row.v_tar_max))
+        change = self.tracker.update(follow, row.nearest)
+        episode = None
+        if change == -1:
+            episode = tuple(int(v) for v in self.tracker.episodes[-1]) if \
+                self.tracker.episodes.shape[0] else None
+        return StepResult(row.step, row.t, follow, self.tracker.current_target,
+                          {1: 'start', -1: 'end'}.get(change, ''), episode)
+
+    def finish(self) -> tuple | None:
+        """Close an open episode (end of run); returns it, or None."""
+        if self._finished or self.tracker is None:
+            return None
+        self._finished = True
+        was_open = self.tracker.following
+        self.tracker.finish()
+        if was_open and self.tracker.episodes.shape[0]:
+            return tuple(int(v) for v in self.tracker.episodes[-1])
+        return None
+
+    @property
+    def steps(self) -> int:
+        return int(self.tracker.stats[N_STEPS]) if self.tracker else 0
+
+    @property
+    def following(self) -> bool:
+        return bool(self.tracker and self.tracker.following)
+
+    @property
+    def p_close(self) -> float:
+        return self.tracker.p_close if self.tracker else math.nan
+
+    @property
+    def p_new(self) -> float:
+        return self.tracker.p_new if self.tracker else math.nan
+
+    @property
+    def episodes(self):
+        return self.tracker.episodes if self.tracker else []
+
+    def summary(self) -> dict:
+        """The numbers of a run (NaN where undefined: P_new needs two episodes)."""
+        tr = self.tracker
+        dt = self.dt if math.isfinite(self.dt) else 0.0
+        return {
+            'steps': self.steps,
+            'following_steps': int(tr.stats[N_CLOSE]) if tr else 0,
+            'p_close': self.p_close,
+            'p_new': self.p_new,
+            'episodes': tr.n_episodes if tr else 0,
+            'first_step': -1 if self.first_step is None else self.first_step,
+            'last_step': -1 if self.last_step is None else self.last_step,
+            'sim_time': 0.0 if self.first_t is None else self.last_t - self.first_t + dt,
+            'missed_steps': self.missed_steps,
+            'out_of_order': self.out_of_order,
+            'rejected': self.rejected,
+            'E_t': self.E_t,
+            'v_tar_max': self.v_tar_max,
+            'variant_state': list(self.decoder.state_names),
+        }
+
+
+def warm_up() -> None:
+    """Compile (or load) the monitor's numba code now: a node must not spend its first
+    message's time compiling while the rows queue up."""
+    mon = FollowingMonitor(capacity=1)
+    mon.update(encode(0.0, 0, 1.0, -1.0, 0.0, 2.0, 1.0, 0, (), (0.0,)), ','.join(labels((), 1)))
+    mon.finish()
+
+
+def monitor_rows(rows) -> dict:
+    """Summary of a whole stream of ``(data, label)`` pairs (e.g. read from a bag)."""
+    mon = FollowingMonitor()
+    for data, label in rows:
+        mon.update(data, label)
+    mon.finish()
+    return mon.summary()
+
+
+def format_summary(s: dict) -> str:
+    """The summary as the line the metrics node and ``arm_selforg up`` print."""
+    def num(v):
+        return 'undefined' if v is None or (isinstance(v, float) and math.isnan(v)) \
+            else f'{v:.4f}'
+    who = f'metrics ({s["variant"]})' if s.get('variant') else 'metrics'
+    return (f'{who}: steps {s["steps"]} (sim time {s["sim_time"]:.2f} s), '
+            f'P_close {num(s["p_close"])}, P_new {num(s["p_new"])}, '
+            f'episodes {s["episodes"]}, missed steps {s["missed_steps"]}, '
+            f'rejected messages {s["rejected"] + s["out_of_order"]}')

@@ -1,0 +1,119 @@
+"""Time for the nodes without ROS: real-time pacing and the lockstep queue of targets.
+
+Real time: each node paces itself on the steady clock (sim time must not pace the node that
+produces it): the steps due are those with step * dt <= wall time * real_time_factor since an
+anchor. After a stall a node takes at most ``max_burst`` steps at once and re-anchors, counting
+the steps it skipped, instead of bursting through stale inputs.
+Lockstep: the controller takes step k as soon as the targets stamped k * dt are in.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class RealtimePacer:
+    """Steps due at a steady-clock time, from an anchor (ns, step)."""
+
+    def __init__(self, dt: float, real_time_factor: float, max_burst: int = 10):
+        self.dt, self.rtf, self.max_burst = dt, real_time_factor, max_burst
+        self.anchor = None
+        self.skipped = 0
+
+    def reanchor(self, now_ns: int, step: int) -> None:
+        self.anchor = (now_ns, step)
+
+    def due(self, now_ns: int, step: int) -> int:
+        """How many steps to take now (0 .. max_burst); skipped steps are counted."""
+        if self.anchor is None:
+            self.reanchor(now_ns, step)
+        t0, k0 = self.anchor
+        target = k0 + int((now_ns - t0) * 1e-9 * self.rtf / self.dt)
+        behind = target - step
+        if behind > self.max_burst:
+            self.skipped += behind - 1
+            self.reanchor(now_ns, step + 1)
+            return 1
+        return max(behind, 0)
+
+
+class LockstepQueue:
+    """Targets by step; the object velocity for RK4 from the positions of step k - 1."""
+
+    def __init__(self, dt: float):
+        self.dt = dt
+        self.buf: dict[int, tuple] = {}
+        self.prev = None          # (step, tx, ty) of the last step taken
+
+    def put(self, step: int, tx, ty, current: int) -> bool:
+        """Keep the targets of ``step`` unless it was taken already."""
+        if step < current:
+            return False
+        self.buf[step] = (tx, ty)
+        return True
+
+    def ready(self, step: int) -> bool:
+        return step in self.buf
+
+    def take(self, step: int):
+        """(tx, ty, vx, vy) for ``step``."""
+        tx, ty = self.buf.pop(step)
+        if self.prev is not None and self.prev[0] == step - 1:
+            vx, vy = (tx - self.prev[1]) / self.dt, (ty - self.prev[2]) / self.dt
+        else:
+            vx, vy = np.zeros_like(tx), np.zeros_like(ty)
+        self.prev = (step, tx, ty)
+        return tx, ty, vx, vy
+
+
+class LatestTargets:
+    """Real time: the latest targets and the object velocity estimated from the last two
+    (m/s; RK4 uses it); a stamp older than the latest resets the estimate."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self.latest = self.previous = None          # (tx, ty, stamp ns)
+
+    def put(self, tx, ty, stamp_ns: int) -> bool:
+        """Take a message; False when its stamp jumped back (the estimate is reset)."""
+        back = self.latest is not None and stamp_ns < self.latest[2]
+        self.previous = None if back else self.latest
+        self.latest = (tx, ty, stamp_ns)
+        return not back
+
+    def get(self):
+        """(tx, ty, vx, vy) or None before the first message."""
+        if self.latest is None:
+            return None
+        tx, ty, ns = self.latest
+        if self.previous is not None and ns > self.previous[2]:
+            span = (ns - self.previous[2]) * 1e-9
+            return tx, ty, (tx - self.previous[0]) / span, (ty - self.previous[1]) / span
+        return tx, ty, np.zeros(self.n), np.zeros(self.n)
+
+
+class MeasuredArm:
+    """External arm: the last good joint angles (rad) from the driver and when they came
+    (steady ns); stale after ``timeout`` s, forgotten on a malformed message."""
+
+    def __init__(self):
+        self.angles = None          # (alpha, beta, steady ns)
+        self.last_stamp = -1
+
+    def put(self, alpha: float, beta: float, stamp_ns: int, now_ns: int) -> None:
+        from .inputs import InputError
+        if stamp_ns < self.last_stamp:
+            self.angles = None
+            raise InputError('joint_states stamp jumped back', 'joint_states stamp')
+        self.last_stamp = stamp_ns
+        self.angles = (alpha, beta, now_ns)
+
+    def forget(self) -> None:
+        self.angles = None
+
+    def why_not(self, now_ns: int, timeout: float) -> str:
+        """'' when fresh, else why the arm must stand still."""
+        if self.angles is None:
+            return 'no valid joint_states'
+        if now_ns - self.angles[2] > timeout * 1e9:
+            return f'joint_states stale (> {timeout} s)'
+        return ''

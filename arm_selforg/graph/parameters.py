@@ -1,0 +1,135 @@
+"""Who declares what: each node's own settings and the model parameters it uses (no ROS).
+
+A node declares only what it uses: ``targets`` the objects' parameters, ``controller`` the
+arm's and its variant's, ``metrics`` nothing of the model (Eq. (9)'s thresholds E_t and
+v_tar_max come with every internals row, so a live change on the controller reaches it).
+Live (``LIVE``) parameters take effect on the node's next step; all others are read-only.
+:func:`check_suite` holds the rules that tie the nodes' settings together; ``arm_selforg up``
+runs it before anything starts, each node at its own start.
+"""
+from __future__ import annotations
+
+import math
+
+from ..core.params import COMMON, ParameterError, Spec
+from .topics import JOINT_NAMES
+
+TIME_MODES = ('realtime', 'lockstep')
+ARM_INTERFACES = ('simulated', 'external')
+NODES_SOURCE = 'docs/CHOICES.md (Nodes)'
+
+
+def _s(name, unit, description, kind, default, **kw):
+    return Spec(name, unit, description, kw.pop('source', NODES_SOURCE), kind, default=default,
+                **kw)
+
+
+_TIME_MODE = _s('time_mode', '', 'lockstep: the controller owns /clock and steps as soon as the '
+                'targets of the next step are in (deterministic); realtime: 1/dt steps per wall '
+                'second times real_time_factor', 'str', 'realtime', choices=TIME_MODES)
+_RTF = _s('real_time_factor', '1', 'realtime: simulated seconds per wall second', 'float', 1.0,
+          lo=0.0, hi=1000.0, lo_open=True)
+
+CONTROLLER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
+    _TIME_MODE, _RTF,
+    _s('arm_interface', '', "simulated: integrate the joints and publish joint_states; "
+       "external: read a driver's joint_states and command joint velocities on "
+       'forward_velocity_controller/commands', 'str', 'simulated', choices=ARM_INTERFACES),
+    _s('publish_clock', '', 'publish /clock with the simulated time (step * dt); off for a real '
+       'arm on wall time', 'bool', True),
+    _s('joints', '', "names of the (shoulder, elbow) joints in the driver's joint_states, and "
+       'the order of the velocity commands', 'names', list(JOINT_NAMES)),
+    _s('joint_states_timeout', 's', 'external: joint_states older than this are stale (zero '
+       'velocity is commanded)', 'float', 0.2, lo=0.0, hi=60.0, lo_open=True),
+    _s('wait_for_subscribers', '', 'lockstep: start once controller/internals has this many '
+       'subscriptions (metrics, recorder), so that no step is lost', 'int', 1, lo=0, hi=100),
+    _s('max_steps', '', 'stop stepping after this many steps (0: never)', 'int', 0, lo=0,
+       hi=2**62),
+    _s('sched_priority', '', 'realtime: run the process SCHED_FIFO at this priority (1-99; 0: the '
+       'normal scheduler) for a steady loop on a loaded machine; needs CAP_SYS_NICE', 'int', 0,
+       lo=0, hi=99),
+]}
+
+TARGETS_SETTINGS: dict[str, Spec] = {s.name: s for s in [
+    _TIME_MODE, _RTF,
+    _s('lockstep_window', '', 'lockstep: publish the objects up to this many steps ahead of '
+       '/clock (they do not depend on the arm)', 'int', 100, lo=1, hi=10_000),
+    _s('marker_rate', 'Hz', 'rate of targets/markers in simulated time (0: off)', 'float', 10.0,
+       lo=0.0, hi=1000.0),
+]}
+
+METRICS_SETTINGS: dict[str, Spec] = {s.name: s for s in [
+    _s('publish_rate', 'Hz', 'rate (wall time) of metrics/p_close and metrics/p_new', 'float',
+       10.0, lo=0.0, hi=1000.0, lo_open=True),
+    _s('summary_file', '', 'write the summary as JSON to this file, each second and on '
+       'shutdown (empty: only print it)', 'str', ''),
+]}
+
+DRIVER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
+    _s('joints', '', 'joint names, also the order of the command array (forward_command_'
+       'controller "joints")', 'names', list(JOINT_NAMES), source='ros2_control'),
+    _s('rate', 'Hz', 'joint_states publishing and integration rate', 'float', 100.0, lo=0.0,
+       hi=10_000.0, lo_open=True, source='ros2_control'),
+    _s('max_velocity', 'rad/s', 'joint velocity limit: commands are clamped to it', 'float', 5.0,
+       lo=0.0, hi=1e3, lo_open=True, source='ros2_control joint limits'),
+    _s('initial_positions', 'rad', "joint positions at start (the model's alpha0 = 0, "
+       'beta0 = pi/2 as joints)', 'floats', [0.0, math.pi / 2]),
+    _s('command_timeout', 's', 'zero the velocity when no command came for this long (0: hold '
+       'the last command, as forward_command_controller does)', 'float', 0.0, lo=0.0,
+       hi=60.0, source='ros2_control'),
+]}
+
+SETTINGS = {'controller': CONTROLLER_SETTINGS, 'targets': TARGETS_SETTINGS,
+            'metrics': METRICS_SETTINGS, 'mock_arm_driver': DRIVER_SETTINGS}
+ALL_SETTINGS: dict[str, Spec] = {k: s for table in SETTINGS.values() for k, s in table.items()}
+"""Every node setting: names a parameter file for the suite may hold beside the model's."""
+
+TARGETS_MODEL = ('seed', 'dt', 'n_targets', 'target_motion', 'v_max', 't_max', 'r_area',
+                 'target_positions')
+CONTROLLER_MODEL = tuple(k for k in COMMON if k not in (
+    'seed', 'target_motion', 'v_max', 't_max', 'r_area', 'target_positions'))
+"""The model parameters each node declares (the controller: also its variant's own)."""
+
+LIVE = {
+    'controller': {'U_m', 'E_t_over_U_m', 'kappa_R', 's_R', 'kappa_v', 's_v', 'integrator',
+                   'v_tar_max', 'real_time_factor', 'joint_states_timeout',
+                   'wait_for_subscribers', 'max_steps', '*variant*'},
+    'targets': {'t_max', 'r_area', 'real_time_factor', 'marker_rate'},
+    'metrics': {'publish_rate'},
+    'mock_arm_driver': {'max_velocity', 'command_timeout'},
+}
+"""Parameters a running node takes on its next step ('*variant*': the variant's own)."""
+
+
+def model_names(node: str, variant) -> tuple[str, ...]:
+    """The model parameters ``node`` declares, for ``variant``."""
+    if node == 'targets':
+        return TARGETS_MODEL
+    if node == 'controller':
+        return CONTROLLER_MODEL + tuple(variant.parameters)
+    return ()
+
+
+def is_live(node: str, name: str, variant) -> bool:
+    live = LIVE.get(node, set())
+    return name in live or ('*variant*' in live and name in variant.parameters)
+
+
+def check_suite(params, settings: dict) -> None:
+    """Rules across nodes (ParameterError): run by ``up`` before start, by each node."""
+    mode = settings.get('time_mode', 'realtime')
+    interface = settings.get('arm_interface', 'simulated')
+    if mode == 'lockstep' and interface == 'external':
+        raise ParameterError("parameter 'time_mode' = 'lockstep' needs 'arm_interface' = "
+                             "'simulated' (a driver runs in real time)")
+    if mode == 'lockstep' and not settings.get('publish_clock', True):
+        raise ParameterError("parameter 'time_mode' = 'lockstep' needs 'publish_clock' = true "
+                             '(the controller owns /clock)')
+    joints = settings.get('joints', list(JOINT_NAMES))
+    if len(joints) != 2:
+        raise ParameterError(f"parameter 'joints' = {joints!r}: allowed exactly two names "
+                             '(shoulder, elbow)')
+    q0 = settings.get('initial_positions', [0.0, math.pi / 2])
+    if len(q0) != len(joints):
+        raise ParameterError(f"parameter 'initial_positions' has {len(q0)} numbers: allowed "
+                             f'exactly one per joint ({len(joints)})')

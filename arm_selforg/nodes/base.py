@@ -1,0 +1,261 @@
+"""What every node of the suite shares: parameters from the Spec tables, QoS, clocks, main().
+
+:class:`SuiteNode` resolves its parameters with :func:`arm_selforg.core.config.resolve` from
+the node's ROS parameter overrides (``--params-file``, ``-p``) over ``config/model.yaml`` and
+the variant's preset, exactly as ``arm_selforg simulate`` does, then declares only what it uses
+(:mod:`arm_selforg.graph.parameters`), each with its resolved value (derived ones included),
+so ``ros2 param dump`` of a node, fed back with ``--params-file``, starts it unchanged.
+Descriptors carry unit, range (an exclusive bound as the next representable number) and
+source; parameters that are not live are read-only. A ``set_parameters`` call is checked by the
+same Spec and cross-parameter rules and rejected with their one-line reason; the node keeps
+running.
+"""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import sys
+import time
+from typing import Any, Callable, Iterable
+
+import rclpy
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..core.config import Layer, resolve
+from ..core.params import ParameterError, Spec
+from ..graph import parameters as gp
+
+BIG = 1e300
+ROS_TYPES = {'float': ParameterType.PARAMETER_DOUBLE, 'int': ParameterType.PARAMETER_INTEGER,
+             'str': ParameterType.PARAMETER_STRING, 'bool': ParameterType.PARAMETER_BOOL,
+             'floats': ParameterType.PARAMETER_DOUBLE_ARRAY,
+             'names': ParameterType.PARAMETER_STRING_ARRAY}
+
+
+class StartupError(Exception):
+    """A problem found at start: printed as one line, exit status 2."""
+
+
+def descriptor(spec: Spec, read_only: bool) -> ParameterDescriptor:
+    """The ROS ParameterDescriptor of a Spec row."""
+    text = spec.description + (f' [{spec.unit}]' if spec.unit else '') + \
+        f'; source: {spec.source}'
+    if spec.derived:
+        text += f'; derived unless given: {spec.derived}'
+    d = ParameterDescriptor(name=spec.name, description=text, read_only=read_only,
+                            type=ROS_TYPES[spec.kind])
+    d.additional_constraints = spec.range_text()
+    if spec.kind == 'float':
+        lo = -BIG if spec.lo is None else float(spec.lo)
+        if spec.lo_open:
+            lo = math.nextafter(lo, math.inf)      # ROS ranges are inclusive
+        d.floating_point_range = [FloatingPointRange(
+            from_value=lo, to_value=BIG if spec.hi is None else float(spec.hi), step=0.0)]
+    elif spec.kind == 'int':
+        d.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
+    return d
+
+
+class SuiteNode(Node):
+    """A node whose parameters come from the Spec tables (see the module docstring).
+
+    ``self.params``: the resolved model :class:`~arm_selforg.core.params.Params`;
+    ``self.cfg``: the node's own settings. Subclasses override :meth:`on_parameters_changed`
+    and :meth:`on_shutdown`."""
+
+    def __init__(self, name: str):
+        super().__init__(name)
+        self._table = gp.SETTINGS.get(name, {})
+        overrides = {k: p.value for k, p in self._parameter_overrides.items()}
+        try:
+            resolved = resolve([Layer(f'the parameters of /{name}', overrides)],
+                               extra=gp.ALL_SETTINGS)
+            self.params = resolved.params
+            self.cfg = {k: resolved.extra[k] if resolved.extra.get(k) is not None
+                        else s.default for k, s in self._table.items()}
+            gp.check_suite(self.params, self.cfg)
+        except ParameterError as exc:
+            raise StartupError(str(exc)) from None
+        for note in resolved.notes:
+            self.get_logger().info(note)
+        variant = self.params.variant_module
+        self._model = gp.model_names(name, variant)
+        specs = self.params.specs()
+        for key in self._model:
+            value = self.params[key]
+            if value is not None and value != []:   # [] reads back as unset: not declared
+                self._declare(specs[key], value, gp.is_live(name, key, variant))
+        for key, spec in self._table.items():
+            self._declare(spec, self.cfg[key], gp.is_live(name, key, variant))
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+        self._warned: dict[str, float] = {}
+
+    def _declare(self, spec: Spec, value: Any, live: bool) -> None:
+        try:
+            self.declare_parameter(spec.name, value, descriptor(spec, not live),
+                                   ignore_override=True)
+        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+            raise StartupError(f'parameter {spec.name!r} = {value!r}: {exc}') from None
+
+    def _changed(self, parameters) -> tuple[dict, dict]:
+        """(model changes, setting changes) of a set_parameters call, checked."""
+        specs = self.params.specs()
+        model, settings = {}, {}
+        for prm in parameters:
+            if prm.name in self._model:
+                model[prm.name] = specs[prm.name].check(prm.value)
+            elif prm.name in self._table:
+                settings[prm.name] = self._table[prm.name].check(prm.value)
+        return model, settings
+
+    def _validate(self, parameters):
+        try:
+            model, settings = self._changed(parameters)
+            params = self.params.replace(**model) if model else self.params
+            gp.check_suite(params, {**self.cfg, **settings})
+            self.check_change(params, {**self.cfg, **settings})
+        except ParameterError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply(self, parameters):
+        model, settings = self._changed(parameters)
+        if model:
+            self.params = self.params.replace(**model)
+        self.cfg.update(settings)
+        names = set(model) | set(settings)
+        if names:
+            self.get_logger().info('parameters changed: ' + ', '.join(sorted(names)))
+            self.on_parameters_changed(names)
+
+    def warn(self, key: str, text: str, period: float = 2.0) -> None:
+        """A warning at most every ``period`` s per ``key`` (rclpy throttles per call site,
+        which would let one kind of bad input hide another)."""
+        now = time.monotonic()
+        last = self._warned.get(key)
+        if last is None or now - last >= period:
+            self._warned[key] = now
+            self.get_logger().warning(text)
+
+    def check_change(self, params, cfg) -> None:
+        """Raise ParameterError to reject a change (after the Spec and suite checks)."""
+
+    def on_parameters_changed(self, names: set) -> None:
+        """Called after accepted changes; ``self.params`` and ``self.cfg`` are updated."""
+
+    def on_shutdown(self) -> None:
+        """Called once after spinning ended (the context may already be shut down)."""
+
+
+def realtime_scheduling(node, priority: int) -> None:
+    """SCHED_FIFO at ``priority`` for every thread of the process (the executor's threads,
+    created later, inherit it); a warning when not permitted (needs CAP_SYS_NICE)."""
+    try:
+        for tid in os.listdir('/proc/self/task'):
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+        node.get_logger().info(f'SCHED_FIFO priority {priority}')
+    except (OSError, AttributeError) as exc:
+        node.get_logger().warning(f'sched_priority {priority} not applied: {exc}')
+
+
+# --- QoS and time --------------------------------------------------------------------------
+def qos_stream(depth: int = 100) -> QoSProfile:
+    """Reliable, volatile, keep last ``depth``: joint_states, internals, commands."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def qos_latched(depth: int = 1) -> QoSProfile:
+    """Reliable, transient local: late joiners get the last ``depth`` messages."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def steady_clock() -> Clock:
+    """A steady clock for pacing timers: independent of /clock and of clock jumps."""
+    return Clock(clock_type=ClockType.STEADY_TIME)
+
+
+def stamp_ns(ns: int):
+    """builtin_interfaces/Time from integer nanoseconds."""
+    from builtin_interfaces.msg import Time
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def ns_of(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def dt_ns(dt: float) -> int:
+    """The step in integer nanoseconds: sim time of step k is exactly k * dt_ns(dt)."""
+    return int(round(dt * 1e9))
+
+
+def all_finite(values: Iterable[float]) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+# --- main -------------------------------------------------------------------------------------
+def make_executor(kind: str | None = None):
+    """EventsExecutor (about 3x the message rate of the SingleThreadedExecutor here) unless
+    ``kind`` or ARM_SELFORG_EXECUTOR is 'single'."""
+    if (kind or os.environ.get('ARM_SELFORG_EXECUTOR', 'events')) == 'single':
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor()
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor()
+
+
+def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
+        executor_kind: str | None = None, user_errors: tuple = ()) -> int:
+    """Init, build the node, spin until Ctrl-C/SIGTERM/shutdown, clean up in the order that
+    leaves no shared-memory segments behind. Returns the exit status: 0, or 2 for a start-up
+    error (StartupError, ParameterError or one of ``user_errors``, printed as one line)."""
+    # rclpy's handler shuts the context down and then chains to the Python handler; a no-op
+    # there keeps a late KeyboardInterrupt from cutting the cleanup (summary, shm segments).
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: None)
+    rclpy.init(args=sys.argv if args is None else args)
+    node = executor = None
+    status = 0
+    try:
+        node = factory()
+        executor = make_executor(executor_kind)
+        executor.add_node(node)
+        # spin_once in a loop: EventsExecutor.spin() does not return on SIGINT/SIGTERM here
+        context = node.context
+        while context.ok():
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:
+                if context.ok():
+                    raise
+                break   # a callback was publishing when Ctrl-C/SIGTERM shut the context down
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (StartupError, ParameterError, *user_errors) as exc:
+        print(f'{name}: error: {exc}', file=sys.stderr, flush=True)
+        status = 2
+    finally:
+        if node is not None:
+            try:
+                node.on_shutdown()
+            except Exception as exc:  # the summary must not hide the cleanup
+                print(f'{name}: error during shutdown: {exc!r}', file=sys.stderr)
+                status = status or 1
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status

@@ -1,0 +1,177 @@
+"""The graph's ROS-free contract: the internals row (one writer, one reader), the Eq. (9)
+monitor that metrics and analyze run, real-time pacing, input checks, and the parameter
+descriptors every node builds from the Spec tables."""
+import math
+
+import numpy as np
+import pytest
+
+from arm_selforg.core.config import preset
+from arm_selforg.core.engine import run as engine_run
+from arm_selforg.core.objects import ObjectStream
+from arm_selforg.core.params import COMMON
+from arm_selforg.core.stepper import Stepper
+from arm_selforg.core.variants import all_parameters
+from arm_selforg.graph import internals
+from arm_selforg.graph.inputs import InputError, joint_angles, target_positions
+from arm_selforg.graph.monitor import FollowingMonitor, format_summary
+from arm_selforg.graph.pacing import LockstepQueue, RealtimePacer
+from arm_selforg.graph.parameters import SETTINGS, check_suite, model_names
+
+
+def internals_stream(params, steps):
+    """(data, label) per step, built as the controller builds them, from the core's stepper
+    and object stream (no ROS)."""
+    arm, objs = Stepper(params), ObjectStream(params)
+    label = ','.join(internals.labels(arm.state_names, params.n_targets))
+    out = []
+    zero = np.zeros(params.n_targets)
+    for k in range(steps):
+        state = arm.state.copy()
+        rx, ry = arm.hand()
+        obs = arm.advance(objs.tx, objs.ty, zero, zero)
+        out.append((internals.encode(k * params.dt, k, obs.U, obs.f, obs.v_arm, params.E_t,
+                                     params.v_tar_max, obs.nearest, state,
+                                     np.hypot(rx - objs.tx, ry - objs.ty)), label))
+        objs.advance()
+    return out
+
+
+def test_the_row_reads_back_what_was_written():
+    params = preset('TP')
+    data, label = internals_stream(params, 3)[2]
+    assert label.split(',') == ['t', 'step', 'U', 'f', 'v_arm', 'E_t', 'v_tar_max', 'nearest',
+                                'f', 'U_T', 'R_0', 'R_1', 'R_2']
+    row = internals.Decoder().decode(data, label)
+    assert row.step == 2 and row.t == pytest.approx(0.02)
+    assert (row.E_t, row.v_tar_max) == (params.E_t, params.v_tar_max)
+    assert len(row.state) == 2 and len(row.distances) == 3
+
+
+def test_monitor_gives_the_engine_numbers_exactly():
+    params = preset('ED')
+    steps = 6000
+    mon = FollowingMonitor()
+    events = [mon.update(d, lab) for d, lab in internals_stream(params, steps)]
+    mon.finish()
+    ref = engine_run(params, steps)          # the engine's objects move with their velocity:
+    s = mon.summary()                        # Euler does not use it, so the steps are equal
+    assert s['steps'] == steps and s['episodes'] == ref.n_episodes > 3
+    assert s['p_close'] == ref.p_close and s['p_new'] == ref.p_new
+    assert np.array_equal(mon.episodes, ref.episodes)
+    assert sum(1 for e in events if e.event == 'start') == s['episodes']
+    assert (s['E_t'], s['v_tar_max']) == (params.E_t, params.v_tar_max)
+    assert 'P_close' in format_summary(s)
+
+
+def test_monitor_ignores_repeats_counts_gaps_and_rejects_bad_rows():
+    rows = internals_stream(preset('ED'), 50)
+    label = rows[0][1]
+    mon = FollowingMonitor()
+    assert mon.update(*rows[0]) is not None
+    assert mon.update(*rows[0]) is None                       # repeated step
+    assert mon.update(*rows[5]).step == 5                     # 4 steps missed
+    data = rows[6][0]
+    assert mon.update(data[:-1], label) is None               # wrong length
+    assert mon.update([math.nan] * len(data), label) is None
+    assert mon.update(data, label.replace('U,', 'X,')) is None
+    bad_nearest = list(data)
+    bad_nearest[internals.FIXED.index('nearest')] = 7
+    assert mon.update(bad_nearest, label) is None
+    assert 'nearest object 7' in mon.last_reject_reason
+    assert mon.update(data, label).step == 6
+    s = mon.summary()
+    assert (s['steps'], s['missed_steps'], s['out_of_order'], s['rejected']) == (3, 4, 1, 4)
+    assert math.isnan(s['p_new'])                             # < 2 episodes: undefined
+
+
+def test_thresholds_come_with_each_row():
+    """A live change of E_t on the controller reaches the monitor with the next row."""
+    rows = internals_stream(preset('ED'), 400)
+    mon = FollowingMonitor()
+    follows = []
+    for k, (data, label) in enumerate(rows):
+        data = list(data)
+        if k >= 200:
+            data[internals.FIXED.index('E_t')] = -1.0      # nothing is below: no following
+        follows.append(mon.update(data, label).following)
+    assert not any(follows[200:])
+    assert mon.summary()['E_t'] == -1.0
+
+
+def test_realtime_pacer_takes_the_due_steps_and_resyncs_after_a_stall():
+    pacer = RealtimePacer(dt=0.01, real_time_factor=1.0, max_burst=10)
+    pacer.reanchor(0, 0)
+    assert pacer.due(5_000_000, 0) == 0
+    assert pacer.due(30_000_000, 0) == 3           # 30 ms: steps 1, 2, 3 are due
+    assert pacer.due(30_000_000, 3) == 0
+    assert pacer.due(2_030_000_000, 3) == 1        # a 2 s stall: one step, not 200 at once
+    assert pacer.skipped == 199
+    assert pacer.due(2_040_000_000, 4) == 1        # then on time again from the new anchor
+    assert RealtimePacer(0.01, 2.0).due(100_000_000, 0) == 0      # anchors on the first call
+
+
+def test_lockstep_queue_hands_out_steps_with_the_object_velocity():
+    q = LockstepQueue(dt=0.5)
+    assert not q.put(0, np.array([1.0]), np.array([0.0]), current=1)   # taken already
+    q.put(1, np.array([1.0]), np.array([0.0]), current=1)
+    q.put(2, np.array([2.0]), np.array([1.0]), current=1)
+    assert q.ready(1) and not q.ready(3)
+    tx, ty, vx, vy = q.take(1)               # no step before it: the objects at rest
+    assert (tx[0], vx[0], vy[0]) == (1.0, 0.0, 0.0)
+    tx, ty, vx, vy = q.take(2)               # (positions of step 2 - step 1) / dt
+    assert (vx[0], vy[0]) == (2.0, 2.0) and not q.ready(2)
+
+
+def test_inputs_are_checked_with_a_reason_naming_the_field():
+    with pytest.raises(InputError, match='expected n_targets = 3'):
+        target_positions([0.0, 1.0], [0.0, 1.0], 3)
+    with pytest.raises(InputError, match='NaN'):
+        target_positions([0.0, math.nan, 1.0], [0.0, 1.0, 2.0], 3)
+    assert joint_angles(['elbow_joint', 'shoulder_joint'], [0.5, 0.25],
+                        ['shoulder_joint', 'elbow_joint']) == (0.25, math.pi - 0.5)
+    with pytest.raises(InputError, match='without joints'):
+        joint_angles(['a'], [0.0], ['shoulder_joint', 'elbow_joint'])
+    with pytest.raises(InputError, match='2 names but 1 positions'):
+        joint_angles(['shoulder_joint', 'elbow_joint'], [0.0], ['shoulder_joint', 'elbow_joint'])
+
+
+def test_suite_rules_are_checked_before_start():
+    params = preset('ED')
+    with pytest.raises(ValueError, match="'arm_interface' = 'simulated'"):
+        check_suite(params, {'time_mode': 'lockstep', 'arm_interface': 'external'})
+    with pytest.raises(ValueError, match="'publish_clock' = true"):
+        check_suite(params, {'time_mode': 'lockstep', 'publish_clock': False})
+    with pytest.raises(ValueError, match='exactly two names'):
+        check_suite(params, {'joints': ['a', 'b', 'c']})
+    check_suite(params, {'time_mode': 'lockstep'})
+
+
+def test_each_node_declares_only_what_it_uses():
+    v = preset('TP').variant_module
+    assert set(model_names('targets', v)) == {'seed', 'dt', 'n_targets', 'target_motion',
+                                              'v_max', 't_max', 'r_area', 'target_positions'}
+    ctrl = set(model_names('controller', v))
+    assert {'kappa_v', 'tau_f', 'tau_T', 'U_m', 'v_tar_max'} <= ctrl
+    assert not ctrl & {'v_max', 'seed', 'mu_U_m'}
+    assert model_names('metrics', v) == ()
+
+
+def test_every_parameter_has_a_descriptor_with_unit_and_range():
+    pytest.importorskip('rclpy')
+    from arm_selforg.nodes.base import descriptor
+    for table in (COMMON, all_parameters(), *SETTINGS.values()):
+        for spec in table.values():
+            d = descriptor(spec, read_only=False)
+            assert d.name == spec.name and spec.description in d.description
+            assert spec.source in d.description and d.additional_constraints
+            if spec.unit:
+                assert f'[{spec.unit}]' in d.description
+            if spec.kind == 'float':
+                r = d.floating_point_range[0]
+                assert r.to_value >= r.from_value
+                if spec.lo_open:       # an exclusive bound, as ROS's inclusive range
+                    assert r.from_value > spec.lo and r.from_value == math.nextafter(
+                        spec.lo, math.inf)
+            if spec.kind == 'int':
+                assert d.integer_range[0].from_value == spec.lo
