@@ -1,6 +1,6 @@
 """The ``arm_selforg`` command: one entry point, one module per subcommand.
 
-Each subcommand module (``arm_selforg/commands/<name>.py``) defines ``HELP``,
+Each subcommand module (``arm_selforg/commands/``, see ``COMMANDS``) defines ``HELP``,
 ``add_arguments(parser)`` and ``run(args) -> int``. Errors that a user can fix (bad parameter,
 missing file, corrupt bag) are raised as :class:`UserError` or ``ParameterError`` and printed as
 one line, exit status 2, without a traceback.
@@ -15,12 +15,13 @@ from .core.params import ParameterError
 
 COMMANDS = {
     'simulate': 'arm_selforg.commands.simulate',
+    'params': 'arm_selforg.commands.show_params',
     'up': 'arm_selforg.commands.up',
     'record': 'arm_selforg.commands.record',
     'play': 'arm_selforg.commands.play',
-    'recover': 'arm_selforg.commands.recover',
+    'recover': 'arm_selforg.commands.recover_bag',
     'analyze': 'arm_selforg.commands.analyze',
-    'experiments': 'arm_selforg.commands.experiments',
+    'experiments': 'arm_selforg.commands.run_experiments',
     'animate': 'arm_selforg.commands.animate',
 }
 

@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
-from arm_selforg import topics as T
 from arm_selforg.bag import BagWriter, qos_profile
+from arm_selforg.graph import internals
+from arm_selforg.graph import topics as T
 
 TS = get_typestore(Stores.ROS2_KILTED)
-LABELS = ','.join(T.INTERNALS_FIELDS + ('R_0', 'R_1', 'R_2'))
+LABELS = ','.join(internals.labels(('f0',), 3))
 
 
 def cdr(type_name: str, msg) -> bytes:
@@ -37,8 +38,9 @@ def joint_state_msg(t: float, pos, vel) -> bytes:
 
 
 def synthetic_internals(n_steps: int = 3000, seed: int = 1, dt: float = 0.01):
-    """Rows in INTERNALS_FIELDS order + R_0..R_2 with following phases (U < E_t, f < 0, slow
-    hand) alternating with exploration, the nearest object changing between episodes."""
+    """Internals rows (graph.internals, ED's state f0, 3 objects; E_t = 0.85 J, v_tar_max =
+    0.1 m/s) with following phases (U < E_t, f < 0, slow hand) alternating with exploration,
+    the nearest object changing between episodes."""
     rng = np.random.default_rng(seed)
     rows = []
     phase_len = rng.integers(50, 300, size=n_steps)
@@ -54,7 +56,7 @@ def synthetic_internals(n_steps: int = 3000, seed: int = 1, dt: float = 0.01):
             R = rng.uniform(0.5, 2.0, size=3)
             R[target] = 0.1 if following else R[target]
             nearest = int(np.argmin(R))
-            rows.append([t, float(k), U, f, v, 0.0, 0.0, float(nearest)] + list(R))
+            rows.append(internals.encode(t, k, U, f, v, 0.85, 0.1, nearest, (0.0,), R))
             k += 1
         following = not following
         i += 1

@@ -61,17 +61,19 @@ def write_bag(path, seconds=8.0):
     from rosbags.typesys import Stores, get_typestore
 
     from arm_selforg.bag.writer import BagWriter
-    from arm_selforg.core.engine import TRACE_COLUMNS, run
-    from arm_selforg.core.presets import preset
-    from arm_selforg.topics import (INTERNALS_FIELDS, TOPIC_INTERNALS, TOPIC_JOINT_STATES,
-                                    TOPIC_TARGETS, joint_positions_from_angles)
+    from arm_selforg.core.config import preset
+    from arm_selforg.core.engine import run
+    from arm_selforg.graph import internals
+    from arm_selforg.graph.topics import (TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_TARGETS,
+                                          joint_positions_from_angles)
     ts = get_typestore(Stores.ROS2_HUMBLE)
     T = ts.types
     params = preset('ED')
     every = 5
     steps = int(seconds / params.dt)
-    tr = run(params, steps, trace_every=every, trace_rows=steps // every).trace
-    col = {c: i for i, c in enumerate(TRACE_COLUMNS)}
+    res = run(params, steps, trace_every=every, trace_rows=steps // every)
+    tr, col = res.trace, res.columns
+    label = ','.join(internals.labels(('f0',), 3))
     Time = T['builtin_interfaces/msg/Time']
     Header = T['std_msgs/msg/Header']
     Point = T['geometry_msgs/msg/Point']
@@ -93,18 +95,17 @@ def write_bag(path, seconds=8.0):
                 header=hdr, name=['shoulder_joint', 'elbow_joint'],
                 position=np.array(q), velocity=np.zeros(2), effort=np.zeros(0))
             bag.write(TOPIC_JOINT_STATES, ts.serialize_cdr(js, 'sensor_msgs/msg/JointState'), ns)
-            base = len(TRACE_COLUMNS)
-            poses = [Pose(position=Point(x=row[base + 3 * i], y=row[base + 3 * i + 1], z=0.0),
+            poses = [Pose(position=Point(x=row[col[f'x_{i}']], y=row[col[f'y_{i}']], z=0.0),
                           orientation=Quat(x=0.0, y=0.0, z=0.0, w=1.0)) for i in range(3)]
             pa = T['geometry_msgs/msg/PoseArray'](header=hdr, poses=poses)
             bag.write(TOPIC_TARGETS, ts.serialize_cdr(pa, 'geometry_msgs/msg/PoseArray'), ns)
-            data = [t, t / params.dt, row[col['U']], row[col['f']], row[col['v_arm']],
-                    row[col['d0']], row[col['d1']], row[col['nearest']]]
-            data += [row[base + 3 * i + 2] for i in range(3)]
-            assert len(data) == len(INTERNALS_FIELDS) + 3
+            data = internals.encode(t, round(t / params.dt), row[col['U']], row[col['f']],
+                                    row[col['v_arm']], params.E_t, params.v_tar_max,
+                                    row[col['nearest']], (row[col['f0']],),
+                                    [row[col[f'R_{i}']] for i in range(3)])
             arr = T['std_msgs/msg/Float64MultiArray'](
-                layout=Layout(dim=[Dim(label=','.join(INTERNALS_FIELDS), size=len(data),
-                                       stride=len(data))], data_offset=0),
+                layout=Layout(dim=[Dim(label=label, size=len(data), stride=len(data))],
+                              data_offset=0),
                 data=np.array(data))
             bag.write(TOPIC_INTERNALS, ts.serialize_cdr(arr, 'std_msgs/msg/Float64MultiArray'),
                       ns)

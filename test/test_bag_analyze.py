@@ -6,8 +6,7 @@ import math
 from arm_selforg.bag import BagReader
 from arm_selforg.bag.analysis import analyze
 from arm_selforg.cli import main
-from arm_selforg.core.presets import preset
-from arm_selforg.metrics_logic import monitor_messages
+from arm_selforg.graph.monitor import monitor_rows
 
 from bag_helpers import LABELS, synthetic_internals, write_internals_bag
 
@@ -16,9 +15,8 @@ def test_analyze_equals_the_metrics_logic(tmp_path):
     rows = synthetic_internals(4000, seed=3)
     bag = tmp_path / 'run'
     write_internals_bag(str(bag), rows, compression='lz4')
-    params = preset('ED')
-    want = monitor_messages(params, [(r, LABELS) for r in rows])
-    got = analyze(BagReader(str(bag)), params, keep_series=False)
+    want = monitor_rows([(r, LABELS) for r in rows])
+    got = analyze(BagReader(str(bag)), keep_series=False)
     for key in ('steps', 'following_steps', 'p_close', 'episodes', 'missed_steps'):
         assert got[key] == want[key], key
     assert got['p_new'] == want['p_new'] or (math.isnan(got['p_new']) and

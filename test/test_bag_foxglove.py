@@ -11,7 +11,8 @@ import sys
 import pytest
 import yaml
 
-from arm_selforg import topics as T
+from arm_selforg.graph.internals import labels
+from arm_selforg.graph import topics as T
 from arm_selforg.bag import BagWriter, qos_profile
 
 from bag_helpers import TS, cdr, joint_state_msg
@@ -85,6 +86,5 @@ def test_foxglove_reads_a_recorded_run_of_the_suite(ros_env, tmp_path):
     assert js['name'] == list(T.JOINT_NAMES) and len(js['position']) == 2
     assert len(seen['decoded']['/' + T.TOPIC_TARGETS]['poses']) == 3
     internals = seen['decoded']['/' + T.TOPIC_INTERNALS]
-    assert internals['layout']['dim'][0]['label'].split(',')[:len(T.INTERNALS_FIELDS)] == \
-        list(T.INTERNALS_FIELDS)
-    assert len(internals['data']) == len(T.INTERNALS_FIELDS) + 3
+    assert internals['layout']['dim'][0]['label'].split(',') == labels(('f0',), 3)
+    assert len(internals['data']) == len(labels(('f0',), 3))

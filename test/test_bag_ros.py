@@ -10,7 +10,7 @@ import pytest
 from rosbags.rosbag2 import Reader as RosbagsReader
 
 from arm_selforg.bag import BagReader
-from arm_selforg.core.presets import preset, preset_path
+from arm_selforg.core.config import preset_file
 
 from bag_helpers import synthetic_internals, write_internals_bag
 from common import wait_for
@@ -107,9 +107,9 @@ def test_replay_into_metrics_reproduces_the_analysis(ros_env, tmp_path):
     bag = tmp_path / 'run'
     write_internals_bag(str(bag), rows, compression='zstd')
     summary_file = tmp_path / 'live.json'
-    cfg = preset_path('ED')
+    cfg = preset_file('ED')
     # SingleThreadedExecutor: EventsExecutor.spin() of these wheels ignores SIGINT (see
-    # docs/CHOICES.md, Bags); nodes/common.py offers the switch.
+    # docs/CHOICES.md, Bags); nodes/base.py offers the switch.
     env = dict(ros_env, ARM_SELFORG_EXECUTOR='single')
     metrics = spawn(env, '-m', 'arm_selforg.nodes.metrics', '--ros-args', '--params-file',
                     cfg, '-p', f'summary_file:={summary_file}')
@@ -131,7 +131,7 @@ def test_replay_into_metrics_reproduces_the_analysis(ros_env, tmp_path):
     assert summary_file.exists(), merr
     live = json.loads(summary_file.read_text())
     from arm_selforg.bag.analysis import analyze
-    offline = analyze(BagReader(str(bag)), preset('ED'), keep_series=False)
+    offline = analyze(BagReader(str(bag)), keep_series=False)
     for key in ('steps', 'following_steps', 'p_close', 'episodes', 'missed_steps'):
         assert live[key] == offline[key], key
     assert (live['p_new'] is None and offline['p_new'] != offline['p_new']) or \

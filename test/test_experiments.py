@@ -10,14 +10,14 @@ import pytest
 
 from arm_selforg.cli import main
 from arm_selforg.experiments import EXPERIMENTS, run_experiments
-from arm_selforg.experiments.common import Context, point_tasks
+from arm_selforg.core.config import preset
+from arm_selforg.core.kernels import trace_columns
 from arm_selforg.experiments.convergence import outliers
 from arm_selforg.experiments.distinguishable import cyclic_fraction, visits
-from arm_selforg.experiments.executor import (Cache, LocalExecutor, Runner, task_key)
 from arm_selforg.experiments.fixed import limit_cycle_period
-from arm_selforg.experiments.tasks import COL, compute
-from arm_selforg.core.engine import TRACE_COLUMNS
-from arm_selforg.core.presets import preset
+from arm_selforg.experiments.machinery.context import Context, point_tasks
+from arm_selforg.experiments.machinery.executor import Cache, LocalExecutor, Runner, task_key
+from arm_selforg.experiments.machinery.tasks import compute
 
 SCALE = 0.15
 """Step counts of --quick times this: every code path, statistics too small to mean much."""
@@ -129,7 +129,7 @@ def test_dask_cluster_gives_the_local_numbers(tmp_path):
                                   scheduler=cluster.scheduler_address, progress=False,
                                   log=lambda s: None)
         assert summary['executor'] == 'dask' and summary['tasks_computed'] == 3
-        from arm_selforg.experiments.executor import DaskExecutor
+        from arm_selforg.experiments.machinery.executor import DaskExecutor
         dask = Runner(DaskExecutor(cluster.scheduler_address), Cache(None), progress=False)
         try:
             got = dask.map(tasks)
@@ -172,11 +172,13 @@ def test_geometric_score_and_helpers():
 
 def test_limit_cycle_period_of_a_known_signal():
     t = np.arange(0, 200, 0.05)
-    tr = np.zeros((len(t), len(TRACE_COLUMNS) + 4))
-    tr[:, COL['t']] = t
-    tr[:, COL['d0']] = np.sin(2 * np.pi * t / 12.5)
-    tr[:, COL['alpha']] = np.cos(2 * np.pi * t / 12.5)
-    per = limit_cycle_period(tr)
+    columns = trace_columns(preset('ED').variant_module, 1)
+    col = {c: i for i, c in enumerate(columns)}
+    tr = np.zeros((len(t), len(columns)))
+    tr[:, col['t']] = t
+    tr[:, col['f0']] = np.sin(2 * np.pi * t / 12.5)
+    tr[:, col['alpha']] = np.cos(2 * np.pi * t / 12.5)
+    per = limit_cycle_period(tr, col)
     assert per['period_s'] == pytest.approx(12.5, rel=1e-3)
     assert per['repeats'] and per['crossings_per_period'] == 1
 

@@ -1,8 +1,8 @@
 """Analyse a recorded run without a graph: Eq. (9) metrics and the figures of the paper.
 
-The numbers come from :class:`arm_selforg.metrics_logic.FollowingMonitor` fed with the
-``controller/internals`` messages in the order they were recorded, which is exactly what the
-live ``metrics`` node does with the same messages and parameters.
+The numbers come from :class:`arm_selforg.graph.monitor.FollowingMonitor` fed with the
+``controller/internals`` rows in the order they were recorded, which is exactly what the live
+``metrics`` node does with the same rows (they carry Eq. (9)'s thresholds).
 """
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import os
 
 import numpy as np
 
-from .. import topics as T
-from ..metrics_logic import FollowingMonitor
+from ..graph import topics as T
+from ..graph.monitor import FollowingMonitor
 from .decode import DecodeError, deserialize
 from .reader import BagError, BagReader
 
@@ -28,9 +28,10 @@ def _topic(reader: BagReader, name: str) -> str | None:
     return None
 
 
-def analyze(reader: BagReader, params, *, keep_series: bool = True) -> dict:
+def analyze(reader: BagReader, *, keep_series: bool = True) -> dict:
     """Summary (keys of the metrics node: p_close, p_new, episodes, steps, ...), the episode
-    list and, with ``keep_series``, the arrays the figures need."""
+    list and, with ``keep_series``, the arrays the figures need. Eq. (9)'s thresholds come
+    from the rows (the controller's values at each step)."""
     internals = _topic(reader, T.TOPIC_INTERNALS)
     if internals is None:
         raise BagError(f'{reader.path}: no {absolute(T.TOPIC_INTERNALS)} topic: nothing to '
@@ -42,18 +43,17 @@ def analyze(reader: BagReader, params, *, keep_series: bool = True) -> dict:
     joints = _topic(reader, T.TOPIC_JOINT_STATES)
     if joints is not None and reader.topics()[joints].type != JOINT_STATES_TYPE:
         joints = None
-    mon = FollowingMonitor(params)
+    mon = FollowingMonitor()
     rows, follow, js = [], [], []
     undecodable = 0
     for m in reader.messages(topics={internals} | ({joints} if joints else set())):
         try:
             if m.topic == internals:
                 msg = deserialize(m.data, INTERNALS_TYPE)
-                data = np.asarray(msg.data, dtype=float)
                 label = msg.layout.dim[0].label if msg.layout.dim else ''
-                res = mon.update(data, label or None)
+                res = mon.update(msg.data, label or None)
                 if keep_series and res is not None:
-                    rows.append(data)
+                    rows.append(mon.decoder.decode(msg.data))
                     follow.append(res.following)
             elif keep_series:
                 msg = deserialize(m.data, JOINT_STATES_TYPE)
@@ -67,15 +67,12 @@ def analyze(reader: BagReader, params, *, keep_series: bool = True) -> dict:
             undecodable += 1
     mon.finish()
     summary = mon.summary()
-    summary['episode_list'] = [[int(a), int(b), int(c)] for a, b, c in mon.tracker.episodes]
+    summary['episode_list'] = [[int(a), int(b), int(c)] for a, b, c in mon.episodes]
     summary['undecodable'] = undecodable
     summary['problems'] = list(reader.problems)
     summary['bag'] = reader.path
     if keep_series:
-        n = params.n_targets
-        width = len(T.INTERNALS_FIELDS) + n
-        arr = np.array([r for r in rows if len(r) == width]) if rows else np.zeros((0, width))
-        summary['_series'] = {'internals': arr, 'following': np.array(follow[:len(arr)], bool),
+        summary['_series'] = {'rows': rows, 'following': np.array(follow, bool),
                               'joint_states': np.array(js) if js else np.zeros((0, 4))}
     return summary
 
@@ -94,87 +91,40 @@ def json_summary(summary: dict) -> dict:
     return out
 
 
-def _phases(t: np.ndarray, follow: np.ndarray):
-    """(start, end) times of the following runs."""
-    if not len(t):
-        return []
-    d = np.diff(np.concatenate([[0], follow.astype(int), [0]]))
-    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.01
-    return [(t[a], t[b] + dt) for a, b in zip(starts, ends)]
-
-
 def plot(summary: dict, outdir: str) -> list[str]:
-    """fig3_timeseries.png and fig2_rho_R.png in ``outdir``; returns the paths."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
+    """fig3_timeseries.png and fig2_rho_R.png (arm_selforg.figures) in ``outdir``."""
+    from .. import figures
     os.makedirs(outdir, exist_ok=True)
-    s = summary['_series']
-    arr, follow, js = s['internals'], s['following'], s['joint_states']
-    ix = {k: i for i, k in enumerate(T.INTERNALS_FIELDS)}
-    nfix = len(T.INTERNALS_FIELDS)
-    t = arr[:, ix['t']] if len(arr) else np.zeros(0)
-    phases = _phases(t, follow)
-    paths = []
-
-    fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
+    ser = summary['_series']
+    rows, js = ser['rows'], ser['joint_states']
+    t = np.array([r.t for r in rows])
+    R = np.array([r.distances for r in rows]) if rows else np.zeros((0, 0))
+    velocities = None
     if len(js):
         tj = js[:, 0]
         if len(t) and not (tj.min() <= t.max() and tj.max() >= t.min()):
             tj = t[0] + (js[:, 1] - js[0, 1]) * 1e-9     # stamps on another clock: log time
-        # topics.py: shoulder velocity = d alpha/dt, elbow velocity = -d beta/dt
-        # these are T(v_alpha), T(v_beta) of Eq. (5), not the unsquashed v of the paper's Fig. 3
-        axes[0].plot(tj, js[:, 2], lw=0.8, label=r'$\dot\alpha = T(v_\alpha)$')
-        axes[0].plot(tj, -js[:, 3], lw=0.8, label=r'$\dot\beta = T(v_\beta)$')
-        axes[0].legend(loc='upper right')
-    axes[0].set_ylabel('rad/s')
-    axes[0].set_title('joint angular velocities (joint_states)')
-    if len(t):
-        axes[1].plot(t, arr[:, ix['v_arm']], lw=0.8, color='k')
-        ax2 = axes[2]
-        ax2.plot(t, arr[:, ix['U']], lw=0.8, color='tab:blue', label='U')
-        ax2.set_ylabel('U (J)', color='tab:blue')
-        twin = ax2.twinx()
-        twin.plot(t, arr[:, ix['f']], lw=0.8, color='tab:red', label='f')
-        twin.axhline(0.0, color='tab:red', lw=0.5, ls=':')
-        twin.set_ylabel('f (1/s)', color='tab:red')
-        for k in range(arr.shape[1] - nfix):
-            axes[3].plot(t, arr[:, nfix + k], lw=0.8, label=f'$R_{k}$')
-        axes[3].legend(loc='upper right', ncol=min(4, max(1, arr.shape[1] - nfix)))
-        for ax in axes:
-            for a, b in phases:
-                ax.axvspan(a, b, color='0.85', lw=0)
-    axes[1].set_ylabel('m/s')
-    axes[1].set_title(r'hand speed $|v_{arm}|$')
-    axes[2].set_title('potential U and dissipation f (following phases shaded)')
-    axes[3].set_ylabel('m')
-    axes[3].set_title('distances $R_i$')
-    axes[3].set_xlabel('t (s)')
-    fig.suptitle(f'{os.path.basename(summary["bag"])}: P_close {summary["p_close"]:.3f}, '
-                 f'episodes {summary["episodes"]}')
-    fig.tight_layout()
-    p = os.path.join(outdir, 'fig3_timeseries.png')
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    paths.append(p)
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    if len(arr) and arr.shape[1] > nfix:
-        R = arr[:, nfix:]
-        bins = np.linspace(0.0, max(float(R.max()), 1e-9), 61)
-        for k in range(R.shape[1]):
-            ax.hist(R[:, k], bins=bins, density=True, histtype='step', label=f'$R_{k}$')
-        ax.hist(R.ravel(), bins=bins, density=True, histtype='step', color='k', lw=1.5,
-                label='all')
-        ax.legend()
-    ax.set_xlabel('R (m)')
-    ax.set_ylabel(r'$\rho(R)$')
-    ax.set_title('distribution of hand-object distances (Fig. 2)')
-    fig.tight_layout()
-    p = os.path.join(outdir, 'fig2_rho_R.png')
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    paths.append(p)
+        # graph.topics: shoulder velocity = d alpha/dt, elbow velocity = -d beta/dt; these are
+        # T(v_alpha), T(v_beta) of Eq. (5), not the unsquashed v of the paper's Fig. 3
+        velocities = (tj, js[:, 2], -js[:, 3], r'$\dot\alpha = T(v_\alpha)$',
+                      r'$\dot\beta = T(v_\beta)$')
+    series = figures.Series(t=t, v_arm=np.array([r.v_arm for r in rows]),
+                            U=np.array([r.U for r in rows]), f=np.array([r.f for r in rows]),
+                            following=ser['following'], R=R, velocities=velocities,
+                            E_t=rows[-1].E_t if rows else None)
+    p_close = summary['p_close']
+    paths = [figures.timeseries(series, f'{os.path.basename(summary["bag"])}: P_close '
+                                f'{p_close:.3f}, episodes {summary["episodes"]}; shaded: '
+                                'Eq. (9) holds', os.path.join(outdir, 'fig3_timeseries.png'))]
+    fig, ax = figures.figure(1, 1, size=(6, 4))
+    if R.size:
+        edges = np.linspace(0.0, max(float(R.max()), 1e-9), 61)
+        dens = [np.histogram(R.ravel(), edges, density=True)[0]]
+        labels = ['all objects']
+        for i in range(R.shape[1]):
+            dens.append(np.histogram(R[:, i], edges, density=True)[0])
+            labels.append(f'$R_{i}$')
+        figures.distance(ax[0, 0], edges, dens, labels)
+    ax[0, 0].set_title('distribution of hand-object distances (Fig. 2)')
+    paths.append(figures.save(fig, os.path.join(outdir, 'fig2_rho_R.png')))
     return paths

@@ -24,9 +24,13 @@ MAX_END_S = 1e4
 def add_arguments(p) -> None:
     p.add_argument('bag', nargs='?', help='a bag recorded by `arm_selforg record` (directory or '
                    '.mcap); or use --config')
-    p.add_argument('--config', help='simulate this ROS 2 parameter YAML instead of reading a bag')
-    p.add_argument('--variant', choices=['ED', 'TP', 'AT', 'DT'],
-                   help='with --config: switch to this variant with its Table 1 row')
+    p.add_argument('--config', action='append', default=[],
+                   help='simulate this ROS 2 parameter YAML instead of reading a bag '
+                        '(repeatable)')
+    p.add_argument('--simulate', action='store_true',
+                   help='simulate the presets (no --config needed) instead of reading a bag')
+    p.add_argument('--variant', help='with --config/--simulate: switch to this variant with '
+                   'its preset')
     p.add_argument('--seed', type=int, help='with --config: seed of the objects')
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                    help='override a parameter (with --config), e.g. --set n_targets=8')
@@ -68,7 +72,7 @@ class Movie:
 def movie_from_config(args) -> Movie:
     from argparse import Namespace
 
-    from ..core.engine import TRACE_COLUMNS, run
+    from ..core.engine import run
     from .simulate import build_params
     params = build_params(Namespace(config=args.config, variant=args.variant, set=args.set,
                                     seed=args.seed, integrator=None, dt=None))
@@ -80,19 +84,19 @@ def movie_from_config(args) -> Movie:
     fine = max(1, int(round(0.05 / dt)))          # side panel resolution: 0.05 s
     res = run(params, steps, trace_every=fine, trace_rows=steps // fine + 1)
     tr = res.trace
-    col = {c: i for i, c in enumerate(TRACE_COLUMNS)}
+    col = res.columns
     n = params.n_targets
-    base = len(TRACE_COLUMNS)
     stride = max(1, every // fine)
     tcol = tr[:, col['t']]
     sel = np.nonzero((tcol >= args.start - 1e-9) & (tcol < end - 1e-9))[0][::stride]
     return Movie(
         t=tr[sel, col['t']], alpha=tr[sel, col['alpha']], beta=tr[sel, col['beta']],
-        tx=tr[sel][:, [base + 3 * i for i in range(n)]],
-        ty=tr[sel][:, [base + 3 * i + 1 for i in range(n)]],
+        tx=tr[sel][:, [col[f'x_{i}'] for i in range(n)]],
+        ty=tr[sel][:, [col[f'y_{i}'] for i in range(n)]],
         f=tr[sel, col['f']], U=tr[sel, col['U']], l1=params.l1, l2=params.l2,
         r_area=params.r_area, E_t=params.E_t, following=tr[sel, col['following']],
-        bias=tr[sel][:, base + 3 * n:base + 4 * n] if params.variant == 'DT' else None,
+        bias=tr[sel][:, [col[f'b_{i}'] for i in range(n)]]
+        if params.variant_module.bias_rate is not None else None,
         title=f'{params.variant}, n = {n}, v_max = {params.v_max:g} m/s, seed {params.seed}',
         hist={'t': tr[:, col['t']], 'f': tr[:, col['f']], 'U': tr[:, col['U']],
               'following': tr[:, col['following']]})
@@ -102,14 +106,16 @@ def movie_from_bag(args) -> Movie:
     from ..bag.decode import DecodeError, deserialize
     from ..bag.reader import BagError, open_bag
     from ..cli import UserError
-    from ..topics import (INTERNALS_FIELDS, TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_TARGETS,
-                          angles_from_joint_positions)
+    from ..graph.internals import Decoder, InternalsError
+    from ..graph.topics import (TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_TARGETS,
+                                angles_from_joint_positions)
     try:
         bag = open_bag(args.bag)
     except BagError as exc:
         raise UserError(str(exc)) from None
     names = {t.lstrip('/') for t in (TOPIC_JOINT_STATES, TOPIC_TARGETS, TOPIC_INTERNALS)}
     joints, targets, internals = [], [], []
+    decoder = Decoder()
     for m in bag.messages():
         topic = m.topic.lstrip('/')
         if topic not in names:
@@ -125,7 +131,12 @@ def movie_from_bag(args) -> Movie:
         elif topic == TOPIC_TARGETS:
             targets.append((t, [(p.position.x, p.position.y) for p in msg.poses]))
         else:
-            internals.append((t, np.asarray(msg.data, float)))
+            try:
+                row = decoder.decode(msg.data, msg.layout.dim[0].label if msg.layout.dim
+                                     else None)
+            except (InternalsError, AttributeError):
+                continue            # an unreadable row is left out of the f, U panel
+            internals.append((t, row))
     if not joints or not targets:
         raise UserError(f'{args.bag}: needs {TOPIC_JOINT_STATES} and {TOPIC_TARGETS} messages '
                         f'(found {len(joints)} and {len(targets)})')
@@ -147,10 +158,8 @@ def movie_from_bag(args) -> Movie:
     hist = {}
     if internals:
         it = np.array([x[0] for x in internals]) - t0
-        iu = INTERNALS_FIELDS.index('U')
-        jf = INTERNALS_FIELDS.index('f')
-        Uv = np.array([x[1][iu] for x in internals])
-        fv = np.array([x[1][jf] for x in internals])
+        Uv = np.array([x[1].U for x in internals])
+        fv = np.array([x[1].f for x in internals])
         ii = np.clip(np.searchsorted(it, grid, side='right') - 1, 0, len(it) - 1)
         f, U = fv[ii], Uv[ii]
         hist = {'t': it, 'f': fv, 'U': Uv}
@@ -168,7 +177,7 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    from ..experiments.plotting import BLUE, GREY, RED, TARGET_COLOURS
+    from ..figures import BLUE, GREY, RED, SHADE, target_colour
     ext = os.path.splitext(out)[1].lower()
     fig = plt.figure(figsize=(10, 5), dpi=dpi)
     gs = fig.add_gridspec(2, 2, width_ratios=[1.05, 1.25])
@@ -187,7 +196,7 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
     (arm_line,) = ax.plot([], [], '-o', color='k', lw=4, ms=6, mfc='w', solid_capstyle='round')
     (hand_dot,) = ax.plot([], [], 'o', color=BLUE, ms=7, mec='k', zorder=7)
     ax.plot([0], [0], 's', color='k', ms=9, zorder=6)
-    tdots = ax.scatter(np.zeros(n), np.zeros(n), s=90, c=[TARGET_COLOURS[i % 8] for i in range(n)],
+    tdots = ax.scatter(np.zeros(n), np.zeros(n), s=90, c=[target_colour(i) for i in range(n)],
                        edgecolors='k', zorder=5)
     clock = ax.text(0.02, 0.97, '', transform=ax.transAxes, va='top', fontsize=9)
     phase = ax.text(0.98, 0.97, '', transform=ax.transAxes, va='top', ha='right', fontsize=9)
@@ -252,7 +261,7 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
             if hfol is not None:
                 for sh in shades:
                     sh.remove()
-                shades = [a.fill_between(ht[seen], 0, 1, where=hfol[seen], color='#f1c40f',
+                shades = [a.fill_between(ht[seen], 0, 1, where=hfol[seen], color=SHADE,
                                          alpha=0.3, lw=0, transform=a.get_xaxis_transform())
                           for a in (axf, axu)]
             fig.canvas.draw()
@@ -268,8 +277,9 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
 
 def run(args) -> int:
     from ..cli import UserError
-    if bool(args.bag) == bool(args.config):
-        raise UserError('give either a bag or --config YAML (exactly one)')
+    simulate = bool(args.config) or args.simulate
+    if bool(args.bag) == simulate:
+        raise UserError('give either a bag or --config YAML / --simulate (exactly one)')
     ext = os.path.splitext(args.out)[1].lower()
     if ext not in ('.gif', '.mp4'):
         raise UserError(f'--out {args.out}: the name must end in .gif or .mp4')
@@ -288,11 +298,11 @@ def run(args) -> int:
         raise UserError(f'--fps {args.fps}: allowed 1..60')
     if not 10 <= args.dpi <= 600:
         raise UserError(f'--dpi {args.dpi}: allowed 10..600')
-    if args.config and args.start + args.duration > MAX_END_S:
+    if simulate and args.start + args.duration > MAX_END_S:
         raise UserError(f'--start + --duration = {args.start + args.duration:g} s: allowed '
                         f'<= {MAX_END_S:g} s (the run is traced from t = 0)')
     if args.bag and (args.set or args.variant or args.seed is not None):
-        raise UserError('--set, --variant and --seed apply to --config only')
+        raise UserError('--set, --variant and --seed apply to --config/--simulate only')
     for opt, path in (('--out', args.out), ('--frame', args.frame)):
         folder = os.path.dirname(os.path.abspath(path)) if path else None
         if folder and not os.path.isdir(folder):

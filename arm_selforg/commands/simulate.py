@@ -12,9 +12,11 @@ HELP = 'run the model headless (no ROS) and print P_close, P_new and the episode
 
 
 def add_arguments(p) -> None:
-    p.add_argument('--config', help='ROS 2 parameter YAML (default: the preset of --variant)')
-    p.add_argument('--variant', choices=['ED', 'TP', 'AT', 'DT'],
-                   help='switch to this variant with its Table 1 row')
+    p.add_argument('--config', action='append', default=[], metavar='YAML',
+                   help='ROS 2 parameter file (repeatable; default: config/model.yaml and the '
+                        'preset of the variant)')
+    p.add_argument('--variant', help='switch to this variant (ED, TP, AT, DT or the import '
+                   'path of a variant module) with its preset values')
     p.add_argument('--steps', type=int, default=1_000_000, help='steps per run (default 1e6)')
     p.add_argument('--runs', type=int, default=1, help='independent runs, seeds S, S+1, ...')
     p.add_argument('--seed', type=int, help='seed of the first run (default: the file\'s)')
@@ -26,35 +28,17 @@ def add_arguments(p) -> None:
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
 
 
-def parse_assignments(items: list[str]) -> dict:
-    """``['U_m=20', 'variant=TP']`` -> {'U_m': 20.0, 'variant': 'TP'} (YAML scalars)."""
-    from ..cli import UserError
-    from ..core.params import load_yaml
-    out = {}
-    for item in items:
-        name, sep, value = item.partition('=')
-        if not sep or not name:
-            raise UserError(f'--set {item!r}: expected NAME=VALUE')
-        out[name.strip()] = load_yaml(value)
-    return out
-
-
-def build_params(args):
-    """The validated parameter set from --config/--variant and the overrides."""
-    from ..core.params import load_params, make_params
-    from ..core.presets import preset_path, with_variant
-    if args.config:
-        params = load_params(args.config)
-        if args.variant and args.variant != params.variant:
-            params = with_variant(params, args.variant)
-    else:
-        # every variant has its preset file; DT's (config/dt.yaml) carries its f_0 < 0
-        params = load_params(preset_path(args.variant or 'ED'))
-    changes = parse_assignments(args.set)
-    for name in ('seed', 'integrator', 'dt'):
-        if getattr(args, name) is not None:
-            changes[name] = getattr(args, name)
-    return params.replace(**changes) if changes else make_params(params.public())
+def build_params(args, extra=None):
+    """The validated parameters of --config/--variant/--set and the named flags; the notes
+    of the resolution go to stderr, one line each."""
+    from ..core.config import command_line
+    from ..graph.parameters import ALL_SETTINGS
+    flags = {k: getattr(args, k, None) for k in ('seed', 'integrator', 'dt')}
+    res = command_line(args.config, args.variant, args.set, flags,
+                       extra=ALL_SETTINGS if extra is None else extra)
+    for note in res.notes:
+        print(f'note: {note}', file=sys.stderr)
+    return res.params
 
 
 def run(args) -> int:

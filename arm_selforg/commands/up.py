@@ -37,8 +37,9 @@ def _running(summary_file: str) -> bool:
 
 def add_arguments(p) -> None:
     p.add_argument('--config', action='append', default=[],
-                   help='ROS 2 parameter YAML (default: the ED preset); repeat to overlay, '
-                        'e.g. --config config/ed.yaml --config config/external.yaml')
+                   help='ROS 2 parameter YAML (default: config/model.yaml and the preset of its '
+                        'variant, ED); repeat to overlay, e.g. --config config/tp.yaml '
+                        '--config config/external.yaml')
     p.add_argument('--duration', type=float, metavar='S',
                    help='stop S seconds (wall time) after the first step (default: run until '
                         'Ctrl-C)')
@@ -62,57 +63,32 @@ def _pdeathsig():
         pass
 
 
-def _check(args):
-    """Validate the configuration before anything starts; returns (merged YAML, overrides)."""
-    import yaml
-
+def _resolve(args, tmp: str) -> tuple[dict, str, str]:
+    """Resolve and check the configuration before anything starts (the nodes' own rules
+    included); returns (settings, the path of the one resolved parameter file every node
+    and the recorder get, the variant)."""
     from ..cli import UserError
-    from ..core.params import make_params, model_parameters, read_parameter_file
-    from ..nodes.specs import CONTROLLER_SPECS
-    merged = {}
-    for path in args.config:
-        merged.update(read_parameter_file(path))
-    overrides = {}
-    for item in args.set:
-        name, sep, value = item.partition('=')
-        if not sep or not name.strip():
-            raise UserError(f'--set {item!r}: expected NAME=VALUE')
-        overrides[name.strip()] = value.strip()
-        merged[name.strip()] = yaml.safe_load(value)
-    make_params(model_parameters(merged))
-    for name in ('time_mode', 'arm_interface'):
-        if name in merged:
-            from ..nodes.common import check_value
-            check_value(CONTROLLER_SPECS[name], merged[name])
+    from ..core.config import as_parameter_file, command_line
+    from ..graph.parameters import ALL_SETTINGS, check_suite
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise UserError(f'--duration {args.duration}: allowed a positive number of seconds')
-    return merged, overrides
-
-
-def _one_file(args, tmp: str) -> str:
-    """The configuration as one file (the recorder stores it): the file itself, or the
-    overlays merged into tmp/params.yaml."""
-    if len(args.config) == 1:
-        return os.path.abspath(args.config[0])
-    import yaml
-
-    from ..core.params import read_parameter_file
-    merged = {}
-    for path in args.config:
-        merged.update(read_parameter_file(path))
+    res = command_line(args.config, None, args.set, extra=ALL_SETTINGS)
+    for note in res.notes:
+        print(f'arm_selforg up: note: {note}', file=sys.stderr)
+    check_suite(res.params, res.extra)
     path = os.path.join(tmp, 'params.yaml')
     with open(path, 'w', encoding='utf-8') as fh:
-        yaml.safe_dump({'/**': {'ros__parameters': merged}}, fh)
-    return path
+        sources = ' + '.join(args.config or ['the presets'])
+        fh.write(as_parameter_file({**res.params.public(), **res.extra},
+                                   f'# arm_selforg up: {sources}'))
+    return res.extra, path, res.params.variant
 
 
 def run(args) -> int:
-    from ..core.presets import preset_path
-    from ..metrics_logic import format_summary
-    if not args.config:
-        args.config = [preset_path('ED')]
-    merged, overrides = _check(args)
-    sim_time = bool(merged.get('publish_clock', True))
+    from ..graph.monitor import format_summary
+    tmp = tempfile.mkdtemp(prefix='arm_selforg_up_')
+    settings, params_file, variant = _resolve(args, tmp)
+    sim_time = bool(settings.get('publish_clock', True))
     names = ['metrics', 'targets', 'controller']
     if args.mock_driver:
         names.append('mock_arm_driver')
@@ -124,7 +100,6 @@ def run(args) -> int:
             from ..cli import UserError
             raise UserError(f'--record {bag}: already exists: choose a new bag directory')
         names.append('recorder')
-    tmp = tempfile.mkdtemp(prefix='arm_selforg_up_')
     summary_file = os.path.join(tmp, 'metrics.json')
     if args.log_dir:
         os.makedirs(args.log_dir, exist_ok=True)
@@ -139,18 +114,15 @@ def run(args) -> int:
     status = 0
     try:
         for name in names:
-            cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args']
-            for path in args.config:
-                cmd += ['--params-file', os.path.abspath(path)]
-            for key, value in overrides.items():
-                cmd += ['-p', f'{key}:={value}']
+            cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args',
+                   '--params-file', params_file]
             if name != 'controller' and sim_time:
                 cmd += ['-p', 'use_sim_time:=true']
             if name == 'metrics':
                 cmd += ['-p', f'summary_file:={summary_file}']
             if name == 'recorder':
-                cmd += ['-p', f'output:={bag}', '-p', f'params_file:={_one_file(args, tmp)}']
-            if name == 'controller' and bag and 'wait_for_subscribers' not in overrides:
+                cmd += ['-p', f'output:={bag}', '-p', f'params_file:={params_file}']
+            if name == 'controller' and bag and 'wait_for_subscribers' not in settings:
                 cmd += ['-p', 'wait_for_subscribers:=2']   # metrics and the recorder
             out = sys.stderr
             if args.log_dir:
@@ -160,7 +132,8 @@ def run(args) -> int:
                                            stdin=subprocess.DEVNULL, start_new_session=True,
                                            preexec_fn=_pdeathsig)
         print(f'arm_selforg up: {", ".join(names)} started (ROS_DOMAIN_ID='
-              f'{os.environ.get("ROS_DOMAIN_ID", "0")}, config {" + ".join(args.config)}); '
+              f'{os.environ.get("ROS_DOMAIN_ID", "0")}, config '
+              f'{" + ".join(args.config) or "the presets"}); '
               + (f'running {args.duration:g} s' if args.duration else 'Ctrl-C to stop'),
               file=sys.stderr, flush=True)
         deadline = None
@@ -200,14 +173,14 @@ def run(args) -> int:
         with open(summary_file, encoding='utf-8') as fh:
             summary = json.load(fh)
         os.remove(summary_file)
-    if os.path.isfile(os.path.join(tmp, 'params.yaml')):
-        os.remove(os.path.join(tmp, 'params.yaml'))
+    os.remove(params_file)
     if not os.listdir(tmp):
         os.rmdir(tmp)
     if summary is None:
         print('arm_selforg up: no metrics summary (the metrics node did not finish)',
               file=sys.stderr)
         return status or 1
+    summary['variant'] = variant
     shown = {k: (math.nan if v is None else v) for k, v in summary.items()}
     print(format_summary(shown))
     if bag:

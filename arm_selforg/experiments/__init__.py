@@ -1,5 +1,6 @@
-"""Reproduce the paper's figures and numbers: one module per experiment, run through one
-executor interface (local processes or Dask), cached on disk, reported in DIR/REPORT.md.
+"""Reproduce the paper's figures and numbers: one module per experiment here, run through the
+machinery of :mod:`.machinery` (one executor interface for local processes or Dask, a disk
+cache, the report), reported in DIR/REPORT.md.
 
 ``run_experiments`` is what ``arm_selforg experiments`` calls.
 """
@@ -15,7 +16,7 @@ EXPERIMENTS = {
     'timeseries': 'timeseries',
     'sweep-global': 'sweep_global',
     'sweep-ed': 'sweep_ed',
-    'targets': 'targets',
+    'targets': 'many_targets',
     'fixed': 'fixed',
     'convergence': 'convergence',
     'distinguishable': 'distinguishable',
@@ -35,9 +36,9 @@ def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = F
 
     Returns a summary: per experiment wall time, tasks computed/cached, arm-steps, and totals.
     """
-    from .common import Context
-    from .executor import Cache, Runner, code_version, make_executor
-    from .report import assemble, write_section
+    from .machinery.context import Context
+    from .machinery.executor import Cache, Runner, code_version, make_executor
+    from .machinery.report import assemble, write_section
     names = list(names or EXPERIMENTS)
     os.makedirs(out, exist_ok=True)
     cache = Cache(cache_dir or os.path.join(out, 'cache'))

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.presets import PAPER_RESULTS
-from . import plotting as pl
-from .common import pm, run_points, stat
-from .report import table
+from .paper import PAPER_RESULTS
+from .. import figures as pl
+from .machinery.context import pm, run_points, stat
+from .machinery.report import table
 from .table import VARIANTS, paper_points
-from .tasks import COL
+from .machinery.tasks import columns
 
 NAME = 'convergence'
 TITLE = 'Time-step convergence of the table (Euler dt = 0.01 ... 0.001, RK4)'
@@ -82,13 +82,13 @@ def run(ctx) -> str:
     for (v, method, dt), rr, (prm, *_r) in zip(comp_where,
                                                run_points(ctx, comp_points, 'convergence eq9'),
                                                comp_points):
-        tr = np.asarray(rr[0]['trace'])
-        a = tr[:, COL['U']] < prm.E_t
-        b = tr[:, COL['f']] < 0
-        c = tr[:, COL['v_arm']] < prm.v_tar_max
+        tr, col = np.asarray(rr[0]['trace']), columns(rr[0])
+        a = tr[:, col['U']] < prm.E_t
+        b = tr[:, col['f']] < 0
+        c = tr[:, col['v_arm']] < prm.v_tar_max
         comp_rows.append([v, label(method, dt), f'{a.mean():.3f}', f'{b.mean():.3f}',
                           f'{c.mean():.3f}', f'{(a & b).mean():.3f}', f'{(a & b & c).mean():.3f}',
-                          f'{np.median(tr[a & b, COL["v_arm"]]) if (a & b).any() else 0:.3f}'])
+                          f'{np.median(tr[a & b, col["v_arm"]]) if (a & b).any() else 0:.3f}'])
     # --- figure: per-run distributions ----------------------------------------------------------
     fig, axes = pl.figure(2, len(VARIANTS), size=(13, 7))
     for j, v in enumerate(VARIANTS):
@@ -119,20 +119,20 @@ def run(ctx) -> str:
     if diag:
         fig, axes = pl.figure(len(diag), 1, size=(10, 2.6 * len(diag)), sharex=False)
         for k, ((v, method, dt, seed, rr), dr) in enumerate(zip(found, diag)):
-            tr = np.asarray(dr[0]['trace'])
+            tr, col = np.asarray(dr[0]['trace']), columns(dr[0])
             ax = axes[k, 0]
-            t = tr[:, COL['t']]
-            ax.plot(t, tr[:, COL['d0']], lw=0.8, color=pl.RED)
-            ax.set_ylabel({'ED': 'f0', 'TP': 'f', 'AT': r'$U_\theta$'}[v] + ' (d0)',
-                          color=pl.RED)
+            t = tr[:, col['t']]
+            first = dr[0]['columns'][5]          # the variant's first state variable
+            ax.plot(t, tr[:, col[first]], lw=0.8, color=pl.RED)
+            ax.set_ylabel(first, color=pl.RED)
             ax2 = ax.twinx()
-            ax2.plot(t, tr[:, COL['U']], lw=0.4, color=pl.BLUE, alpha=0.7)
+            ax2.plot(t, tr[:, col['U']], lw=0.4, color=pl.BLUE, alpha=0.7)
             ax2.set_ylabel('U (J)', color=pl.BLUE)
             ax.set_title(f'{v} {label(method, dt)} seed {seed} (outlier), coarse trace',
                          loc='left', fontsize=9)
             me = next(r for r in rr if r['seed'] == seed)
             others = [r for r in rr if r['seed'] != seed]
-            notes.append(describe(v, method, dt, me, others, tr))
+            notes.append(describe(v, method, dt, me, others, tr, col))
         axes[-1, 0].set_xlabel('t (s)')
         pl.save(fig, ctx.path('convergence-outliers.png'))
     # --- tables -----------------------------------------------------------------------------------
@@ -149,11 +149,12 @@ def run(ctx) -> str:
                          ' '.join(f"{r['p_close']:.2f}" for r in rr)])
             for r in rr:
                 csv.append([v, method, dt, r['seed'], r['p_close'], r['p_new'], r['episodes'],
-                            r['residence_mean_s'], r['longest_s'], *r['final_diss']])
+                            r['residence_mean_s'], r['longest_s'],
+                            *(r['final_state'] + [float('nan')] * 2)[:2]])
     ctx.write_csv('convergence.csv', ['variant', 'integrator', 'dt', 'seed', 'p_close', 'p_new',
                                       'episodes', 'residence_mean_s', 'longest_episode_s',
-                                      'final_d0', 'final_d1'], csv)
-    stuck = {(m, d): sum(1 for r in by[('TP', m, d)] if r['final_diss'][0] < -50)
+                                      'final_state_0', 'final_state_1'], csv)
+    stuck = {(m, d): sum(1 for r in by[('TP', m, d)] if r['final_state'][0] < -50)
              for m, d in SETTINGS}
     verdict = []
     for v in VARIANTS:
@@ -197,8 +198,9 @@ def run(ctx) -> str:
            f'({stability_bound("euler", 0.01):.0f} 1/s for Euler at dt = 0.01, '
            f'{stability_bound("rk4", 0.01):.0f} for RK4) the explicit integration of Eq. (5) '
            'is unstable and the run never recovers. The first half is the model, the second '
-           'the integrator. Watch f (`controller/internals` d0) in long TP runs; a run whose '
-           'f stays below about -50 1/s is stuck. Runs of ours that ended with f < -50 1/s: '
+           'the integrator. Watch f (the `controller/internals` field f) in long TP runs; a '
+           'run whose f stays below about -50 1/s is stuck. Runs of ours that ended with '
+           'f < -50 1/s: '
            + '; '.join(f'{label(m, d)}: {stuck[(m, d)]} of {len(by[("TP", m, d)])}'
                        for m, d in SETTINGS) + '.']
           if any('does not recover' in n for n in notes) else []),
@@ -221,12 +223,12 @@ def stability_bound(method: str, dt: float, kappa_v: float = 4.3, s_v: float = 3
     return STABILITY[method] * s_v / (kappa_v * dt)
 
 
-def describe(v, method, dt, me, others, tr) -> str:
+def describe(v, method, dt, me, others, tr, col) -> str:
     """A few sentences on what happened in an outlier run, from its numbers and trace."""
     med = {k: float(np.nanmedian([o[k] for o in others])) for k in
            ('p_close', 'p_new', 'episodes', 'longest_s', 'residence_mean_s')}
-    total = float(tr[-1, COL['t']]) if len(tr) else float('nan')
-    d0 = tr[:, COL['d0']]
+    total = float(tr[-1, col['t']]) if len(tr) else float('nan')
+    d0 = tr[:, col[list(col)[5]]]      # the variant's first state variable (trace_columns)
     half = len(d0) // 2
     frac_long = me['longest_s'] / total if total else float('nan')
     parts = [f"- **{v} {label(method, dt)}, seed {me['seed']}**: P_close {me['p_close']:.3f} "
@@ -234,19 +236,19 @@ def describe(v, method, dt, me, others, tr) -> str:
              f"({med['p_new']:.3f}), {me['episodes']} episodes ({med['episodes']:.0f}), "
              f"longest episode {me['longest_s']:.0f} s = {100 * frac_long:.1f} % of the run "
              f"(others {med['longest_s']:.0f} s), final dissipation state "
-             f"({me['final_diss'][0]:.3g}, {me['final_diss'][1]:.3g}); d0 range first/second "
+             f"{tuple(round(x, 3) for x in me['final_state'])}; its first range first/second "
              f"half [{d0[:half].min():.3g}, {d0[:half].max():.3g}] / "
              f"[{d0[half:].min():.3g}, {d0[half:].max():.3g}]."]
-    typical = float(np.median([abs(o['final_diss'][0]) for o in others])) if others else 0.0
+    typical = float(np.median([abs(o['final_state'][0]) for o in others])) if others else 0.0
     if v == 'TP' and d0.min() < -100 and abs(d0.min()) > 10 * max(typical, 1.0):
-        t = tr[:, COL['t']]
+        t = tr[:, col['t']]
         k_run = int(np.argmax(d0 < -50))
         before = (t > t[k_run] - 150) & (t <= t[k_run])
-        u_before = float(np.max(tr[before, COL['U']])) if before.any() else float('nan')
+        u_before = float(np.max(tr[before, col['U']])) if before.any() else float('nan')
         bound = stability_bound(method, dt)
         k_bad = int(np.argmax(d0 < -bound)) if (d0 < -bound).any() else len(d0) - 1
-        v_after = float(np.median(tr[k_bad:, COL['v_arm']]))
-        v_norm = float(np.median(tr[:k_run, COL['v_arm']])) if k_run else float('nan')
+        v_after = float(np.median(tr[k_bad:, col['v_arm']]))
+        v_norm = float(np.median(tr[:k_run, col['v_arm']])) if k_run else float('nan')
         parts.append(
             f'What happened: at t = {t[k_run]:.0f} s the arm came to rest far from every '
             f'object (U up to {u_before:.1f} J, close to U_m: the tanh wells are saturated '

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import plotting as pl
-from .common import run_points
-from .report import table
+from .. import figures as pl
+from .machinery.context import run_points
+from .machinery.report import table
 from .table import paper_points
-from .tasks import close_radius
+from .machinery.tasks import close_radius
 
 NAME = 'distance'
 TITLE = 'rho(R_i) for ED, TP, AT (Fig. 2)'

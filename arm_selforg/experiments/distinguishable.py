@@ -1,7 +1,7 @@
 """``distinguishable``: one step past the paper -- distinguishable targets (DT), Eq. (10).
 
 Constant dissipation f = f_0 < 0 and a bias b_i(t) per object, R_i -> sqrt(R_i^2 + b_i^2).
-The bias evolution (``arm_selforg.core.model.step_bias``, docs/CHOICES.md): object i charges
+The bias evolution (``arm_selforg.core.variants.dt``, docs/CHOICES.md): object i charges
 while it is the object nearest to the hand and is followed (Eq. (9)) or already charging
 (b_i > b_max / 10), tau_b_up db_i/dt = b_max w_i - b_i; otherwise it discharges,
 tau_b_down db_i/dt = -b_i. A charged object's well is flat: the arm slides off to another one.
@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.presets import preset
-from . import plotting as pl
-from .common import pm, run_points, stat
-from .report import table
-from .tasks import COL, close_radius, distances
+from ..core.config import preset
+from .. import figures as pl
+from .machinery.context import pm, run_points, stat
+from .machinery.report import table
+from .machinery.tasks import close_radius, columns, distances
 
 NAME = 'distinguishable'
 TITLE = 'Distinguishable targets, Eq. (10), against ED'
@@ -92,16 +92,15 @@ def run(ctx) -> str:
     ax.legend(fontsize=8)
     ax.set_title('residence times', fontsize=10)
     ax = axes[0, 1]
-    tr = np.asarray(r_trace[0]['trace'])
-    tr = tr[tr[:, COL['t']] >= 100.0]
-    t = tr[:, COL['t']]
+    tr, col = np.asarray(r_trace[0]['trace']), columns(r_trace[0])
+    tr = tr[tr[:, col['t']] >= 100.0]
+    t = tr[:, col['t']]
     n = base.n_targets
-    R = distances(tr, n)
-    b0 = len(COL) + 3 * n
+    R = distances(tr, col, n)
     for i in range(n):
-        c = pl.TARGET_COLOURS[i]
+        c = pl.target_colour(i)
         ax.plot(t, R[:, i], lw=0.7, color=c, alpha=0.55)
-        ax.plot(t, tr[:, b0 + i], lw=1.8, color=c, label=f'$b_{i + 1}$')
+        ax.plot(t, tr[:, col[f'b_{i}']], lw=1.8, color=c, label=f'$b_{i + 1}$')
     ax.axhline(close_radius(base), color=pl.GREY, ls=':', lw=1)
     ax.set_ylim(0, 2.0)
     ax.set_xlabel('t (s)')
@@ -130,7 +129,7 @@ def run(ctx) -> str:
     for j, b in enumerate(sorted({b for b, _ in ORDER_SCAN})):
         cyc = [np.nanmean([cyclic_fraction(r['geo']['targets']) for r in scan_runs[(b, td)]])
                for td in tds]
-        ax.plot(tds, cyc, 's-', color=pl.TARGET_COLOURS[j], label=f'$b_{{max}}$ = {b:g} m')
+        ax.plot(tds, cyc, 's-', color=pl.target_colour(j), label=f'$b_{{max}}$ = {b:g} m')
         for td, c in zip(tds, cyc):
             rr = scan_runs[(b, td)]
             order_rows.append([f'{b:g}', f'{td:g}', f'{c:.3f}', pm(*geo(rr, 'p_close')),

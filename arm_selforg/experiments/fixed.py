@@ -11,11 +11,11 @@ import math
 
 import numpy as np
 
-from ..core.presets import preset
-from . import plotting as pl
-from .common import run_points
-from .report import table
-from .tasks import COL
+from ..core.config import preset
+from .. import figures as pl
+from .machinery.context import run_points
+from .machinery.report import table
+from .machinery.tasks import columns, series
 
 NAME = 'fixed'
 TITLE = 'A single resting object: ED limit cycle and the two bend fixpoints (Fig. 7)'
@@ -38,19 +38,19 @@ def crossings(t: np.ndarray, x: np.ndarray) -> np.ndarray:
     return t[k] - x[k] * (t[k + 1] - t[k]) / (x[k + 1] - x[k])
 
 
-def limit_cycle_period(tr: np.ndarray) -> dict:
+def limit_cycle_period(tr: np.ndarray, col: dict) -> dict:
     """Period of the late-time motion from the upward zero crossings of f0 (d0): the smallest
     number m of crossing intervals after which the state repeats, and the mean of the sums of
     m consecutive intervals."""
-    t, d0 = tr[:, COL['t']], tr[:, COL['d0']]
+    t, d0 = tr[:, col['t']], tr[:, col['f0']]
     late = t >= t[-1] / 2
     tc = crossings(t[late], d0[late])
     if len(tc) < 4:
         return {'period_s': float('nan'), 'crossings': int(len(tc))}
     idx = np.searchsorted(t, tc)
-    state = np.stack([np.cos(tr[idx, COL['alpha']]), np.sin(tr[idx, COL['alpha']]),
-                      np.cos(tr[idx, COL['beta']]), np.sin(tr[idx, COL['beta']]),
-                      tr[idx, COL['v_alpha']], tr[idx, COL['v_beta']]], axis=1)
+    state = np.stack([np.cos(tr[idx, col['alpha']]), np.sin(tr[idx, col['alpha']]),
+                      np.cos(tr[idx, col['beta']]), np.sin(tr[idx, col['beta']]),
+                      tr[idx, col['v_alpha']], tr[idx, col['v_beta']]], axis=1)
     best = None
     for m in range(1, min(6, len(tc) // 3) + 1):
         err = float(np.max(np.abs(state[m:] - state[:-m])))
@@ -79,20 +79,20 @@ def run(ctx) -> str:
             fp_points.append((fixed_params('DT', f_0=F0_CONSTANT, b_max=0.0,
                                            alpha0=float(a), beta0=float(b)), steps_fp, [0], {}))
     runs = run_points(ctx, [cycle_point] + fp_points, 'fixed')
-    tr = np.asarray(runs[0][0]['trace'])
-    per = limit_cycle_period(tr)
+    tr, col = np.asarray(runs[0][0]['trace']), columns(runs[0][0])
+    per = limit_cycle_period(tr, col)
     # --- figure: Fig. 7-like panels for the last ~3 periods, plus the fixpoints -----------
     fig = pl.plt.figure(figsize=(13, 9))
     gs = fig.add_gridspec(4, 2, width_ratios=[2.2, 1])
     axes = [fig.add_subplot(gs[i, 0]) for i in range(4)]
     span = 3 * per['period_s'] if np.isfinite(per['period_s']) else 100.0
-    window = tr[tr[:, COL['t']] >= tr[-1, COL['t']] - span]
-    pl.plot_timeseries(axes, window, 1, shade=False)
+    window = tr[tr[:, col['t']] >= tr[-1, col['t']] - span]
+    pl.timeseries_panels(axes, series(window, col, 1))
     axes[0].set_title(f'ED, object at (3/8, 3/8) L: limit cycle, period '
                       f'{per["period_s"]:.2f} s', loc='left', fontsize=10)
     ax = fig.add_subplot(gs[0:2, 1])
-    hx = np.cos(window[:, COL['alpha']]) - np.cos(window[:, COL['beta']] - window[:, COL['alpha']])
-    hy = np.sin(window[:, COL['alpha']]) + np.sin(window[:, COL['beta']] - window[:, COL['alpha']])
+    hx = np.cos(window[:, col['alpha']]) - np.cos(window[:, col['beta']] - window[:, col['alpha']])
+    hy = np.sin(window[:, col['alpha']]) + np.sin(window[:, col['beta']] - window[:, col['alpha']])
     ax.plot(hx, hy, lw=0.6, color=pl.BLUE, label='hand, limit cycle')
     x0, y0 = target_xy()
     ax.plot([x0], [y0], 'o', color=pl.RED, ms=8, label='object')

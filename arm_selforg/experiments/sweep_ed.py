@@ -2,8 +2,8 @@
 of objects n = 1..8 with s_R = sqrt(3/n) L/2 (Fig. 5)."""
 from __future__ import annotations
 
-from ..core.presets import preset
-from .sweep import Sweep, run_sweeps
+from ..core.config import preset
+from .machinery.sweep import Sweep, run_sweeps
 
 NAME = 'sweep-ed'
 TITLE = 'ED parameters E_t, mu, tau_f and the number of objects (Fig. 5)'

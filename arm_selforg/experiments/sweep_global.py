@@ -2,8 +2,8 @@
 the ED reference U_m = 17, s_R = 1, kappa_v = 2.8, s_v = 1 (Fig. 4)."""
 from __future__ import annotations
 
-from ..core.presets import preset
-from .sweep import Sweep, run_sweeps
+from ..core.config import preset
+from .machinery.sweep import Sweep, run_sweeps
 
 NAME = 'sweep-global'
 TITLE = 'Global parameters U_m, s_R, kappa_v, s_v (Fig. 4)'

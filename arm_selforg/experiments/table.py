@@ -5,10 +5,11 @@ P_new = 0.17/0.07/0.14 for ED/TP/AT.
 """
 from __future__ import annotations
 
-from ..core.presets import PAPER_RESULTS, preset
-from . import plotting as pl
-from .common import pm, run_points, stat
-from .report import table
+from ..core.config import preset
+from .paper import PAPER_RESULTS
+from .. import figures as pl
+from .machinery.context import pm, run_points, stat
+from .machinery.report import table
 
 NAME = 'table'
 TITLE = 'P_close and P_new for ED, TP, AT (paper: 0.44/0.69/0.44 and 0.17/0.07/0.14)'

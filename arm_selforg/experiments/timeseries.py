@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.presets import preset
-from . import plotting as pl
-from .common import run_points
-from .report import table
-from .tasks import COL, distances
+from ..core.config import preset
+from .. import figures as pl
+from .machinery.context import run_points
+from .machinery.report import table
+from .machinery.tasks import columns, distances, series
 
 NAME = 'timeseries'
 TITLE = 'ED time series (Fig. 3)'
@@ -27,26 +27,26 @@ def run(ctx) -> str:
     params = preset('ED')
     point = trace_point(ctx, params)
     [rr] = run_points(ctx, [point], 'timeseries')
-    tr = np.asarray(rr[0]['trace'])
-    tr = tr[tr[:, COL['t']] >= WARMUP_S]
+    tr, col = np.asarray(rr[0]['trace']), columns(rr[0])
+    tr = tr[tr[:, col['t']] >= WARMUP_S]
     fig, axes = pl.figure(4, 1, size=(10, 9), sharex=True)
-    pl.plot_timeseries(axes[:, 0], tr, params.n_targets)
+    pl.timeseries_panels(axes[:, 0], series(tr, col, params.n_targets, params.E_t))
     fig.suptitle('ED, n = 3, v_max = 0.1 m/s, seed 0 (Fig. 3); shaded: Eq. (9) holds')
     pl.save(fig, ctx.path('timeseries.png'))
-    foll = tr[:, COL['following']] > 0.5
-    f = tr[:, COL['f']]
-    R = distances(tr, params.n_targets)
+    foll = tr[:, col['following']] > 0.5
+    f = tr[:, col['f']]
+    R = distances(tr, col, params.n_targets)
     nearest_in = [float(np.mean(R[foll].min(axis=1))) if foll.any() else float('nan')]
     rows = [['fraction of the window shaded (P_close)', f'{foll.mean():.3f}'],
             ['fraction with f < 0', f'{np.mean(f < 0):.3f}'],
             ['fraction with f < 0 inside shaded phases', '1.000 (part of Eq. (9))'],
             ['mean |v_arm| shaded / unshaded (m/s)',
-             f'{tr[foll, COL["v_arm"]].mean():.3f} / {tr[~foll, COL["v_arm"]].mean():.3f}'],
+             f'{tr[foll, col["v_arm"]].mean():.3f} / {tr[~foll, col["v_arm"]].mean():.3f}'],
             ['mean nearest R_i while shaded (m)', f'{nearest_in[0]:.3f}'],
             ['max f, min f (1/s)', f'{f.max():.2f}, {f.min():.2f}']]
     ctx.write_csv('timeseries.csv', ['t', 'v_alpha', 'v_beta', 'v_arm', 'f', 'U', 'following']
                   + [f'R_{i + 1}' for i in range(params.n_targets)],
-                  [[*(tr[k, COL[c]] for c in ('t', 'v_alpha', 'v_beta', 'v_arm', 'f', 'U',
+                  [[*(tr[k, col[c]] for c in ('t', 'v_alpha', 'v_beta', 'v_arm', 'f', 'U',
                                               'following')), *R[k]]
                    for k in range(0, len(tr), 10)])
     return '\n'.join([

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.presets import preset
-from . import plotting as pl
-from .common import pm, run_points, stat
-from .report import table
-from .tasks import COL
+from ..core.config import preset
+from .. import figures as pl
+from .machinery.context import pm, run_points, stat
+from .machinery.report import table
+from .machinery.tasks import columns
 from .timeseries import trace_point
 
 NAME = 'targets'
@@ -27,9 +27,10 @@ def run(ctx) -> str:
     stat_runs, traces = runs[:len(CASES)], runs[len(CASES):]
     fig, axes = pl.figure(3, 1, size=(10, 8), sharex=True)
     for k in range(1, len(CASES)):
-        tr = np.asarray(traces[k][0]['trace'])
-        tr = tr[tr[:, COL['t']] >= 50.0]
-        pl.plot_f_and_U(axes[k - 1, 0], tr)
+        tr, col = np.asarray(traces[k][0]['trace']), columns(traces[k][0])
+        tr = tr[tr[:, col['t']] >= 50.0]
+        pl.f_and_U(axes[k - 1, 0], tr[:, col['t']], tr[:, col['f']], tr[:, col['U']],
+                   tr[:, col['following']], params[k].E_t)
         n, v = CASES[k]
         axes[k - 1, 0].set_title(f'n = {n}, v_max = {v} m/s', loc='left', fontsize=10)
     axes[-1, 0].set_xlabel('t (s)')

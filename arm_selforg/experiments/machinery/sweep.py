@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from ..core.presets import PAPER_RESULTS
-from . import plotting as pl
-from .common import run_points, stat
+from ..paper import PAPER_RESULTS
+from ... import figures as pl
+from .context import run_points, stat
 from .report import table
 
 

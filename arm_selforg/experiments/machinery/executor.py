@@ -4,8 +4,9 @@ with an on-disk cache of finished tasks and a progress bar.
 ``Runner.map(tasks, desc)`` returns the results of :func:`tasks.compute` in task order. A task
 whose result is in the cache is not computed again, so an interrupted sweep resumes where it
 stopped. Cache key: SHA-256 of the task (complete parameter dict, steps, seeds, options) and of
-the *code version* -- a hash of the sources of ``arm_selforg/core`` and of ``tasks.py`` -- so
-that a change of the model or of the engine invalidates old numbers.
+the *code version* -- the hash of the sources of ``arm_selforg/core`` (:data:`arm_selforg.core.
+jit.CORE_KEY`) and of ``tasks.py`` -- so that a change of the model or of the engine
+invalidates old numbers.
 """
 from __future__ import annotations
 
@@ -23,19 +24,18 @@ from . import tasks as task_module
 _CODE_VERSION: str | None = None
 
 
+class ExecutorError(RuntimeError):
+    """The executor cannot run the tasks (e.g. no scheduler at the address)."""
+
+
 def code_version() -> str:
     """Hash of the model/engine sources and of the task function (first 16 hex digits)."""
     global _CODE_VERSION
     if _CODE_VERSION is None:
-        here = os.path.dirname(os.path.abspath(__file__))
-        core = os.path.join(os.path.dirname(here), 'core')
-        files = sorted(os.path.join(core, f) for f in os.listdir(core) if f.endswith('.py'))
-        files.append(os.path.join(here, 'tasks.py'))
-        h = hashlib.sha256()
-        for path in files:
-            with open(path, 'rb') as fh:
-                h.update(os.path.basename(path).encode() + b'\0' + fh.read())
-        _CODE_VERSION = h.hexdigest()[:16]
+        from ...core.jit import CORE_KEY, source_hash
+        tasks = source_hash([os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                          'tasks.py')])
+        _CODE_VERSION = hashlib.sha256((CORE_KEY + tasks).encode()).hexdigest()[:16]
     return _CODE_VERSION
 
 
@@ -126,8 +126,7 @@ class DaskExecutor:
         try:
             self.client = Client(address, timeout='20s')
         except (OSError, TimeoutError, ValueError) as exc:   # ValueError: malformed address
-            from ..cli import UserError
-            raise UserError(f'--scheduler {address}: cannot connect ({exc})') from None
+            raise ExecutorError(f'--scheduler {address}: cannot connect ({exc})') from None
         self.workers = workers or max(1, sum(self.client.nthreads().values()))
 
     def submit_all(self, tasks: list[dict]):

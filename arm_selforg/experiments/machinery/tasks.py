@@ -30,11 +30,8 @@ import time
 
 import numpy as np
 
-from ..core import following as fl
-from ..core.engine import TRACE_COLUMNS, run_many
-from ..core.params import make_params
-
-COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
+from ...core.config import resolve_values
+from ...core.engine import run_many
 
 
 def close_radius(params) -> float:
@@ -43,10 +40,25 @@ def close_radius(params) -> float:
     return params.s_R * math.atanh(min(x, 1.0 - 1e-12))
 
 
-def distances(trace: np.ndarray, n: int) -> np.ndarray:
+def columns(run: dict) -> dict[str, int]:
+    """Column name -> index of a run's trace (:func:`arm_selforg.core.kernels.trace_columns`)."""
+    return {c: i for i, c in enumerate(run['columns'])}
+
+
+def distances(trace: np.ndarray, col: dict, n: int) -> np.ndarray:
     """R_i columns of an engine trace, shape (rows, n)."""
-    base = len(TRACE_COLUMNS)
-    return np.stack([trace[:, base + 3 * i + 2] for i in range(n)], axis=1)
+    return np.stack([trace[:, col[f'R_{i}']] for i in range(n)], axis=1)
+
+
+def series(trace: np.ndarray, col: dict, n: int, E_t=None):
+    """An engine trace as the arrays of Fig. 3 (:class:`arm_selforg.figures.Series`)."""
+    from ...figures import Series
+    t = trace[:, col['t']]
+    return Series(t=t, v_arm=trace[:, col['v_arm']], U=trace[:, col['U']],
+                  f=trace[:, col['f']], following=trace[:, col['following']],
+                  R=distances(trace, col, n), E_t=E_t,
+                  velocities=(t, trace[:, col['v_alpha']], trace[:, col['v_beta']],
+                              r'$v_\alpha$', r'$v_\beta$'))
 
 
 def episodes_from_mask(mask: np.ndarray, nearest: np.ndarray, n: int) -> np.ndarray:
@@ -74,17 +86,16 @@ def episode_stats(eps: np.ndarray, n: int, dt_sample: float, total: float) -> di
             'targets': eps[:, 2].astype(np.int8) if len(eps) else np.zeros(0, np.int8)}
 
 
-def geometric_score(trace: np.ndarray, params, every: int) -> dict:
+def geometric_score(trace: np.ndarray, col: dict, params, every: int) -> dict:
     """Score a trace with the geometric criterion (see the module docstring)."""
     n = params.n_targets
-    R = distances(trace, n)
+    R = distances(trace, col, n)
     near = np.argmin(R, axis=1)
-    mask = (R.min(axis=1) < close_radius(params)) & (trace[:, COL['v_arm']] < params.v_tar_max)
+    mask = (R.min(axis=1) < close_radius(params)) & (trace[:, col['v_arm']] < params.v_tar_max)
     eps = episodes_from_mask(mask, near, n)
     out = episode_stats(eps, n, every * params.dt, len(trace) * every * params.dt)
     out['p_close'] = float(mask.mean())
-    base = len(TRACE_COLUMNS)
-    out['bias_mean'] = trace[:, base + 3 * n:base + 4 * n].mean(axis=0).tolist()
+    out['bias_mean'] = trace[:, [col[f'b_{i}'] for i in range(n)]].mean(axis=0).tolist()
     return out
 
 
@@ -93,7 +104,7 @@ def compute(task: dict) -> dict:
     import numba
     numba.set_num_threads(1)    # parallelism comes from running many tasks at once
     opts = dict(task.get('options', {}))
-    base = make_params(task['params'])
+    base = resolve_values(task['params'])
     plist = [base.replace(seed=int(s)) for s in task['seeds']]
     steps = int(task['steps'])
     kw = {'episode_capacity': int(opts.get('episode_capacity', 20_000))}
@@ -115,7 +126,7 @@ def compute(task: dict) -> dict:
         eps = res.episodes
         row = {'seed': prm.seed, 'p_close': res.p_close, 'p_new': res.p_new,
                'episodes': res.n_episodes, 'truncated': res.episodes_truncated,
-               'final_arm': res.final_arm.tolist(), 'final_diss': res.final_diss.tolist()}
+               'final_arm': res.final_arm.tolist(), 'final_state': res.final_state.tolist()}
         st = episode_stats(eps, n, prm.dt, steps * prm.dt)
         row.update({'residence_mean_s': st['residence_mean_s'], 'durations_s': st['durations_s'],
                     'share': st['share'], 'targets': st['targets'],
@@ -124,8 +135,9 @@ def compute(task: dict) -> dict:
             row['hist'] = res.hist.astype(np.int64)
             row['hist_edges'] = res.hist_edges
         if opts.get('geometric') and res.trace is not None:
-            row['geo'] = geometric_score(res.trace, prm, kw['trace_every'])
+            row['geo'] = geometric_score(res.trace, res.columns, prm, kw['trace_every'])
         if opts.get('trace_every') and res.trace is not None:
+            row['columns'] = list(res.columns)
             row['trace'] = res.trace.astype(np.float32 if opts.get('trace_f32') else np.float64)
         runs.append(row)
     return {'runs': runs, 'arm_steps': steps * len(plist), 'wall_s': wall}
@@ -140,4 +152,4 @@ def mean_sd(values) -> tuple[float, float]:
 
 
 __all__ = ['compute', 'close_radius', 'geometric_score', 'episodes_from_mask', 'mean_sd',
-           'distances', 'COL', 'fl']
+           'distances', 'columns', 'series']

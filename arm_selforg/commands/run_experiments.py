@@ -38,10 +38,14 @@ def run(args) -> int:
     for opt, folder in (('--out', args.out), ('--cache', args.cache)):
         if folder and os.path.exists(folder) and not os.path.isdir(folder):
             raise UserError(f'{opt} {folder}: exists and is not a folder')
-    summary = run_experiments(args.out, args.only, quick=args.quick, scheduler=args.scheduler,
-                              workers=args.workers, scale=args.scale,
-                              progress=not args.no_progress, cache_dir=args.cache,
-                              log=lambda s: print(s, flush=True))
+    from ..experiments.machinery.executor import ExecutorError
+    try:
+        summary = run_experiments(args.out, args.only, quick=args.quick,
+                                  scheduler=args.scheduler, workers=args.workers,
+                                  scale=args.scale, progress=not args.no_progress,
+                                  cache_dir=args.cache, log=lambda s: print(s, flush=True))
+    except ExecutorError as exc:
+        raise UserError(str(exc)) from None
     print(f"total: {summary['wall_s']:.1f} s wall, {summary['tasks_computed']} tasks computed, "
           f"{summary['tasks_cached']} cached, {summary['arm_steps']:.3g} arm-steps, "
           f"{summary['arm_steps_per_s']:.3g} arm-steps/s; report {args.out}/REPORT.md",
