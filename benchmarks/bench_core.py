@@ -154,6 +154,8 @@ def main(argv=None) -> int:
         print(f'{label:<{w}}{f:>14.3g}{r:>14.3g}{f / r:>10.1f}{fc:>14.3g}{rc:>14.3g}')
     print(f'{"numpy baseline, 10,000 arms":<{w}}{base:>14.3g}{"":>14}'
           f'{"fast/np":>6} {fast[10_000][0] / base:.1f}')
+    print(f'  engine default (kernel="auto"): the reference loop for a single arm '
+          f'({rows[0][2]:.3g} steps/s), the fast one for more')
     print('  (arm-steps/s of wall time; /CPU-s: per second of CPU time summed over threads,\n'
           '   which other jobs on the machine do not dilute; target >= 2e7 for a large\n'
           '   ensemble on 2 cores, >= 1e6 for a single arm)')

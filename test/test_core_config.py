@@ -60,7 +60,7 @@ def test_the_kernel_parameter_tuple_follows_the_spec_tables():
         v = variants.load(name)
         fields = kernel_fields(v)
         floats = [k for k, s in {**COMMON, **v.parameters}.items() if s.kind == 'float']
-        assert fields == tuple(floats) + ('E_t',)
+        assert fields == tuple(floats) + ('E_t',) + v.derived_names
 
 
 def test_mu_is_given_in_units_of_one_over_Um():

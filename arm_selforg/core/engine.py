@@ -21,10 +21,10 @@ RAND_BLOCK = 4096
 """Random numbers buffered per arm between returns to Python."""
 
 KERNELS = ('auto', 'fast', 'reference')
-"""``fast``: the SIMD block loop; ``reference``: the readable per-arm loop; ``auto`` (the
-default): ``reference`` for a single arm (which would fill only one of a block's lanes), else
-``fast``. Both loops call the same equations and give the same bits, so the choice changes
-only the speed (benchmarks/bench_core.py)."""
+"""``fast``: the SIMD block loop (blocks spread over the cores); ``reference``: the readable
+per-arm loop (arms spread over the cores); ``auto`` (the default): ``reference`` for a single
+arm (which would fill only one of a block's lanes), else ``fast``. Both loops call the same
+equations and give the same bits, so the choice changes only the speed (bench_core.py)."""
 
 
 @dataclass
@@ -128,6 +128,12 @@ class Ensemble:
     def steps_done(self) -> int:
         return int(self.done.min())
 
+    @property
+    def serial(self) -> bool:
+        """True when the kernel runs on the calling thread only (one block: ``fast_serial``),
+        so that ensembles can run side by side in threads."""
+        return self._kernel() is self.kernels.fast_serial
+
     def _kernel(self):
         R = self.arm.shape[0]
         if self.kernel == 'reference' or (self.kernel == 'auto' and R == 1):
@@ -184,20 +190,43 @@ def run(params: Params, steps: int, **options) -> RunResult:
 def run_many(params_list: list[Params], steps: int, *, chunk: int = 100_000, progress=None,
              **options) -> list[RunResult]:
     """Many arms, grouped into ensembles by (variant, n_targets, integrator); results in
-    input order. ``progress``: an object with ``update(arm_steps)`` (e.g. tqdm)."""
+    input order. Ensembles whose kernel runs on one thread (at most one block of arms) run side
+    by side in threads, one per core; larger ones one after another on all cores.
+    ``progress``: an object with ``update(arm_steps)`` (e.g. tqdm)."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    import numba
     groups: dict[tuple, list[int]] = {}
     for i, prm in enumerate(params_list):
         groups.setdefault((prm.variant, prm.n_targets, prm.integrator), []).append(i)
     results: list[RunResult | None] = [None] * len(params_list)
-    for idx in groups.values():
-        ens = Ensemble([params_list[i] for i in idx], **options)
+    lock = threading.Lock()
+
+    def advance(idx, ens):
         left = steps
         while left > 0:
             k = min(chunk, left)
             ens.advance(k)
             left -= k
             if progress is not None:
-                progress.update(k * len(idx))
+                with lock:
+                    progress.update(k * len(idx))
         for i, res in zip(idx, ens.results()):
             results[i] = res
+
+    ensembles = [(idx, Ensemble([params_list[i] for i in idx], **options))
+                 for idx in groups.values()]
+    serial = [e for e in ensembles if e[1].serial]
+    for e in ensembles:
+        if not e[1].serial:
+            advance(*e)
+    workers = min(len(serial), numba.get_num_threads())
+    if workers > 1:
+        with ThreadPoolExecutor(workers) as pool:
+            for f in [pool.submit(advance, *e) for e in serial]:
+                f.result()
+    else:
+        for e in serial:
+            advance(*e)
     return results  # type: ignore[return-value]

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jit import entry, equation
+from .jit import entry, equation, helper
 
 # layout of a tracker's ``stats`` row
 N_STEPS, N_CLOSE, N_EPISODES, N_SWITCH, IN_EPISODE, EPISODE_START, LAST_TARGET, \
@@ -29,6 +29,34 @@ N_STATS = 8
 
 
 @equation
+def tracker_step(n_steps, n_close, in_episode, following):
+    """One step of the tracker on its scalars (the rule of this module's docstring): returns
+    (n_steps, n_close, in_episode, change), change = 1 when an episode starts, -1 when the
+    open one ends, else 0. The loops store the scalars back and call :func:`episode_event`
+    on a change; scalars in and out because numba's inlining of a branching function with
+    array arguments costs ~25 ns of reference counting per call."""
+    change = 0
+    if following:
+        n_close += 1
+        if in_episode == 0:
+            in_episode, change = 1, 1
+    elif in_episode == 1:
+        in_episode, change = 0, -1
+    return n_steps + 1, n_close, in_episode, change
+
+
+@helper
+def episode_event(stats, counts, episodes, k, step, change):
+    """Arm k's episode starts (change = 1) or ends (-1) at ``step`` (rare: called)."""
+    if change == 1:
+        stats[k, EPISODE_START] = step
+        for i in range(counts.shape[1]):
+            counts[k, i] = 0
+        return
+    close_episode(stats, counts, episodes, k, step)
+
+
+@helper
 def close_episode(stats, counts, episodes, k, end):
     """Close arm k's open episode at step ``end`` (exclusive); returns its target."""
     target = 0
@@ -50,26 +78,18 @@ def close_episode(stats, counts, episodes, k, end):
     return target
 
 
-@equation
+@helper
 def track(stats, counts, episodes, k, following, nearest):
-    """Account for one step of arm k; returns 1 when an episode started, -1 when one ended."""
+    """One step of arm k (Eq. (9) holds: ``following``; the object nearest to the hand:
+    ``nearest``); returns 1 when an episode started, -1 when one ended, else 0. The kernels'
+    loops do the same inline, with :func:`tracker_step` and :func:`episode_event`."""
     step = stats[k, N_STEPS]
-    stats[k, N_STEPS] = step + 1
-    if following:
-        stats[k, N_CLOSE] += 1
-        started = 0
-        if stats[k, IN_EPISODE] == 0:
-            stats[k, IN_EPISODE] = 1
-            stats[k, EPISODE_START] = step
-            for i in range(counts.shape[1]):
-                counts[k, i] = 0
-            started = 1
-        counts[k, nearest] += 1
-        return started
-    if stats[k, IN_EPISODE] == 1:
-        close_episode(stats, counts, episodes, k, step)
-        return -1
-    return 0
+    stats[k, N_STEPS], stats[k, N_CLOSE], stats[k, IN_EPISODE], change = tracker_step(
+        step, stats[k, N_CLOSE], stats[k, IN_EPISODE], following)
+    if change != 0:
+        episode_event(stats, counts, episodes, k, step, change)
+    counts[k, nearest] += 1 if following else 0
+    return change
 
 
 @entry

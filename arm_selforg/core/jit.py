@@ -103,9 +103,10 @@ def helper(fn):
 
 
 def entry(fn=None, *, parallel: bool = False, key: str = CORE_KEY, tag: str = ''):
-    """Decorator: a compiled entry point, cached under ``key`` (default: the core's hash)."""
+    """Decorator: a compiled entry point, cached under ``key`` (default: the core's hash); it
+    releases the GIL, so serial entries can run side by side in Python threads."""
     def wrap(f):
-        disp = numba.njit(parallel=parallel, **OPTIONS)(f)
+        disp = numba.njit(parallel=parallel, nogil=True, **OPTIONS)(f)
         if not DISABLED:
             disp._cache = _KeyedCache(disp.py_func, key, tag)
         return disp

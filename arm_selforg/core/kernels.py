@@ -3,10 +3,10 @@
 :func:`build` returns, for a :class:`~arm_selforg.core.variants.Variant`, three entry points
 that all call the same inlined equations (:mod:`.equations` and the variant's module):
 
-* ``reference`` -- the readable loop: one arm at a time (numba ``prange`` over arms);
+* ``reference`` -- the readable loop: one arm at a time (numba ``prange`` over the arms);
 * ``fast`` / ``fast_serial`` -- the SIMD loop: blocks of ``BLOCK`` arms advanced in lock-step,
   every quantity a row of one flat buffer with the arm index innermost, so that each stage is a
-  loop over the lanes that LLVM vectorises (``fast`` spreads blocks over the cores);
+  loop over the lanes that LLVM vectorises (``fast`` spreads the blocks over the cores);
 * ``step`` -- one step of one arm, for the nodes (:class:`.stepper.Stepper`).
 
 Every operation is exactly rounded (no fast-math, explicit FMA in :mod:`.mathfn`) and both
@@ -79,8 +79,8 @@ def build(variant) -> Kernels:
     NP = len(fields)
     NS = len(variant.state)
     NX = 4 + NS                         # state rows: alpha, beta, v_alpha, v_beta, variant's
-    IDT, I_L1, I_L2, I_R_AREA, I_V_MAX, I_T_MAX = (fields.index(f) for f in (
-        'dt', 'l1', 'l2', 'r_area', 'v_max', 't_max'))
+    IDT, I_L1, I_L2, I_R_AREA, I_V_MAX, I_T_MAX, I_E_T, I_V_TAR_MAX = (fields.index(f) for f in (
+        'dt', 'l1', 'l2', 'r_area', 'v_max', 't_max', 'E_t', 'v_tar_max'))
     dissipation, rates = variant.dissipation, variant.rates
     HAS_BIAS = variant.bias_rate is not None
     bias_rate = variant.bias_rate if HAS_BIAS else _no_bias
@@ -109,12 +109,12 @@ def build(variant) -> Kernels:
             row[C_OBJ + 3 * i + 2] = norm(r1 - x, r2 - y)
             row[C_OBJ + 3 * n + i] = ob[obo + i * stride]
 
-    @helper
-    def hist_bin(hist, k, p, R):
-        """Count one distance R (m) in rho(R_i)'s histogram over [0, r_area + L]."""
-        nb = hist.shape[1]
+    @equation
+    def hist_bin(R, p, nb):
+        """The bin of a distance R (m) in rho(R_i)'s histogram of nb bins over [0, r_area + L]
+        (scalars only: see following.tracker_step)."""
         hb = int(R / (p.r_area + p.l1 + p.l2) * nb)
-        hist[k, hb if hb < nb else nb - 1] += 1
+        return hb if hb < nb else nb - 1
 
     # --- the readable loop: one arm ---------------------------------------------------------
     @helper
@@ -200,7 +200,7 @@ def build(variant) -> Kernels:
             b = bias[i]
             bias[i] = b + p.dt * bias_rate(b, weights[i], i == nearest, follow, p)
 
-    @helper
+    @equation       # called once, by ``reference``: inlined there
     def advance_arm(k, target, done, motion, method, P, arm, S, tx, ty, vx, vy, left, bias,
                     weights, rand, cursor, stats, counts, episodes, hist, trace, every):
         """Advance arm k until ``done[k] == target`` or its random buffer runs low."""
@@ -226,7 +226,12 @@ def build(variant) -> Kernels:
             U, f, speed, nearest = arm_step(p, method, x, sv, ox, oy, ovx, ovy, ob, n, sc,
                                             ks, ss)
             follow = is_following(U, f, speed, p.E_t, p.v_tar_max)
-            fl.track(stats, counts, episodes, k, follow, nearest)
+            ts = stats[k, fl.N_STEPS]        # the tracker (core/following.py), its scalars
+            stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], change = \
+                fl.tracker_step(ts, stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], follow)
+            if change != 0:
+                fl.episode_event(stats, counts, episodes, k, ts, change)
+            counts[k, nearest] += 1 if follow else 0
             if HAS_BIAS:
                 bias_step(p, ob, weights[k], n, nearest, follow)
             if tr:
@@ -238,11 +243,14 @@ def build(variant) -> Kernels:
             if nbins > 0:   # rho(R_i) of the state after the step
                 r1, r2, _, _, _, _ = hand(x[0], x[1], p.l1, p.l2)
                 for i in range(n):
-                    hist_bin(hist, k, p, norm(r1 - ox[i], r2 - oy[i]))
+                    hist[k, hist_bin(norm(r1 - ox[i], r2 - oy[i]), p, nbins)] += 1
 
     @entry_point(parallel=True, name='reference')
     def reference(target, done, motion, method, P, arm, S, tx, ty, vx, vy, left, bias,
                   weights, rand, cursor, stats, counts, episodes, hist, trace, every):
+        """The arms spread over the cores (numba's parallel loop; for a single arm too: its
+        outlined body, whose arrays numba marks as not aliased, runs 1.5x faster here than
+        the same loop on the calling thread, benchmarks/bench_core.py)."""
         for k in prange(arm.shape[0]):
             csr = flush_subnormals_on()      # on the thread that runs the arm
             advance_arm(k, target, done, motion, method, P, arm, S, tx, ty, vx, vy, left,
@@ -288,7 +296,8 @@ def build(variant) -> Kernels:
     R1, R2, J0, J1, J2, J3, BEST, ACC, GX, GY, SUF = range(11)
     PB = 0
     MOV = PB + NP * W                   # 1.0 where the lane's objects move
-    HX = MOV + W                        # hand after the step (histogram)
+    FOL = MOV + W                       # 1.0 where Eq. (9) holds
+    HX = FOL + W                        # hand after the step (histogram)
     HY = HX + W
     X = HY + W
     XS = X + NX * W                     # RK4 stage state
@@ -432,13 +441,21 @@ def build(variant) -> Kernels:
                     for r in range(4 + NS):
                         row[1 + r] = B[X + r * W + j]
             step_block(B, n, method)
+            for j in range(W):      # Eq. (9) for every lane
+                B[FOL + j] = 1.0 if is_following(
+                    B[OBS + j], B[OBS + W + j], B[OBS + 2 * W + j],
+                    B[PB + I_E_T * W + j], B[PB + I_V_TAR_MAX * W + j]) else 0.0
             for j in range(m):
                 k = k0 + j
-                p = load_p(B, PB + j, W)
-                U, f, speed = B[OBS + j], B[OBS + W + j], B[OBS + 2 * W + j]
+                follow = B[FOL + j] == 1.0
                 nearest = int(B[OBS + 3 * W + j])
-                follow = is_following(U, f, speed, p.E_t, p.v_tar_max)
-                fl.track(stats, counts, episodes, k, follow, nearest)
+                ts = stats[k, fl.N_STEPS]    # the tracker, as in advance_arm
+                stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], change = \
+                    fl.tracker_step(ts, stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], follow)
+                if change != 0:
+                    fl.episode_event(stats, counts, episodes, k, ts, change)
+                counts[k, nearest] += 1 if follow else 0
+                p = load_p(B, PB + j, W)
                 if HAS_BIAS:
                     for i in range(n):
                         q = i * W + j
@@ -446,8 +463,9 @@ def build(variant) -> Kernels:
                         B[BIAS + q] = b + p.dt * bias_rate(b, weights[k, i], i == nearest,
                                                            follow, p)
                 if tr:
-                    trace_after(trace[k, step // every], p, U, f, speed, follow, nearest, n,
-                                B, TX + j, B, TY + j, B, BIAS + j, W)
+                    trace_after(trace[k, step // every], p, B[OBS + j], B[OBS + W + j],
+                                B[OBS + 2 * W + j], follow, nearest, n, B, TX + j, B, TY + j,
+                                B, BIAS + j, W)
             events = 0
             for i in range(n):      # the objects, as advance_objects: straight steps first,
                 for j in range(W):  # then (rarely) reflections and new segments
@@ -489,7 +507,7 @@ def build(variant) -> Kernels:
                 for j in range(m):
                     p = load_p(B, PB + j, W)
                     for i in range(n):
-                        hist_bin(hist, k0 + j, p, B[RR + i * W + j])
+                        hist[k0 + j, hist_bin(B[RR + i * W + j], p, nbins)] += 1
             step += 1
         for j in range(m):
             k = k0 + j

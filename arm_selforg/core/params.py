@@ -256,12 +256,17 @@ _NO = Spec('', '', '', '')
 
 def kernel_fields(variant) -> tuple[str, ...]:
     """Names of a kernel's parameter tuple ``p``: every floating-point parameter (common, then
-    the variant's) and the derived E_t (J)."""
+    the variant's), the derived E_t (J), then the variant's derived quantities (its
+    ``derived``, e.g. ED's mu = mu_U_m / U_m)."""
     specs = {**COMMON, **variant.parameters}
-    return tuple(n for n, s in specs.items() if s.kind == 'float') + ('E_t',)
+    return tuple(n for n, s in specs.items() if s.kind == 'float') + ('E_t',) + \
+        tuple(variant.derived_names)
 
 
 def kernel_vector(params: Params):
     """The values of :func:`kernel_fields` for ``params``, as floats."""
-    fields = kernel_fields(params.variant_module)
-    return [float(params.E_t if n == 'E_t' else params[n]) for n in fields]
+    variant = params.variant_module
+    extra = variant.derived(params)
+    fields = kernel_fields(variant)
+    return [float(params.E_t if n == 'E_t' else extra[n] if n in extra else params[n])
+            for n in fields]

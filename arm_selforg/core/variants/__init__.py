@@ -9,8 +9,10 @@ A variant module defines (see ``ed.py``; ``README.md``, "Adding a variant"):
 * ``dissipation(s, U, p) -> f`` and ``rates(s, U, p) -> ds/dt`` -- its equations, decorated
   with :func:`arm_selforg.core.jit.equation`; ``s`` is the state tuple, ``U`` the potential,
   ``p`` the kernel's parameter tuple (``p.tau_f``, ``p.E_t``, ...);
-* optionally ``bias_rate(b, w, nearest, following, p) -> db/dt`` (per-object biases of
-  Eq. (10)), ``object_weights(params) -> [w_i]`` and ``check(values)`` (cross-parameter rules).
+* optionally ``DERIVED`` (names) with ``derived(params) -> {name: value}``: quantities the
+  equations use, computed once per run (ED's mu = mu_U_m / U_m); ``bias_rate(b, w, nearest,
+  following, p) -> db/dt`` (per-object biases of Eq. (10)), ``object_weights(params) ->
+  [w_i]`` and ``check(values)`` (cross-parameter rules).
 
 Its preset values are a parameter file: ``config/<name>.yaml`` for the built-in ones, the file
 ``<module>.yaml`` beside a module outside the package. Selecting one: ``variant: ED`` (the
@@ -50,6 +52,8 @@ class Variant:
         self.dissipation = module.dissipation
         self.rates = module.rates
         self.bias_rate = getattr(module, 'bias_rate', None)
+        self.derived_names = tuple(getattr(module, 'DERIVED', ()))
+        self._derived = getattr(module, 'derived', None)
         self._weights = getattr(module, 'object_weights', None)
         self._check = getattr(module, 'check', None)
         self.source = os.path.abspath(module.__file__)
@@ -59,6 +63,10 @@ class Variant:
     @property
     def state_names(self) -> tuple[str, ...]:
         return tuple(s[0] for s in self.state)
+
+    def derived(self, params) -> dict:
+        """The values of ``DERIVED`` for ``params``."""
+        return dict(self._derived(params)) if self._derived else {}
 
     def weights(self, params) -> list[float]:
         """Per-object weights handed to ``bias_rate`` (all 1 without ``object_weights``)."""

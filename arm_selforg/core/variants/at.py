@@ -20,6 +20,14 @@ PARAMETERS = (
 )
 
 
+DERIVED = ('mu',)
+
+
+def derived(params):
+    """mu (1/J) = mu_U_m / U_m: Table 1 gives mu in units of 1/U_m."""
+    return {'mu': params.mu_U_m / params.U_m}
+
+
 def initial_state(params):
     """U_theta = E_t (docs/CHOICES.md)."""
     return (params.E_t,)
@@ -28,7 +36,7 @@ def initial_state(params):
 @equation
 def dissipation(s, U, p):
     """f (1/s) of Eq. (8)."""
-    return p.f_0 * (s[0] - U) * exp(-(p.mu_U_m / p.U_m) * U)
+    return p.f_0 * (s[0] - U) * exp(-p.mu * U)
 
 
 @equation

@@ -17,6 +17,14 @@ PARAMETERS = (
 )
 
 
+DERIVED = ('mu',)
+
+
+def derived(params):
+    """mu (1/J) = mu_U_m / U_m: Table 1 gives mu in units of 1/U_m."""
+    return {'mu': params.mu_U_m / params.U_m}
+
+
 def initial_state(params):
     """f0 = 0: neutral (docs/CHOICES.md)."""
     return (0.0,)
@@ -25,7 +33,7 @@ def initial_state(params):
 @equation
 def dissipation(s, U, p):
     """f (1/s) of Eq. (6)."""
-    return s[0] * exp(-(p.mu_U_m / p.U_m) * U)
+    return s[0] * exp(-p.mu * U)
 
 
 @equation
