@@ -11,6 +11,11 @@
   <maintainer email="arm-selforg@example.org">arm_selforg developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Every key here resolves with rosdep on Jazzy and Kilted (scripts/check_rosdep.py).
+       What rosdep has no key for (mcap, zstandard, lz4, imageio-ffmpeg, dask) is in
+       requirements-python.txt; test/test_dependencies.py keeps both lists and the imports
+       of the package in step. -->
+
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
@@ -27,17 +32,13 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>python3-mcap</exec_depend>
-  <exec_depend>python3-zstandard</exec_depend>
-  <exec_depend>python3-lz4</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-imageio</exec_depend>
-  <exec_depend>python3-dask</exec_depend>
-  <exec_depend>python3-distributed</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
-  <test_depend>python3-rosbags</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>python3-catkin-pkg</test_depend>
   <test_depend>python3-flake8</test_depend>
   <test_depend>python3-psutil</test_depend>
 
