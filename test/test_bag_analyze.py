@@ -11,7 +11,7 @@ from arm_selforg.graph.monitor import monitor_rows
 from bag_helpers import LABELS, synthetic_internals, write_internals_bag
 
 
-def test_analyze_equals_the_metrics_logic(tmp_path):
+def test_analyze_equals_the_monitor_of_the_metrics_node(tmp_path):
     rows = synthetic_internals(4000, seed=3)
     bag = tmp_path / 'run'
     write_internals_bag(str(bag), rows, compression='lz4')

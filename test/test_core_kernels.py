@@ -138,6 +138,7 @@ def test_the_nodes_stepper_gives_the_engines_bits():
             col = res.columns
             assert (obs.U, obs.f, obs.v_arm) == (row[col['U']], row[col['f']],
                                                  row[col['v_arm']]), k
+            assert obs.distances == tuple(row[col[f'R_{i}']] for i in range(params.n_targets))
             prev = (tx, ty)
             objects.advance()
         assert np.array_equal(arm.arm, res.final_arm)

@@ -28,11 +28,10 @@ def internals_stream(params, steps):
     zero = np.zeros(params.n_targets)
     for k in range(steps):
         state = arm.state.copy()
-        rx, ry = arm.hand()
         obs = arm.advance(objs.tx, objs.ty, zero, zero)
         out.append((internals.encode(k * params.dt, k, obs.U, obs.f, obs.v_arm, params.E_t,
-                                     params.v_tar_max, obs.nearest, state,
-                                     np.hypot(rx - objs.tx, ry - objs.ty)), label))
+                                     params.v_tar_max, obs.nearest, state, obs.distances),
+                    label))
         objs.advance()
     return out
 
@@ -41,7 +40,7 @@ def test_the_row_reads_back_what_was_written():
     params = preset('TP')
     data, label = internals_stream(params, 3)[2]
     assert label.split(',') == ['t', 'step', 'U', 'f', 'v_arm', 'E_t', 'v_tar_max', 'nearest',
-                                'f', 'U_T', 'R_0', 'R_1', 'R_2']
+                                'f_TP', 'U_T', 'R_0', 'R_1', 'R_2']
     row = internals.Decoder().decode(data, label)
     assert row.step == 2 and row.t == pytest.approx(0.02)
     assert (row.E_t, row.v_tar_max) == (params.E_t, params.v_tar_max)
@@ -100,7 +99,7 @@ def test_thresholds_come_with_each_row():
 
 
 def test_realtime_pacer_takes_the_due_steps_and_resyncs_after_a_stall():
-    pacer = RealtimePacer(dt=0.01, real_time_factor=1.0, max_burst=10)
+    pacer = RealtimePacer(dt=0.01, real_time_factor=1.0, period=0.01, max_burst=10)
     pacer.reanchor(0, 0)
     assert pacer.due(5_000_000, 0) == 0
     assert pacer.due(30_000_000, 0) == 3           # 30 ms: steps 1, 2, 3 are due
@@ -108,7 +107,14 @@ def test_realtime_pacer_takes_the_due_steps_and_resyncs_after_a_stall():
     assert pacer.due(2_030_000_000, 3) == 1        # a 2 s stall: one step, not 200 at once
     assert pacer.skipped == 199
     assert pacer.due(2_040_000_000, 4) == 1        # then on time again from the new anchor
-    assert RealtimePacer(0.01, 2.0).due(100_000_000, 0) == 0      # anchors on the first call
+    assert RealtimePacer(0.01, 2.0, 0.005).due(100_000_000, 0) == 0   # anchors on first call
+    # faster than the timer: rtf 200 with a 1 ms timer means 20 steps per tick, not a stall
+    fast = RealtimePacer(dt=0.01, real_time_factor=200.0, period=0.001, max_burst=10)
+    fast.reanchor(0, 0)
+    taken = 0
+    for tick in range(1, 101):
+        taken += fast.due(tick * 1_000_000, taken)
+    assert taken == 2000 and fast.skipped == 0     # 0.1 s of wall time = 20 s simulated
 
 
 def test_lockstep_queue_hands_out_steps_with_the_object_velocity():
@@ -152,7 +158,7 @@ def test_each_node_declares_only_what_it_uses():
     assert set(model_names('targets', v)) == {'seed', 'dt', 'n_targets', 'target_motion',
                                               'v_max', 't_max', 'r_area', 'target_positions'}
     ctrl = set(model_names('controller', v))
-    assert {'kappa_v', 'tau_f', 'tau_T', 'U_m', 'v_tar_max'} <= ctrl
+    assert {'kappa_v', 'tau_f', 'tau_T', 'U_m', 'v_tar_max', 'r_area'} <= ctrl
     assert not ctrl & {'v_max', 'seed', 'mu_U_m'}
     assert model_names('metrics', v) == ()
 

@@ -23,7 +23,7 @@ VARIANT = textwrap.dedent('''
     from arm_selforg.core.params import Spec
 
     NAME = 'RX'
-    STATE = (('f', '1/s', 'the dissipation'),)
+    STATE = (('f_RX', '1/s', 'the dissipation'),)
     PARAMETERS = (
         Spec('tau_r', 's', 'relaxation time of f', 'test', lo=0.0, hi=100.0, lo_open=True),
         Spec('f_s', '1/s', 'scale of the energy drive', 'test', lo=0.0, hi=100.0),
@@ -72,7 +72,7 @@ def test_the_engine_runs_a_variant_from_outside_the_package(plugin):
     params = preset('rx_variant')
     assert (params.variant, params.tau_r, params.f_s, params.kappa_v) == \
         ('rx_variant', 10.0, 20.0, 2.8)
-    assert params.variant_module.state_names == ('f',)
+    assert params.variant_module.state_names == ('f_RX',)
     # its equation, evaluated by the kernels' right-hand side
     r = evaluate(params, [0.3, 1.9, 0.0, 0.0], [0.5], [0.1, 0.5, -1.0], [0.2, 0.1, 0.3])
     assert r['f'] == 0.5
@@ -126,7 +126,7 @@ def test_the_controller_node_runs_it(plugin, ros_env, tmp_path):
                          env=env, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-3000:]
     summary = json.loads((tmp_path / 'up.json').read_text())
-    assert summary['steps'] > 300 and summary['variant_state'] == ['f']
+    assert summary['steps'] > 300 and summary['variant_state'] == ['f_RX']
     assert summary['variant'] == 'rx_variant'
     log = (tmp_path / 'logs' / 'controller.log').read_text()
     assert 'variant rx_variant' in log

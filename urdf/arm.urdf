@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!-- The planar 2-link arm of Koglin, Sandor & Gros (l1 = l2 = 1 m) for robot_state_publisher.
-     Joint angles (arm_selforg/topics.py): shoulder_joint = alpha, elbow_joint = pi - beta, so
+     Joint angles (arm_selforg/graph/topics.py): shoulder_joint = alpha, elbow_joint = pi - beta, so
      the hand is at l1 e(q1) + l2 e(q1 + q2) in base_link, the paper's Eqs. (1)-(2).
      The joints are continuous: the model's angles are not bounded. -->
 <robot name="arm_selforg">

@@ -177,6 +177,7 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
+    from ..core.kernels import arm_points
     from ..figures import BLUE, GREY, RED, SHADE, target_colour
     ext = os.path.splitext(out)[1].lower()
     fig = plt.figure(figsize=(10, 5), dpi=dpi)
@@ -226,10 +227,7 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
     shades = []
     cur = [a.axvline(0, color='k', lw=1) for a in (axf, axu)]
     fig.tight_layout()
-    ex = movie.l1 * np.cos(movie.alpha)
-    ey = movie.l1 * np.sin(movie.alpha)
-    hx = ex - movie.l2 * np.cos(movie.beta - movie.alpha)
-    hy = ey + movie.l2 * np.sin(movie.beta - movie.alpha)
+    ex, ey, hx, hy = arm_points(movie.alpha, movie.beta, movie.l1, movie.l2)
     frame_dt = movie.t[1] - movie.t[0] if len(movie.t) > 1 else 1.0
     ntrail = max(1, int(round(trail / frame_dt)))
     if ext == '.gif':

@@ -6,7 +6,7 @@ HELP = 'record topics of a running graph into a bag (default: the suite\'s topic
 
 def add_arguments(p) -> None:
     p.add_argument('topics', nargs='*', metavar='TOPIC',
-                   help='topics to record (default: the suite\'s, see arm_selforg/topics.py)')
+                   help='topics to record (default: the suite\'s, arm_selforg/graph/topics.py)')
     p.add_argument('-o', '--output', required=True, metavar='DIR',
                    help='bag directory to create (must not exist or be empty)')
     p.add_argument('-a', '--all', action='store_true', help='record every topic')

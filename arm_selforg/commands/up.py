@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -63,10 +64,10 @@ def _pdeathsig():
         pass
 
 
-def _resolve(args, tmp: str) -> tuple[dict, str, str]:
+def _resolve(args) -> tuple[dict, str, str]:
     """Resolve and check the configuration before anything starts (the nodes' own rules
-    included); returns (settings, the path of the one resolved parameter file every node
-    and the recorder get, the variant)."""
+    included); returns (settings, the text of the one resolved parameter file every node and
+    the recorder get, the variant)."""
     from ..cli import UserError
     from ..core.config import as_parameter_file, command_line
     from ..graph.parameters import ALL_SETTINGS, check_suite
@@ -76,19 +77,13 @@ def _resolve(args, tmp: str) -> tuple[dict, str, str]:
     for note in res.notes:
         print(f'arm_selforg up: note: {note}', file=sys.stderr)
     check_suite(res.params, res.extra)
-    path = os.path.join(tmp, 'params.yaml')
-    with open(path, 'w', encoding='utf-8') as fh:
-        sources = ' + '.join(args.config or ['the presets'])
-        fh.write(as_parameter_file({**res.params.public(), **res.extra},
-                                   f'# arm_selforg up: {sources}'))
-    return res.extra, path, res.params.variant
+    sources = ' + '.join(args.config or ['the presets'])
+    text = as_parameter_file({**res.params.public(), **res.extra}, f'# arm_selforg up: {sources}')
+    return res.extra, text, res.params.variant
 
 
 def run(args) -> int:
-    from ..graph.monitor import format_summary
-    tmp = tempfile.mkdtemp(prefix='arm_selforg_up_')
-    settings, params_file, variant = _resolve(args, tmp)
-    sim_time = bool(settings.get('publish_clock', True))
+    settings, params_text, variant = _resolve(args)
     names = ['metrics', 'targets', 'controller']
     if args.mock_driver:
         names.append('mock_arm_driver')
@@ -100,6 +95,20 @@ def run(args) -> int:
             from ..cli import UserError
             raise UserError(f'--record {bag}: already exists: choose a new bag directory')
         names.append('recorder')
+    tmp = tempfile.mkdtemp(prefix='arm_selforg_up_')      # removed at the end, whatever happens
+    try:
+        return _run(args, names, settings, params_text, variant, bag, tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
+    """Start the nodes, watch them, stop them; the summary (temporary files in ``tmp``)."""
+    from ..graph.monitor import format_summary
+    sim_time = bool(settings.get('publish_clock', True))
+    params_file = os.path.join(tmp, 'params.yaml')
+    with open(params_file, 'w', encoding='utf-8') as fh:
+        fh.write(params_text)
     summary_file = os.path.join(tmp, 'metrics.json')
     if args.log_dir:
         os.makedirs(args.log_dir, exist_ok=True)
@@ -172,10 +181,6 @@ def run(args) -> int:
     if os.path.isfile(summary_file):
         with open(summary_file, encoding='utf-8') as fh:
             summary = json.load(fh)
-        os.remove(summary_file)
-    os.remove(params_file)
-    if not os.listdir(tmp):
-        os.rmdir(tmp)
     if summary is None:
         print('arm_selforg up: no metrics summary (the metrics node did not finish)',
               file=sys.stderr)

@@ -182,7 +182,7 @@ def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
     for layer in layers:
         vals = dict(layer.values)
         other = vals.get('variant')
-        if other is not None and other != name:
+        if other is not None and variants.load(other).module is not variant.module:
             if other not in presets_of:
                 path = variants.load(other).preset_path()
                 presets_of[other] = set(read_parameter_file(path)) - {'variant'} if path \
@@ -220,6 +220,9 @@ def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
             if spec.derived or spec.kind == 'floats':
                 checked[key] = None if spec.derived else []
                 continue
+            if key in model_values:
+                raise ParameterError(f'parameter {key!r} is null (unset) in the given files: '
+                                     f'allowed {spec.range_text()}')
             raise ParameterError(f'parameter {key!r} has no value: neither {model_file()} '
                                  f'nor the {name} preset nor the given files set it')
         checked[key] = spec.check(value)

@@ -29,6 +29,13 @@ def hand(alpha, beta, l1, l2):
     return r1, r2, -l1 * sa - l2 * sba, l1 * ca - l2 * cba, l2 * sba, l2 * cba
 
 
+@equation
+def elbow(alpha, l1):
+    """The elbow, the end of the upper arm (m): the first term of Eqs. (1)-(2)."""
+    sa, ca = sincos(alpha)
+    return l1 * ca, l1 * sa
+
+
 # --- Eq. (4): the squashing function T --------------------------------------------------------
 @equation
 def squash(z, kappa, s):
@@ -50,6 +57,23 @@ def well(dx, dy, b, s_R, kappa_R):
     small = x < 1e-4
     tanhc = (1.0 - x * x / 3.0) if small else th / (1.0 if small else x)   # tanh(x) / x
     return t * t, 2.0 * kappa_R * kappa_R * (1.0 - th * th) * tanhc / (s_R * s_R)
+
+
+@equation
+def closer(d2, best, i, nearest):
+    """The object nearest to the hand so far: (best squared distance, its index) after object
+    i at squared distance d2 (ties keep the lower index)."""
+    c = d2 < best
+    return (d2 if c else best), (i if c else nearest)
+
+
+@equation
+def gradient_term(gx, gy, suffix, g, prefix, dx, dy, t2):
+    """One object's term of Eq. (3)'s gradient, objects taken last to first:
+    (gx, gy) += g_i (r - m_i) prod_{j<i} T_j^2 prod_{j>i} T_j^2; returns (gx, gy, the suffix
+    product with T_i^2). The prefix and suffix products make it exact on an object."""
+    w = g * prefix * suffix
+    return gx + w * dx, gy + w * dy, suffix * t2
 
 
 @equation

@@ -82,7 +82,7 @@ class _KeyedCache(FunctionCache):
         mine = f'{self._prefix}-{self._digest}.'
         pattern = re.sub(r'-\d+(\.py\d+)', r'-*\1', glob.escape(self._prefix), count=1)
         for path in glob.glob(os.path.join(glob.escape(self._cache_path),
-                                           pattern + '-' + '[0-9a-f]' * 16 + '.nb[ic]')):
+                                           pattern + '-' + '[0-9a-f]' * 16 + '.*nb[ic]')):
             if not os.path.basename(path).startswith(mine):
                 try:
                     os.remove(path)

@@ -30,8 +30,9 @@ import numpy as np
 from numba import prange
 
 from . import following as fl
-from .equations import (arm_rates, draw_segment, hand, hand_velocity, is_following, M_CV,
-                        M_PV, move_object, norm, potential, reflect, well)
+from .equations import (arm_rates, closer, draw_segment, elbow, gradient_term, hand,
+                        hand_velocity, is_following, M_CV, M_PV, move_object, norm, potential,
+                        reflect, well)
 from .jit import entry, equation, helper
 from .layout import loader, storer
 from .mathfn import flush_subnormals_on, restore
@@ -61,6 +62,23 @@ def trace_columns(variant, n: int) -> tuple[str, ...]:
 @equation
 def _no_bias(b, w, nearest, following, p):
     return 0.0
+
+
+@entry
+def _arm_points(alpha, beta, l1, l2, out):
+    for k in range(alpha.shape[0]):
+        out[0, k], out[1, k] = elbow(alpha[k], l1)
+        r = hand(alpha[k], beta[k], l1, l2)
+        out[2, k], out[3, k] = r[0], r[1]
+
+
+def arm_points(alpha, beta, l1: float, l2: float):
+    """Elbow and hand positions (m) of arrays of joint angles, Eqs. (1)-(2): (ex, ey, hx, hy),
+    for the figures and the animation."""
+    alpha, beta = np.ascontiguousarray(alpha, float), np.ascontiguousarray(beta, float)
+    out = np.empty((4, alpha.shape[0]))
+    _arm_points(alpha, beta, float(l1), float(l2), out)
+    return out[0], out[1], out[2], out[3]
 
 
 class Kernels:
@@ -128,18 +146,14 @@ def build(variant) -> Kernels:
         acc = 1.0
         for i in range(n):
             dx, dy = r1 - tx[i], r2 - ty[i]
-            d2 = dx * dx + dy * dy
-            if d2 < best:
-                best, nearest = d2, i
+            best, nearest = closer(dx * dx + dy * dy, best, i, nearest)
             t2, g = well(dx, dy, bias[i], p.s_R, p.kappa_R)
             sc[0, i], sc[1, i], sc[2, i], sc[3, i], sc[4, i] = t2, g, acc, dx, dy
             acc = acc * t2
         gx, gy, suf = 0.0, 0.0, 1.0
-        for i in range(n - 1, -1, -1):      # prefix x suffix products: exact on an object
-            w = sc[1, i] * sc[2, i] * suf
-            gx += w * sc[3, i]
-            gy += w * sc[4, i]
-            suf = suf * sc[0, i]
+        for i in range(n - 1, -1, -1):
+            gx, gy, suf = gradient_term(gx, gy, suf, sc[1, i], sc[2, i], sc[3, i], sc[4, i],
+                                        sc[0, i])
         U, dUa, dUb = potential(p.U_m, acc, gx, gy, j0, j1, j2, j3)
         f = dissipation(s, U, p)
         ds = rates(s, U, p)
@@ -259,12 +273,15 @@ def build(variant) -> Kernels:
             restore(csr)
 
     @entry_point(name='step')
-    def step(P1, method, arm, S1, tx, ty, vx, vy, bias, weights, sc, ks, ss, obs):
+    def step(P1, method, arm, S1, tx, ty, vx, vy, bias, weights, sc, ks, ss, obs, R):
         """One step of one arm (the nodes' stepper); obs <- (U, f, |v_arm|, nearest,
-        following) at the start of the step."""
+        following) and R <- the distances R_i (m), at the start of the step."""
         csr = flush_subnormals_on()
         n = tx.shape[0]
         p = load_p(P1, 0, 1)
+        r1, r2, _, _, _, _ = hand(arm[0], arm[1], p.l1, p.l2)
+        for i in range(n):
+            R[i] = norm(r1 - tx[i], r2 - ty[i])
         U, f, speed, nearest = arm_step(p, method, arm, S1, tx, ty, vx, vy, bias, n, sc,
                                         ks, ss)
         follow = is_following(U, f, speed, p.E_t, p.v_tar_max)
@@ -327,11 +344,8 @@ def build(variant) -> Kernels:
                 q = i * W + j
                 p = load_p(B, PB + j, W)
                 dx, dy = B[SR + R1 * W + j] - B[OX + q], B[SR + R2 * W + j] - B[OY + q]
-                d2 = dx * dx + dy * dy
-                best = B[SR + BEST * W + j]
-                closer = d2 < best
-                B[SR + BEST * W + j] = d2 if closer else best
-                B[K + KN * W + j] = fi if closer else B[K + KN * W + j]
+                B[SR + BEST * W + j], B[K + KN * W + j] = closer(
+                    dx * dx + dy * dy, B[SR + BEST * W + j], fi, B[K + KN * W + j])
                 t2, g = well(dx, dy, B[BIAS + q], p.s_R, p.kappa_R)
                 acc = B[SR + ACC * W + j]
                 B[T2 + q], B[G + q], B[PRE + q], B[DX + q], B[DY + q] = t2, g, acc, dx, dy
@@ -341,11 +355,9 @@ def build(variant) -> Kernels:
         for i in range(n - 1, -1, -1):
             for j in range(W):
                 q = i * W + j
-                suf = B[SR + SUF * W + j]
-                w = B[G + q] * B[PRE + q] * suf
-                B[SR + GX * W + j] += w * B[DX + q]
-                B[SR + GY * W + j] += w * B[DY + q]
-                B[SR + SUF * W + j] = suf * B[T2 + q]
+                B[SR + GX * W + j], B[SR + GY * W + j], B[SR + SUF * W + j] = gradient_term(
+                    B[SR + GX * W + j], B[SR + GY * W + j], B[SR + SUF * W + j], B[G + q],
+                    B[PRE + q], B[DX + q], B[DY + q], B[T2 + q])
         for j in range(W):
             p = load_p(B, PB + j, W)
             j0, j1 = B[SR + J0 * W + j], B[SR + J1 * W + j]

@@ -48,7 +48,8 @@ if DISABLED:        # plain Python, same bits: exactly rounded fma, bit casts th
         return struct.unpack('<q', struct.pack('<d', x))[0]
 
     def _bits_f64(i):
-        return struct.unpack('<d', struct.pack('<q', i))[0]
+        """int64 arithmetic wraps around in compiled code (NaN and inf inputs): here too."""
+        return struct.unpack('<d', struct.pack('<Q', i & 0xFFFFFFFFFFFFFFFF))[0]
 else:
     @intrinsic
     def fma(typingctx, a, b, c):
@@ -207,8 +208,9 @@ def sqrt(x):
 # --- subnormals ---------------------------------------------------------------------------
 # An arm resting exactly on a fixed object drives distances, T(R)^2 and U into the subnormal
 # range; x86 then takes a ~100-cycle microcode assist for every SIMD instruction touching one
-# lane of them. The fast kernel therefore runs with FTZ/DAZ set (subnormals read and written as
-# zero: differences below 1e-308, far under every tolerance) and restores MXCSR on exit.
+# lane of them. Every entry point of the kernels therefore runs with FTZ/DAZ set on the thread
+# that advances an arm (subnormals read and written as zero: differences below 1e-308, far
+# under every tolerance) and restores MXCSR on exit.
 _FTZ_DAZ = 0x8040
 
 if platform.machine().lower() in ('x86_64', 'amd64') and not DISABLED:

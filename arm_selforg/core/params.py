@@ -159,6 +159,15 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
 """The parameters every variant shares, in the order of a parameter file."""
 
 
+MU_U_M = Spec('mu_U_m', '1', 'mu in units of 1/U_m (ED, AT)', 'Table 1', lo=0.0, hi=1e4)
+"""ED's and AT's mu, as Table 1 gives it; the equations use :func:`mu` = mu_U_m / U_m."""
+
+
+def mu(params) -> dict:
+    """The derived quantity mu (1/J) = mu_U_m / U_m of a variant with MU_U_M (its DERIVED)."""
+    return {'mu': params.mu_U_m / params.U_m}
+
+
 def derive(values: dict) -> dict:
     """Fill the derived parameters that ``values`` leaves unset (``Spec.derived``)."""
     out = dict(values)
@@ -240,10 +249,13 @@ class Params(Mapping):
 
     def replace(self, **changes) -> 'Params':
         """A new validated set with ``changes``; derived values are derived again unless
-        they were given (or are among the changes)."""
-        from .config import resolve_values
-        given = {k: v for k, v in self._values.items()
-                 if k in self.given or not COMMON.get(k, _NO).derived}
+        they were given (or are among the changes). A new ``variant`` switches with its
+        preset (:func:`.config.with_variant`), then the other changes apply."""
+        from .config import resolve_values, with_variant
+        variant = changes.pop('variant', self.variant)
+        base = self if variant == self.variant else with_variant(self, variant)
+        given = {k: v for k, v in base._values.items()
+                 if k in base.given or not COMMON.get(k, _NO).derived}
         return resolve_values({**given, **changes})
 
     def public(self) -> dict:

@@ -25,6 +25,7 @@ class Observables:
     v_arm: float        # hand speed (m/s)
     nearest: int        # object nearest to the hand
     following: bool     # Eq. (9)
+    distances: tuple    # R_i (m)
 
 
 class Stepper:
@@ -39,6 +40,7 @@ class Stepper:
         self._scratch = (np.empty((SCRATCH_ROWS, n)), np.empty((4, len(variant.state))),
                          np.empty(len(variant.state)))
         self._obs = np.zeros(5)
+        self._R = np.zeros(n)
         self.step = 0
         self.set_params(params)
 
@@ -79,7 +81,7 @@ class Stepper:
         self._kernels.step(self._p, self._method, self.arm, self.state,
                            np.ascontiguousarray(tx, float), np.ascontiguousarray(ty, float),
                            np.ascontiguousarray(vx, float), np.ascontiguousarray(vy, float),
-                           self.bias, self._weights, *self._scratch, self._obs)
+                           self.bias, self._weights, *self._scratch, self._obs, self._R)
         U, f, v_arm, nearest, follow = self._obs
         if not (np.isfinite(self.arm).all() and np.isfinite(self.state).all() and
                 np.isfinite(self.bias).all() and math.isfinite(U) and math.isfinite(f) and
@@ -87,4 +89,5 @@ class Stepper:
             self.arm, self.state, self.bias = saved
             return None
         self.step += 1
-        return Observables(float(U), float(f), float(v_arm), int(nearest), bool(follow))
+        return Observables(float(U), float(f), float(v_arm), int(nearest), bool(follow),
+                           tuple(float(r) for r in self._R))

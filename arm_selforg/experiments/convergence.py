@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.config import preset
 from .paper import PAPER_RESULTS
 from .. import figures as pl
 from .machinery.context import pm, run_points, stat
@@ -194,7 +195,8 @@ def run(ctx) -> str:
         *(notes or ['No run stands apart from the others of its setting.']),
         *(['', '**Warning for TP users**: TP\'s f has no lower bound. When the arm comes '
            'to rest far from every object (where U is flat at about U_m), f falls at up to '
-           '(U_m - E_t) / tau_f = 2.7 1/s per second; past |f| = 2 s_v / (kappa_v dt) '
+           f'(U_m - E_t) / tau_f = {fall_rate():.1f} 1/s per second; past |f| = 2 s_v / '
+           '(kappa_v dt) '
            f'({stability_bound("euler", 0.01):.0f} 1/s for Euler at dt = 0.01, '
            f'{stability_bound("rk4", 0.01):.0f} for RK4) the explicit integration of Eq. (5) '
            'is unstable and the run never recovers. The first half is the model, the second '
@@ -217,10 +219,18 @@ STABILITY = {'euler': 2.0, 'rk4': 2.785}
 """h * gamma below which explicit Euler / classical RK4 damp dv/dt = -gamma v stably."""
 
 
-def stability_bound(method: str, dt: float, kappa_v: float = 4.3, s_v: float = 3.0) -> float:
+def stability_bound(method: str, dt: float, params=None) -> float:
     """|f| (1/s) above which the linearised damping f T(v) ~ f kappa_v / s_v v is unstable
-    (TP's Table 1 kappa_v, s_v by default)."""
-    return STABILITY[method] * s_v / (kappa_v * dt)
+    (kappa_v, s_v of ``params``; default: the TP preset)."""
+    p = params or preset('TP')
+    return STABILITY[method] * p.s_v / (p.kappa_v * dt)
+
+
+def fall_rate(params=None) -> float:
+    """TP's f falls at up to (U_m - E_t) / tau_f (1/s per s) with the hand far from every
+    object (U_T ~ U_m; default: the TP preset)."""
+    p = params or preset('TP')
+    return (p.U_m - p.E_t) / p.tau_f
 
 
 def describe(v, method, dt, me, others, tr, col) -> str:

@@ -23,8 +23,8 @@ from .machinery.tasks import close_radius, columns, distances
 
 NAME = 'distinguishable'
 TITLE = 'Distinguishable targets, Eq. (10), against ED'
-F_0 = -1.0
-"""The constant dissipation of the DT runs (1/s)."""
+F_0 = preset('DT').f_0
+"""The constant dissipation of the DT runs (1/s): config/dt.yaml's."""
 WEIGHTS = [[1.0, 1.0, 1.0], [1.0, 0.6, 0.3], [1.0, 1.0, 0.0]]
 ORDER_SCAN = [(b, td) for b in (0.6, 1.0, 1.5) for td in (30.0, 120.0)]
 """(b_max, tau_b_down) pairs: how deep and how long-lived the bias is sets the visit order."""
@@ -166,7 +166,7 @@ def run(ctx) -> str:
     return '\n'.join([
         '## One step past the paper: distinguishable targets (Eq. (10))', '',
         f'Variant DT: constant f = f_0 = {F_0} 1/s, R_i -> sqrt(R_i^2 + b_i^2); bias dynamics '
-        '(model.step_bias): object i charges, tau_b_up db_i/dt = b_max w_i - b_i, while it is '
+        '(core/variants/dt.py): object i charges, tau_b_up db_i/dt = b_max w_i - b_i, while it is '
         'the nearest object and is followed (Eq. (9)) or already charging (b_i > b_max/10); '
         'otherwise tau_b_down db_i/dt = -b_i. Defaults: tau_b_up = '
         f'{base.tau_b_up:g} s, tau_b_down = {base.tau_b_down:g} s, b_max = {base.b_max:g} m, '

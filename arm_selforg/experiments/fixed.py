@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from ..core.config import preset
+from ..core.kernels import arm_points
 from .. import figures as pl
 from .machinery.context import run_points
 from .machinery.report import table
@@ -23,7 +24,9 @@ F0_CONSTANT = -0.5
 """The constant dissipation for the fixpoints (1/s)."""
 
 
-def target_xy(L: float = 2.0) -> tuple[float, float]:
+def target_xy() -> tuple[float, float]:
+    """Fig. 7's object at (3/8, 3/8) L, L the arm's reach (config/model.yaml)."""
+    L = preset('ED').L
     return 3.0 / 8.0 * L, 3.0 / 8.0 * L
 
 
@@ -91,43 +94,42 @@ def run(ctx) -> str:
     axes[0].set_title(f'ED, object at (3/8, 3/8) L: limit cycle, period '
                       f'{per["period_s"]:.2f} s', loc='left', fontsize=10)
     ax = fig.add_subplot(gs[0:2, 1])
-    hx = np.cos(window[:, col['alpha']]) - np.cos(window[:, col['beta']] - window[:, col['alpha']])
-    hy = np.sin(window[:, col['alpha']]) + np.sin(window[:, col['beta']] - window[:, col['alpha']])
+    _, _, hx, hy = arm_points(window[:, col['alpha']], window[:, col['beta']], ed.l1, ed.l2)
     ax.plot(hx, hy, lw=0.6, color=pl.BLUE, label='hand, limit cycle')
     x0, y0 = target_xy()
+    lim = 1.05 * ed.r_area
     ax.plot([x0], [y0], 'o', color=pl.RED, ms=8, label='object')
-    ax.add_patch(pl.plt.Circle((0, 0), 2.0, fill=False, color=pl.GREY, ls=':'))
+    ax.add_patch(pl.plt.Circle((0, 0), ed.r_area, fill=False, color=pl.GREY, ls=':'))
     ax.set_aspect('equal')
-    ax.set_xlim(-2.1, 2.1)
-    ax.set_ylim(-2.1, 2.1)
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
     ax.legend(fontsize=7, loc='lower left')
     ax.set_title('hand path over the last 3 periods', fontsize=9)
     # fixpoints
     ends = []
     for (prm, *_), rr in zip(fp_points, runs[1:]):
         a, b, va, vb = rr[0]['final_arm']
-        hxe = math.cos(a) - math.cos(b - a)
-        hye = math.sin(a) + math.sin(b - a)
+        ex, ey, hxe, hye = (float(v[0]) for v in arm_points([a], [b], prm.l1, prm.l2))
         ends.append({'alpha0': prm.alpha0, 'beta0': prm.beta0, 'alpha': a, 'beta': b,
                      'bend': 'left' if math.sin(b) > 0 else 'right',
-                     'R': math.hypot(hxe - x0, hye - y0), 'speed': math.hypot(va, vb)})
+                     'R': math.hypot(hxe - x0, hye - y0), 'speed': math.hypot(va, vb),
+                     'points': (ex, ey, hxe, hye)})
     ax = fig.add_subplot(gs[2:4, 1])
-    ax.add_patch(pl.plt.Circle((0, 0), 2.0, fill=False, color=pl.GREY, ls=':'))
+    ax.add_patch(pl.plt.Circle((0, 0), ed.r_area, fill=False, color=pl.GREY, ls=':'))
     shown = set()
     for e in ends:
         if e['bend'] in shown or e['R'] > 1e-2:
             continue
         shown.add(e['bend'])
-        a, b = e['alpha'], e['beta']
-        ex, ey = math.cos(a), math.sin(a)
+        ex, ey, hxe, hye = e['points']
         col = pl.BLUE if e['bend'] == 'left' else pl.GREEN
-        ax.plot([0, ex, ex - math.cos(b - a)], [0, ey, ey + math.sin(b - a)], '-o', color=col,
+        ax.plot([0, ex, hxe], [0, ey, hye], '-o', color=col,
                 lw=2.5, ms=4, label=f"{e['bend']} bend "
                 f"({sum(1 for q in ends if q['bend'] == e['bend'] and q['R'] < 1e-2)} starts)")
     ax.plot([x0], [y0], 'o', color=pl.RED, ms=8)
     ax.set_aspect('equal')
-    ax.set_xlim(-2.1, 2.1)
-    ax.set_ylim(-2.1, 2.1)
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
     ax.legend(fontsize=7, loc='lower left')
     ax.set_title(f'f = f_0 = {F0_CONSTANT} 1/s: end states from {len(ends)} initial angle '
                  'pairs', fontsize=9)

@@ -10,15 +10,16 @@ TITLE = 'ED parameters E_t, mu, tau_f and the number of objects (Fig. 5)'
 
 
 def sweeps() -> list[Sweep]:
+    ref = preset('ED')                       # the references: the ED preset's values
     return [
-        Sweep('E_t', '$E_t / U_m$', [0.01, 0.02, 0.03, 0.05, 0.07, 0.1, 0.15, 0.2], 0.05,
-              lambda v: preset('ED', E_t_over_U_m=v)),
-        Sweep('mu', r'$\mu U_m$', [5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0], 25.0,
+        Sweep('E_t', '$E_t / U_m$', [0.01, 0.02, 0.03, 0.05, 0.07, 0.1, 0.15, 0.2],
+              ref.E_t_over_U_m, lambda v: preset('ED', E_t_over_U_m=v)),
+        Sweep('mu', r'$\mu U_m$', [5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0], ref.mu_U_m,
               lambda v: preset('ED', mu_U_m=v)),
-        Sweep('tau_f', r'$\tau_f$ (s)', [0.3, 0.6, 0.9, 1.2, 1.8, 2.4, 3.6, 5.0], 1.2,
+        Sweep('tau_f', r'$\tau_f$ (s)', [0.3, 0.6, 0.9, 1.2, 1.8, 2.4, 3.6, 5.0], ref.tau_f,
               lambda v: preset('ED', tau_f=v)),
-        Sweep('n', 'n (objects), $s_R = \\sqrt{3/n}\\,L/2$', [1, 2, 3, 4, 5, 6, 7, 8], 3,
-              lambda v: preset('ED', n_targets=int(v))),
+        Sweep('n', 'n (objects), $s_R = \\sqrt{3/n}\\,L/2$', [1, 2, 3, 4, 5, 6, 7, 8],
+              ref.n_targets, lambda v: preset('ED', n_targets=int(v))),
     ]
 
 

@@ -7,20 +7,21 @@ from .machinery.sweep import Sweep, run_sweeps
 
 NAME = 'sweep-global'
 TITLE = 'Global parameters U_m, s_R, kappa_v, s_v (Fig. 4)'
-E_T_REF, MU_REF = 0.05 * 17.0, 25.0 / 17.0
 
 
 def sweeps() -> list[Sweep]:
+    ref = preset('ED')                       # the references: the ED preset's values
+    e_t, mu = ref.E_t, ref.mu_U_m / ref.U_m  # held fixed in absolute terms by the dashed series
     return [
-        Sweep('U_m', '$U_m$ (J)', [5.0, 8.0, 11.0, 14.0, 17.0, 20.0, 25.0, 30.0, 40.0], 17.0,
+        Sweep('U_m', '$U_m$ (J)', [5.0, 8.0, 11.0, 14.0, 17.0, 20.0, 25.0, 30.0, 40.0], ref.U_m,
               lambda v: preset('ED', U_m=v),
-              alt=('E_t, mu fixed', lambda v: preset('ED', U_m=v, E_t_over_U_m=E_T_REF / v,
-                                                     mu_U_m=MU_REF * v))),
-        Sweep('s_R', '$s_R$ (m)', [0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.7, 2.0], 1.0,
+              alt=('E_t, mu fixed', lambda v: preset('ED', U_m=v, E_t_over_U_m=e_t / v,
+                                                     mu_U_m=mu * v))),
+        Sweep('s_R', '$s_R$ (m)', [0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.7, 2.0], ref.s_R,
               lambda v: preset('ED', s_R=v)),
-        Sweep('kappa_v', r'$\kappa_v$ (rad/s)', [1.0, 1.5, 2.0, 2.8, 3.5, 4.5, 6.0], 2.8,
+        Sweep('kappa_v', r'$\kappa_v$ (rad/s)', [1.0, 1.5, 2.0, 2.8, 3.5, 4.5, 6.0], ref.kappa_v,
               lambda v: preset('ED', kappa_v=v)),
-        Sweep('s_v', '$s_v$ (rad/s)', [0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0], 1.0,
+        Sweep('s_v', '$s_v$ (rad/s)', [0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0], ref.s_v,
               lambda v: preset('ED', s_v=v)),
     ]
 

@@ -2,20 +2,26 @@
 
 Real time: each node paces itself on the steady clock (sim time must not pace the node that
 produces it): the steps due are those with step * dt <= wall time * real_time_factor since an
-anchor. After a stall a node takes at most ``max_burst`` steps at once and re-anchors, counting
-the steps it skipped, instead of bursting through stale inputs.
+anchor. After a stall (more steps due than ``max_burst`` timer periods hold) a node takes one
+step and re-anchors, counting the steps it skipped, instead of bursting through stale inputs.
 Lockstep: the controller takes step k as soon as the targets stamped k * dt are in.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 
 class RealtimePacer:
-    """Steps due at a steady-clock time, from an anchor (ns, step)."""
+    """Steps due at a steady-clock time, from an anchor (ns, step).
 
-    def __init__(self, dt: float, real_time_factor: float, max_burst: int = 10):
-        self.dt, self.rtf, self.max_burst = dt, real_time_factor, max_burst
+    ``period``: the timer period (s); a tick may take the steps of ``max_burst`` periods
+    (at least ``max_burst`` steps), more only after a stall, which is skipped and counted."""
+
+    def __init__(self, dt: float, real_time_factor: float, period: float, max_burst: int = 10):
+        self.dt, self.rtf = dt, real_time_factor
+        self.max_burst = max(max_burst, math.ceil(max_burst * period * real_time_factor / dt))
         self.anchor = None
         self.skipped = 0
 

@@ -87,18 +87,20 @@ ALL_SETTINGS: dict[str, Spec] = {k: s for table in SETTINGS.values() for k, s in
 TARGETS_MODEL = ('seed', 'dt', 'n_targets', 'target_motion', 'v_max', 't_max', 'r_area',
                  'target_positions')
 CONTROLLER_MODEL = tuple(k for k in COMMON if k not in (
-    'seed', 'target_motion', 'v_max', 't_max', 'r_area', 'target_positions'))
+    'seed', 'target_motion', 'v_max', 't_max', 'target_positions'))
 """The model parameters each node declares (the controller: also its variant's own)."""
 
 LIVE = {
     'controller': {'U_m', 'E_t_over_U_m', 'kappa_R', 's_R', 'kappa_v', 's_v', 'integrator',
-                   'v_tar_max', 'real_time_factor', 'joint_states_timeout',
-                   'wait_for_subscribers', 'max_steps', '*variant*'},
-    'targets': {'t_max', 'r_area', 'real_time_factor', 'marker_rate'},
+                   'v_tar_max', 'joint_states_timeout', 'wait_for_subscribers', 'max_steps',
+                   '*variant*'},
+    'targets': {'t_max', 'marker_rate'},
     'metrics': {'publish_rate'},
     'mock_arm_driver': {'max_velocity', 'command_timeout'},
 }
-"""Parameters a running node takes on its next step ('*variant*': the variant's own)."""
+"""Parameters a running node takes on its next step ('*variant*': the variant's own). What
+two nodes share (dt, real_time_factor, r_area, v_max which v_tar_max follows) is read-only,
+so that they can never silently differ."""
 
 
 def model_names(node: str, variant) -> tuple[str, ...]:

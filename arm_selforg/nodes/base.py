@@ -23,7 +23,8 @@ import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterException)
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -59,7 +60,9 @@ def descriptor(spec: Spec, read_only: bool) -> ParameterDescriptor:
         d.floating_point_range = [FloatingPointRange(
             from_value=lo, to_value=BIG if spec.hi is None else float(spec.hi), step=0.0)]
     elif spec.kind == 'int':
-        d.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
+        d.integer_range = [IntegerRange(from_value=-2**63 if spec.lo is None else int(spec.lo),
+                                        to_value=2**63 - 1 if spec.hi is None else int(spec.hi),
+                                        step=1)]
     return d
 
 
@@ -243,8 +246,8 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
                 break   # a callback was publishing when Ctrl-C/SIGTERM shut the context down
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (StartupError, ParameterError, *user_errors) as exc:
-        print(f'{name}: error: {exc}', file=sys.stderr, flush=True)
+    except (StartupError, ParameterError, ParameterException, *user_errors) as exc:
+        print(f'{name}: error: {exc}', file=sys.stderr, flush=True)   # e.g. 1 for a double
         status = 2
     finally:
         if node is not None:

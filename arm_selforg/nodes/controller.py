@@ -73,7 +73,6 @@ class Controller(base.SuiteNode):
                                                        stride=len(label))]
         self.started = self.finished = False
         self.progress_mark = -1
-        self.timer = self.pacer = None
         if self.lockstep:
             self.create_timer(0.05, self.lockstep_watchdog, clock=self.steady)
         else:
@@ -84,8 +83,6 @@ class Controller(base.SuiteNode):
 
     def on_parameters_changed(self, names):
         self.arm.set_params(self.params)
-        if 'real_time_factor' in names and not self.lockstep:
-            self._start_timer()
         if 'max_steps' in names:
             self.finished = False
             self.run_lockstep()
@@ -165,7 +162,7 @@ class Controller(base.SuiteNode):
         p = self.params
         self.int_msg.data = array('d', internals.encode(
             stamp.sec + stamp.nanosec * 1e-9, k, obs.U, obs.f, obs.v_arm, p.E_t, p.v_tar_max,
-            obs.nearest, state, np.hypot(rx - tx, ry - ty)))
+            obs.nearest, state, obs.distances))
         self.pub_int.publish(self.int_msg)
         return True
 
@@ -191,11 +188,9 @@ class Controller(base.SuiteNode):
         self.publish_clock(self.arm.step)   # waiting for the next targets: say where we are
 
     def _start_timer(self):
-        if self.timer is not None:
-            self.destroy_timer(self.timer)
-        self.pacer = RealtimePacer(self.params.dt, self.cfg['real_time_factor'],
-                                   max_burst=1 if self.external else 10)
         period = max(self.params.dt / self.cfg['real_time_factor'], 0.001)
+        self.pacer = RealtimePacer(self.params.dt, self.cfg['real_time_factor'], period,
+                                   max_burst=1 if self.external else 10)
         self.timer = self.create_timer(period, self.on_timer, clock=self.steady)
 
     def on_timer(self):
@@ -209,10 +204,14 @@ class Controller(base.SuiteNode):
             self.warn('waiting', 'waiting for targets', 5.0)
             self.pacer.reanchor(now, self.arm.step)
             return self.publish_clock(self.arm.step)
+        skipped = self.pacer.skipped
         for _ in range(self.pacer.due(now, self.arm.step)):
             if self._limit_reached() or not self.do_step(*objects):
                 break
             self.publish_clock(self.arm.step)
+        if self.pacer.skipped > skipped:
+            self.warn('behind', f'cannot keep up with real time: resynced, '
+                      f'{self.pacer.skipped} steps skipped so far', 5.0)
 
     def external_tick(self, now):
         why = self.measured.why_not(now, self.cfg['joint_states_timeout'])

@@ -160,6 +160,7 @@ class Player(Node):
 def main(args: list[str] | None = None, **overrides) -> int:
     """Console script ``player`` (ROS parameters) and ``arm_selforg play`` (overrides)."""
     import rclpy
+    from rclpy.exceptions import ParameterException
 
     from ..bag import BagError
     rclpy.init(args=sys.argv if args is None else args)
@@ -170,7 +171,7 @@ def main(args: list[str] | None = None, **overrides) -> int:
         status = node.play()
     except KeyboardInterrupt:
         status = 130
-    except (BagError, PlayError) as exc:
+    except (BagError, PlayError, ParameterException) as exc:
         print(f'player: error: {exc}', file=sys.stderr, flush=True)
         status = 2
     finally:

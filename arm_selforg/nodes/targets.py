@@ -48,7 +48,6 @@ class Targets(base.SuiteNode):
         for pose in self.msg.poses:
             pose.orientation.w = 1.0
         self._marker_every()
-        self.timer = None
         self.clock_step = -1
         if self.lockstep:
             self.publish(base.stamp_ns(0))
@@ -66,19 +65,20 @@ class Targets(base.SuiteNode):
     def on_parameters_changed(self, names):
         self.objects.set_params(self.params)
         self._marker_every()
-        if 'real_time_factor' in names and not self.lockstep:
-            self._start_timer()
 
     def _start_timer(self):
-        if self.timer is not None:
-            self.destroy_timer(self.timer)
-        self.pacer = RealtimePacer(self.params.dt, self.cfg['real_time_factor'], max_burst=1000)
         period = max(self.params.dt / self.cfg['real_time_factor'], 0.001)
+        self.pacer = RealtimePacer(self.params.dt, self.cfg['real_time_factor'], period,
+                                   max_burst=100)
         self.timer = self.create_timer(period, self.on_timer, clock=self.steady)
         self.publish(self.get_clock().now().to_msg())
 
     def on_timer(self):
+        skipped = self.pacer.skipped
         due = self.pacer.due(self.steady.now().nanoseconds, self.objects.step)
+        if self.pacer.skipped > skipped:
+            self.warn('behind', f'cannot keep up with real time: resynced, '
+                      f'{self.pacer.skipped} steps skipped so far', 5.0)
         for _ in range(due):
             self.objects.advance()
             if self.marker_every and self.objects.step % self.marker_every == 0:

@@ -29,6 +29,10 @@ from ..jit import CORE_KEY, source_hash
 from ..params import COMMON, ParameterError, Spec
 
 REQUIRED = ('NAME', 'STATE', 'PARAMETERS', 'initial_state', 'dissipation', 'rates')
+RESERVED = ('t', 'step', 'alpha', 'beta', 'v_alpha', 'v_beta', 'U', 'f', 'v_arm', 'following',
+            'nearest', 'E_t', 'v_tar_max')
+"""Names of the trace and internals columns a variant's state must not take (nor ``R_i``,
+``x_i``, ``y_i``, ``b_i``)."""
 
 
 class Variant:
@@ -48,12 +52,25 @@ class Variant:
         clash = sorted(set(self.parameters) & set(COMMON))
         if clash:
             raise ParameterError(f'variant {name}: parameters {clash} are common ones')
+        for state in self.state_names:
+            if state in RESERVED or state[:2] in ('R_', 'x_', 'y_', 'b_') or \
+                    not state.isidentifier():
+                raise ParameterError(f'variant {name}: state name {state!r} is taken by a '
+                                     'column of the trace or the internals row')
+        for spec in self.parameters.values():
+            if spec.kind == 'int' and (spec.lo is None or spec.hi is None):
+                raise ParameterError(f'variant {name}: integer parameter {spec.name!r} needs '
+                                     'lo and hi')
         self.initial_state = module.initial_state
         self.dissipation = module.dissipation
         self.rates = module.rates
         self.bias_rate = getattr(module, 'bias_rate', None)
         self.derived_names = tuple(getattr(module, 'DERIVED', ()))
         self._derived = getattr(module, 'derived', None)
+        taken = set(COMMON) | set(self.parameters) | {'E_t'}
+        if set(self.derived_names) & taken or (self.derived_names and self._derived is None):
+            raise ParameterError(f'variant {name}: DERIVED {self.derived_names} needs '
+                                 'derived(params) and names no parameter has')
         self._weights = getattr(module, 'object_weights', None)
         self._check = getattr(module, 'check', None)
         self.source = os.path.abspath(module.__file__)
@@ -66,7 +83,11 @@ class Variant:
 
     def derived(self, params) -> dict:
         """The values of ``DERIVED`` for ``params``."""
-        return dict(self._derived(params)) if self._derived else {}
+        values = dict(self._derived(params)) if self._derived else {}
+        if set(values) != set(self.derived_names):
+            raise ParameterError(f'variant {self.name}: derived() gave {sorted(values)}, '
+                                 f'DERIVED names {list(self.derived_names)}')
+        return values
 
     def weights(self, params) -> list[float]:
         """Per-object weights handed to ``bias_rate`` (all 1 without ``object_weights``)."""
@@ -114,6 +135,9 @@ def _load(name: str) -> Variant:
     except ImportError as exc:
         raise ParameterError(f"parameter 'variant' = {name!r}: allowed {', '.join(builtins)} "
                              f'or the import path of a variant module ({exc})') from None
+    except Exception as exc:        # the module itself is broken: say where
+        raise ParameterError(f"parameter 'variant' = {name!r}: the module fails to import: "
+                             f'{type(exc).__name__}: {exc}') from None
     variant = Variant(module, name)
     if name in builtins and variant.label != name:
         raise ParameterError(f'variant module {module.__name__}: NAME is {variant.label!r}, '

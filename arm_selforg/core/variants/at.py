@@ -8,12 +8,12 @@ stays close to an object. Preset: ``config/at.yaml`` (Table 1).
 """
 from ..jit import equation
 from ..mathfn import exp
-from ..params import Spec
+from ..params import MU_U_M, Spec, mu
 
 NAME = 'AT'
 STATE = (('U_theta', 'J', 'the adapting threshold'),)
 PARAMETERS = (
-    Spec('mu_U_m', '1', 'mu in units of 1/U_m', 'Table 1', lo=0.0, hi=1e4),
+    MU_U_M,
     Spec('tau_theta', 's', 'time constant of the threshold U_theta', 'Table 1', lo=0.0,
          hi=1e6, lo_open=True),
     Spec('f_0', '1/s', 'overall scale of f', 'Table 1', lo=-1e3, hi=1e3),
@@ -21,11 +21,7 @@ PARAMETERS = (
 
 
 DERIVED = ('mu',)
-
-
-def derived(params):
-    """mu (1/J) = mu_U_m / U_m: Table 1 gives mu in units of 1/U_m."""
-    return {'mu': params.mu_U_m / params.U_m}
+derived = mu            # mu (1/J) = mu_U_m / U_m: Table 1 gives mu in units of 1/U_m
 
 
 def initial_state(params):

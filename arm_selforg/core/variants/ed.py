@@ -7,22 +7,18 @@ object), and the arm takes up energy and leaves. Preset: ``config/ed.yaml`` (Tab
 """
 from ..jit import equation
 from ..mathfn import exp
-from ..params import Spec
+from ..params import MU_U_M, Spec, mu
 
 NAME = 'ED'
 STATE = (('f0', '1/s', 'prefactor of the dissipation f'),)
 PARAMETERS = (
-    Spec('mu_U_m', '1', 'mu in units of 1/U_m', 'Table 1', lo=0.0, hi=1e4),
+    MU_U_M,
     Spec('tau_f', 's', 'time constant of f0', 'Table 1', lo=0.0, hi=1e6, lo_open=True),
 )
 
 
 DERIVED = ('mu',)
-
-
-def derived(params):
-    """mu (1/J) = mu_U_m / U_m: Table 1 gives mu in units of 1/U_m."""
-    return {'mu': params.mu_U_m / params.U_m}
+derived = mu            # mu (1/J) = mu_U_m / U_m: Table 1 gives mu in units of 1/U_m
 
 
 def initial_state(params):

@@ -1,4 +1,5 @@
-"""TP, trailing potential, Eq. (7): the dissipation f itself is the state,
+"""TP, trailing potential, Eq. (7): the dissipation f itself is the state (named f_TP in
+traces and the internals row, beside the observable f it equals),
 
     tau_f df/dt = E_t - U_T,        tau_T dU_T/dt = U - U_T.
 
@@ -9,7 +10,8 @@ from ..jit import equation
 from ..params import Spec
 
 NAME = 'TP'
-STATE = (('f', '1/s', 'the dissipation f'), ('U_T', 'J', 'the trailing potential'))
+STATE = (('f_TP', '1/s', 'the dissipation f, the state itself (the observable f equals it)'),
+         ('U_T', 'J', 'the trailing potential'))
 PARAMETERS = (
     Spec('tau_f', 's', 'time constant of f', 'Table 1', lo=0.0, hi=1e6, lo_open=True),
     Spec('tau_T', 's', 'time constant of the trailing potential U_T', 'Table 1', lo=0.0,
