@@ -17,12 +17,14 @@ from nodes_helpers import CONFIG
 
 
 def shm_files_of(pids) -> set:
-    """Fast DDS segments (/dev/shm/fastdds_*) mapped by these processes."""
+    """The Fast DDS segments of these processes' own participants (/dev/shm/fastdds_<16 hex>
+    and its _el file). Port files (fastdds_port<N>) are left out: any participant on the
+    machine may create or map them, and Fast DDS keeps them on purpose."""
     out = set()
     for pid in pids:
         try:
             with open(f'/proc/{pid}/maps', encoding='utf-8') as fh:
-                out |= set(re.findall(r'(/dev/shm/fastdds_\S+)', fh.read()))
+                out |= set(re.findall(r'(/dev/shm/fastdds_[0-9a-f]{16}(?:_el)?)\b', fh.read()))
         except OSError:
             pass
     return out

@@ -2,7 +2,6 @@
 targets outside the workspace, malformed internals, a JointState of the wrong length or with
 unknown names, a /clock that jumps back. Each gives a warning in the node's log."""
 import math
-import time
 
 import pytest
 
@@ -62,11 +61,10 @@ def test_bad_targets_and_internals(ros_env, tmp_path):
         for bad in ([(nan, 0.0), (0.5, 0.5), (1.0, 0.0)], [(inf, 0.0), (0.5, 0.5), (1.0, 0.0)],
                     [], [(0.5, 0.5), (1.0, 0.0)]):
             pub.publish(pose_array(bad))
-            time.sleep(0.1)
-        time.sleep(1.0)
-        assert probe.messages(TOPIC_JOINT_STATES) == []    # no valid targets: no step
+        # the controller has seen them (its warnings) and took no step on them
         assert wait_for(lambda: 'NaN/inf' in log_text(controller) and
-                        'expected n_targets = 3' in log_text(controller), timeout=10)
+                        'expected n_targets = 3' in log_text(controller), timeout=30)
+        assert probe.messages(TOPIC_JOINT_STATES) == []    # no valid targets: no step
         # far outside the workspace: used (the arm cannot reach them), warned, finite
         pub.publish(pose_array([(1e6, 0.0), (0.0, -1e6), (-1e6, 1e6)]))
         assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= 50, timeout=30)
@@ -116,32 +114,31 @@ def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
     try:
         assert wait_for(lambda: pub_js.get_subscription_count() >= 1 and
                         pub_clock.get_subscription_count() >= 2, timeout=60)
-        # /clock forward to step 100, then back to step 50: ignored with a warning
-        for step in (0, 100, 50):
-            pub_clock.publish(Clock(clock=stamp_ns(step * 10_000_000)))
-            time.sleep(0.3)
-        assert wait_for(lambda: 'jumped back' in log_text(targets), timeout=10)
 
         def stamps():
             return [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
                     for m in probe.messages(TOPIC_TARGETS)]
-        # the window of step 100 reaches the probe (bounded wait), and nothing beyond it
-        assert wait_for(lambda: 105 * 10_000_000 in stamps(), timeout=10), stamps()[-5:]
+        # /clock forward to step 100: the window of step 100 reaches the probe
+        for step in (0, 100):
+            pub_clock.publish(Clock(clock=stamp_ns(step * 10_000_000)))
+        assert wait_for(lambda: 105 * 10_000_000 in stamps(), timeout=30), stamps()[-5:]
+        # then back to step 50: ignored with a warning, nothing published beyond the window
+        pub_clock.publish(Clock(clock=stamp_ns(50 * 10_000_000)))
+        assert wait_for(lambda: 'jumped back' in log_text(targets), timeout=30)
         assert stamps() == sorted(stamps()) and max(stamps()) == 105 * 10_000_000
         # joint_states of the wrong length, unknown names, NaN: zero velocity, warnings
         bad = [JointState(name=['shoulder_joint', 'elbow_joint'], position=[0.1]),
                JointState(name=['a', 'b'], position=[0.1, 0.2]),
                JointState(name=['shoulder_joint', 'elbow_joint'], position=[float('nan'), 0.1])]
-        end = time.monotonic() + 2.0
-        while time.monotonic() < end:
+
+        def warned():
             for msg in bad:
                 pub_js.publish(msg)
-            time.sleep(0.05)
-        assert wait_for(lambda: all(w in log_text(controller) for w in (
-            'positions: ignored', 'without joints', 'NaN/inf')), timeout=10), \
-            log_text(controller)[-2000:]
-        cmds = probe.messages(TOPIC_COMMANDS)
-        assert len(cmds) > 20 and all(list(c.data) == [0.0, 0.0] for c in cmds)
+            return all(w in log_text(controller) for w in (
+                'positions: ignored', 'without joints', 'NaN/inf'))
+        assert wait_for(warned, timeout=30), log_text(controller)[-2000:]
+        assert wait_for(lambda: len(probe.messages(TOPIC_COMMANDS)) > 20, timeout=30)
+        assert all(list(c.data) == [0.0, 0.0] for c in probe.messages(TOPIC_COMMANDS))
         # good joint_states (never stale: long timeout) move the arm; one malformed message
         # then stops it: zero velocity until the next good one
         assert probe.set_parameters('controller', joint_states_timeout=30.0)[0].successful

@@ -10,6 +10,7 @@ from arm_selforg.graph import internals
 from arm_selforg.graph.topics import JOINT_NAMES, TOPIC_HAND, TOPIC_INTERNALS, TOPIC_JOINT_STATES
 
 from common import wait_for
+from conftest import free_domain
 from nodes_helpers import Probe, log_text, start_node, stop
 
 pytestmark = pytest.mark.ros
@@ -68,7 +69,7 @@ def test_joint_states_names_units_and_yaml(suite):
     arm_moved = max(abs(m.position[0] - js[0].position[0]) for m in js)
     assert arm_moved > 1e-3
     row = probe.messages(TOPIC_INTERNALS)[-1]
-    assert row.layout.dim[0].label.split(',') == internals.labels(('f', 'U_T'), 3)
+    assert row.layout.dim[0].label.split(',') == internals.labels(('f_TP', 'U_T'), 3)
     assert internals.Decoder().decode(row.data, row.layout.dim[0].label).E_t == 0.05 * 17.0
     # descriptors carry unit, source and range; an exclusive bound is the next double
     d_kappa, d_variant = probe.describe('controller', 'kappa_v', 'variant')
@@ -117,7 +118,7 @@ def test_each_node_declares_only_what_it_uses_and_its_dump_restarts_it(
         folder.mkdir()
         f = folder / 'dump.yaml'
         f.write_text(yaml.safe_dump({f'/{name}': {'ros__parameters': dump}}))
-        other = dict(ros_env, ROS_DOMAIN_ID=str(int(ros_env['ROS_DOMAIN_ID']) + 100))
+        other = dict(ros_env, ROS_DOMAIN_ID=str(free_domain()))   # no cross-talk
         again = Probe(other, f'probe_dump_{name}')
         proc = start_node(name, other, folder, config=str(f))
         try:

@@ -19,12 +19,14 @@ def profile_from_rclpy(q) -> dict:
 
 def request_for_offers(offers: list, depth: int):
     """Subscription QoS that matches every offer (rosbag2's adapt_request_to_offers):
-    reliable only if all offer reliable, transient local only if all offer it."""
+    reliable only if all offer reliable, transient local only if all offer it; keep last
+    ``depth``, or keep all for ``depth`` 0 (a keep-all writer then waits for the recorder)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     reliable = bool(offers) and all(o.reliability == ReliabilityPolicy.RELIABLE for o in offers)
     latched = bool(offers) and all(o.durability == DurabilityPolicy.TRANSIENT_LOCAL
                                    for o in offers)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+    history = HistoryPolicy.KEEP_ALL if depth == 0 else HistoryPolicy.KEEP_LAST
+    return QoSProfile(history=history, depth=max(depth, 1),
                       reliability=ReliabilityPolicy.RELIABLE if reliable
                       else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched

@@ -26,12 +26,15 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..core.config import Layer, resolve
 from ..core.params import ParameterError, Spec
 from ..graph import parameters as gp
+
+RCLError = _rclpy.RCLError
 
 BIG = 1e300
 ROS_TYPES = {'float': ParameterType.PARAMETER_DOUBLE, 'int': ParameterType.PARAMETER_INTEGER,
@@ -148,6 +151,19 @@ class SuiteNode(Node):
             self._warned[key] = now
             self.get_logger().warning(text)
 
+    def publish_waiting(self, pub, msg) -> None:
+        """Publish on a keep-all reliable publisher (:func:`qos_lossless`) without losing the
+        message: while a reader's queue is full the middleware refuses it after its blocking
+        time, so retry until it is taken (warning every 5 s) or the node shuts down."""
+        while True:
+            try:
+                return pub.publish(msg)
+            except RCLError:
+                if not self.context.ok():
+                    raise
+                self.warn('blocked ' + pub.topic_name, f'{pub.topic_name}: a reader is not '
+                          'taking messages; lockstep waits for it', 5.0)
+
     def check_change(self, params, cfg) -> None:
         """Raise ParameterError to reject a change (after the Spec and suite checks)."""
 
@@ -174,6 +190,13 @@ def qos_stream(depth: int = 100) -> QoSProfile:
     """Reliable, volatile, keep last ``depth``: joint_states, internals, commands."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def qos_lossless() -> QoSProfile:
+    """Reliable, volatile, keep all: lockstep streams, where the publisher waits for every
+    reader (history is not part of QoS matching: keep-last readers still connect)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 
 

@@ -46,7 +46,7 @@ class Controller(base.SuiteNode):
         self.arm.warm_up()
         self.dt_ns = base.dt_ns(prm.dt)
         self.steady = base.steady_clock()
-        depth = 1000 if self.lockstep else 100
+        stream = base.qos_lossless() if self.lockstep else base.qos_stream(100)
         self.queue = LockstepQueue(prm.dt)
         self.targets = LatestTargets(prm.n_targets)
         self.measured = MeasuredArm()
@@ -54,9 +54,11 @@ class Controller(base.SuiteNode):
                                  base.qos_latched(1000))
         pub = self.create_publisher
         self.pub_js = None if self.external else pub(JointState, T.TOPIC_JOINT_STATES,
-                                                     base.qos_stream(depth))
-        self.pub_hand = pub(PointStamped, T.TOPIC_HAND, base.qos_stream(depth))
-        self.pub_int = pub(Float64MultiArray, T.TOPIC_INTERNALS, base.qos_stream(depth))
+                                                     stream)
+        self.pub_hand = pub(PointStamped, T.TOPIC_HAND, stream)
+        self.pub_int = pub(Float64MultiArray, T.TOPIC_INTERNALS, stream)
+        # lockstep loses no step: a slow reader (metrics, the recorder) holds the arm back
+        self.send = self.publish_waiting if self.lockstep else (lambda p, m: p.publish(m))
         self.pub_clock = pub(Clock, T.TOPIC_CLOCK, base.qos_stream(10)) \
             if cfg['publish_clock'] else None
         self.pub_cmd = pub(Float64MultiArray, T.TOPIC_COMMANDS, base.qos_stream(10)) \
@@ -153,17 +155,17 @@ class Controller(base.SuiteNode):
             self.js.header.stamp = stamp
             self.js.position = T.joint_positions_from_angles(a, b)
             self.js.velocity = velocities
-            self.pub_js.publish(self.js)
+            self.send(self.pub_js, self.js)
         if self.pub_cmd is not None:
             self.pub_cmd.publish(Float64MultiArray(data=array('d', velocities)))
         self.hand_msg.header.stamp = stamp
         self.hand_msg.point.x, self.hand_msg.point.y = rx, ry
-        self.pub_hand.publish(self.hand_msg)
+        self.send(self.pub_hand, self.hand_msg)
         p = self.params
         self.int_msg.data = array('d', internals.encode(
             stamp.sec + stamp.nanosec * 1e-9, k, obs.U, obs.f, obs.v_arm, p.E_t, p.v_tar_max,
             obs.nearest, state, obs.distances))
-        self.pub_int.publish(self.int_msg)
+        self.send(self.pub_int, self.int_msg)
         return True
 
     def lockstep_watchdog(self):

@@ -25,8 +25,9 @@ class Metrics(base.SuiteNode):
         super().__init__('metrics')
         self.monitor = FollowingMonitor()
         warm_up()
+        # keep all: in lockstep the controller waits for us rather than dropping rows
         self.create_subscription(Float64MultiArray, T.TOPIC_INTERNALS, self.on_internals,
-                                 base.qos_stream(1000))
+                                 base.qos_lossless())
         pub = self.create_publisher
         self.pub_close = pub(Float64, T.TOPIC_P_CLOSE, base.qos_stream(10))
         self.pub_new = pub(Float64, T.TOPIC_P_NEW, base.qos_stream(10))

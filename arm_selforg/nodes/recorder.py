@@ -7,7 +7,9 @@ subscription matched (a publisher's first sequence number - 1); printed at the e
 the bag's ``custom_data['arm_selforg.recorder']``. SIGINT/SIGTERM finalise the bag.
 
 Parameters: output, topics, all, include, exclude, compression, chunk_size, chunk_interval,
-max_bag_size, max_bag_duration, duration, qos_depth, discovery_period, params_file.
+max_bag_size, max_bag_duration, duration, qos_depth (0, the default: keep all, so a lockstep
+run waits for the recorder instead of losing rows; N: keep the last N), discovery_period,
+params_file.
 """
 from __future__ import annotations
 
@@ -74,7 +76,7 @@ class Recorder(Node):
             'max_bag_size': self.declare_parameter('max_bag_size', 0).value,
             'max_bag_duration': self.declare_parameter('max_bag_duration', 0.0).value,
             'duration': self.declare_parameter('duration', 0.0).value,
-            'qos_depth': self.declare_parameter('qos_depth', 1000).value,
+            'qos_depth': self.declare_parameter('qos_depth', 0).value,
             'discovery_period': self.declare_parameter('discovery_period', 0.1).value,
             'params_file': self.declare_parameter('params_file', '').value,
         }
