@@ -20,6 +20,8 @@ cleanup() {
   sleep 2
   for p in "${pids[@]}"; do kill -KILL -- "-$p" 2>/dev/null || kill -KILL "$p" 2>/dev/null; done
   cp "$work/other.log" "$logs/other-graph.log" 2>/dev/null
+  # remove the stale files made above (only those: nothing else's)
+  [ -f "$work/shm-stale" ] && (cd /dev/shm && xargs -r rm -f <"$work/shm-stale")
   rm -rf "$work"
 }
 trap cleanup EXIT
@@ -29,6 +31,7 @@ trap cleanup EXIT
   exec setsid arm_selforg up --no-record --config config/tp.yaml ) >"$work/other.log" 2>&1 &
 pids+=($!)
 # 2. stale Fast DDS files: participants killed with SIGKILL leave their segments behind
+ls /dev/shm >"$work/shm-before"
 for d in 91 92; do
   ( export ROS_DOMAIN_ID=$d ROS_HOME="$work/stale$d" ROS_LOG_DIR="$work/stale$d/log"
     exec .venv/bin/python benchmarks/load_publisher.py --wait-subs 0 --duration 60 ) \
@@ -37,6 +40,7 @@ for d in 91 92; do
   sleep 4
   kill -KILL "$stale" 2>/dev/null
 done
+ls /dev/shm | grep -vxF -f "$work/shm-before" >"$work/shm-stale"
 echo "busy: $(ls /dev/shm | grep -c fastdds) Fast DDS files in /dev/shm"
 # 3. two CPU-bound processes
 for i in 1 2; do
