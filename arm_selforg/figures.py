@@ -4,7 +4,8 @@ experiments (engine traces). Plotters take plain arrays; headless (Agg backend).
 * :func:`timeseries` -- Fig. 3: joint velocities, |v_arm|, f and U, the distances R_i, the
   following phases of Eq. (9) shaded;
 * :func:`distance` -- Fig. 2: rho(R_i);
-* :func:`f_and_U` -- f and U against time (Figs. 3, 6, 7 and the videos' side panel);
+* :func:`f_and_U` -- f and U against time (Figs. 3, 6, 7; ``animate`` draws its own
+  growing f and U panels frame by frame, in the colours defined here);
 * :func:`sweep_panel` -- Figs. 4-5: P_close and P_new against a parameter.
 """
 from __future__ import annotations

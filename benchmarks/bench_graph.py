@@ -90,7 +90,7 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
                          f'sched_priority:={priority}'])
         os.environ['ARM_SELFORG_EXECUTOR'] = executor
         node = Controller()
-        ex = base.make_executor()
+        ex = base.ros_executor()
         ex.add_node(node)
         ticks = []
         inner = node.on_timer

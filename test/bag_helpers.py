@@ -17,12 +17,12 @@ def cdr(type_name: str, msg) -> bytes:
     return bytes(TS.serialize_cdr(msg, type_name))
 
 
-def internals_msg(values) -> bytes:
+def internals_msg(values, label: str = LABELS) -> bytes:
     F = TS.types['std_msgs/msg/Float64MultiArray']
     L = TS.types['std_msgs/msg/MultiArrayLayout']
     D = TS.types['std_msgs/msg/MultiArrayDimension']
     return cdr('std_msgs/msg/Float64MultiArray', F(
-        layout=L(dim=[D(label=LABELS, size=len(values), stride=1)], data_offset=0),
+        layout=L(dim=[D(label=label, size=len(values), stride=1)], data_offset=0),
         data=np.asarray(values, dtype=float)))
 
 
@@ -64,11 +64,13 @@ def synthetic_internals(n_steps: int = 3000, seed: int = 1, dt: float = 0.01):
 
 
 def write_internals_bag(path: str, rows, compression: str = 'none', t0_ns: int = 10**18,
-                        dt: float = 0.01, chunk_size: int = 768 * 1024) -> None:
-    with BagWriter(path, compression=compression, chunk_size=chunk_size) as w:
+                        dt: float = 0.01, chunk_size: int = 768 * 1024, label: str = LABELS,
+                        custom_data: dict | None = None) -> None:
+    with BagWriter(path, compression=compression, chunk_size=chunk_size,
+                   custom_data=custom_data or {}) as w:
         w.add_topic('/controller/internals', 'std_msgs/msg/Float64MultiArray', [qos_profile()])
         w.add_topic('/joint_states', 'sensor_msgs/msg/JointState', [qos_profile()])
         for k, r in enumerate(rows):
             ns = t0_ns + int(k * dt * 1e9)
             w.write('/joint_states', joint_state_msg(r[0], [0.1 * k, 1.0], [0.3, -0.2]), ns, ns)
-            w.write('/controller/internals', internals_msg(r), ns + 1000, ns)
+            w.write('/controller/internals', internals_msg(r, label), ns + 1000, ns)

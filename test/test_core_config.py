@@ -206,6 +206,11 @@ def test_simulate_variant_switch_takes_its_table_1_row(tmp_path):
     assert params['variant'] == 'AT'
     assert {k: params[k] for k in TABLE_1['AT']} == TABLE_1['AT']
     assert 'note: ' in out.stderr and 'written for variant ED' in out.stderr
+    dt_file = tmp_path / 'dt.json'      # --variant alone loads that variant's own preset
+    out = _simulate('--variant', 'DT', '--steps', '1000', '--json', str(dt_file))
+    assert out.returncode == 0, out.stderr
+    params = json.loads(dt_file.read_text())['params']
+    assert params['variant'] == 'DT' and params['f_0'] == preset('DT').f_0 < 0   # dissipative
 
 
 def test_parameter_file_merges_ros_blocks(tmp_path):

@@ -7,6 +7,7 @@ import pytest
 from arm_selforg.core import equations as eq
 from arm_selforg.core.config import preset
 from arm_selforg.core.engine import Ensemble, run, run_many
+from arm_selforg.core.following import FollowingTracker
 from arm_selforg.core.kernels import evaluate
 from arm_selforg.core.objects import ObjectStream, initial_objects
 
@@ -226,3 +227,29 @@ def test_integrators_converge_at_their_order():
     assert np.max(np.abs(final('rk4', 0.01) - ref)) < 1e-5
     err = [np.max(np.abs(final('euler', dt) - ref)) for dt in (1e-3, 1e-4)]
     assert 7.0 < err[0] / err[1] < 13.0
+
+
+def test_following_tracker_episodes_targets_and_p_new():
+    """The episode rule of core/following.py: maximal following runs, target = most often
+    nearest (ties to the lower index), P_new over consecutive episodes; a series at once
+    gives what the steps one by one give."""
+    following = np.array([0, 1, 1, 0, 1, 1, 1, 0, 1, 1], bool)
+    nearest = np.array([2, 1, 1, 0, 0, 1, 1, 2, 2, 0])
+    one = FollowingTracker(3)
+    changes = [one.update(f, k) for f, k in zip(following, nearest)]
+    assert changes == [0, 1, 0, -1, 1, 0, 0, -1, 1, 0]
+    assert one.following and one.current_target == 0       # tie 2 vs 0: the lower index
+    one.finish()
+    assert one.episodes.tolist() == [[1, 3, 1], [4, 7, 1], [8, 10, 0]]
+    assert one.p_close == pytest.approx(0.7) and one.p_new == pytest.approx(0.5)
+    rng = np.random.default_rng(5)
+    f, k = rng.random(5000) < 0.6, rng.integers(0, 4, 5000)
+    a, b = FollowingTracker(4), FollowingTracker(4)
+    for x, y in zip(f, k):
+        a.update(x, y)
+    b.update_series(f, k)
+    a.finish()
+    b.finish()
+    assert np.array_equal(a.episodes, b.episodes) and np.array_equal(a.stats, b.stats)
+    with pytest.raises(ValueError, match='following'):
+        b.update_series(f, k[:-1])

@@ -34,7 +34,7 @@ def analyze(reader: BagReader, *, keep_series: bool = True) -> dict:
     from the rows (the controller's values at each step)."""
     internals = _topic(reader, T.TOPIC_INTERNALS)
     if internals is None:
-        raise BagError(f'{reader.path}: no {absolute(T.TOPIC_INTERNALS)} topic: nothing to '
+        raise BagError(f'{reader.path}: no {T.absolute(T.TOPIC_INTERNALS)} topic: nothing to '
                        f'analyse (topics: {", ".join(sorted(reader.topics())) or "none"})')
     itype = reader.topics()[internals].type
     if itype != INTERNALS_TYPE:
@@ -69,6 +69,7 @@ def analyze(reader: BagReader, *, keep_series: bool = True) -> dict:
     summary = mon.summary()
     summary['episode_list'] = [[int(a), int(b), int(c)] for a, b, c in mon.episodes]
     summary['undecodable'] = undecodable
+    summary['reject_reason'] = mon.last_reject_reason
     summary['problems'] = list(reader.problems)
     summary['bag'] = reader.path
     if keep_series:
@@ -77,8 +78,21 @@ def analyze(reader: BagReader, *, keep_series: bool = True) -> dict:
     return summary
 
 
-def absolute(name: str) -> str:
-    return name if name.startswith('/') else '/' + name
+def stored_variant(params_file: str) -> str | None:
+    """The ``variant`` of the parameter file a recorder stored (None if it has none)."""
+    import yaml
+
+    from ..core.config import load_yaml
+    try:
+        doc = load_yaml(params_file)
+    except yaml.YAMLError:     # a damaged custom_data entry: no variant, not a crash
+        return None
+    for body in (doc or {}).values() if isinstance(doc, dict) else ():
+        v = (body or {}).get('ros__parameters', {}).get('variant') \
+            if isinstance(body, dict) else None
+        if v is not None:
+            return str(v)
+    return None
 
 
 def json_summary(summary: dict) -> dict:

@@ -15,7 +15,7 @@ def run(args) -> int:
     import math
     import sys
 
-    from ..bag.analysis import analyze, json_summary, plot
+    from ..bag.analysis import analyze, json_summary, plot, stored_variant
     from ..bag.reader import BagError, BagReader
     from ..cli import UserError
     try:
@@ -25,6 +25,9 @@ def run(args) -> int:
         raise UserError(str(exc)) from None
     for line in summary['problems']:
         print(f'warning: {line}', file=sys.stderr)
+    if summary['rejected']:
+        print(f"warning: {summary['rejected']} internals rows rejected, the last because: "
+              f"{summary['reject_reason']}", file=sys.stderr)
 
     def num(v):
         return 'undefined' if isinstance(v, float) and math.isnan(v) else f'{v:.4f}'
@@ -41,12 +44,15 @@ def run(args) -> int:
             out = json_summary(summary)
             stored = reader.custom_data().get('arm_selforg.params')
             if stored:
-                out['params_file'] = stored
+                out['params_file'] = stored          # the resolved file the nodes ran with
+                out['variant'] = stored_variant(stored)
             with open(args.json, 'w', encoding='utf-8') as fh:
                 json.dump(out, fh, indent=2, default=float)
     except OSError as exc:      # e.g. --plots names a file, --json a directory
         raise UserError(f'cannot write {exc.filename or "output"}: '
                         f'{exc.strerror or exc}') from None
     if summary['steps'] == 0:
-        raise UserError(f'{args.bag}: controller/internals holds no usable message')
+        why = f" (the last rejected because: {summary['reject_reason']})" \
+            if summary['rejected'] else ''
+        raise UserError(f'{args.bag}: controller/internals holds no usable message{why}')
     return 0

@@ -20,7 +20,8 @@ def add_arguments(p) -> None:
     p.add_argument('--steps', type=int, default=1_000_000, help='steps per run (default 1e6)')
     p.add_argument('--runs', type=int, default=1, help='independent runs, seeds S, S+1, ...')
     p.add_argument('--seed', type=int, help='seed of the first run (default: the file\'s)')
-    p.add_argument('--integrator', choices=['euler', 'rk4'], help='override the integrator')
+    p.add_argument('--integrator', help='override the integrator (checked like the YAML: '
+                   'the error names the allowed values)')
     p.add_argument('--dt', type=float, help='override the time step (s)')
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                    help='override any parameter, e.g. --set U_m=20.0 (repeatable)')

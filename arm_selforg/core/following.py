@@ -99,6 +99,13 @@ def track_one(stats, counts, episodes, following, nearest):
 
 
 @entry
+def track_series(stats, counts, episodes, following, nearest):
+    """:func:`track` for row 0 over a whole series of steps (arrays of equal length)."""
+    for j in range(following.shape[0]):
+        track(stats, counts, episodes, 0, following[j], nearest[j])
+
+
+@entry
 def finish(stats, counts, episodes, k):
     """Close arm k's episode still open at the end of a run."""
     if stats[k, IN_EPISODE] == 1:
@@ -135,6 +142,15 @@ class FollowingTracker:
         """One step; returns 1 (episode started), -1 (episode ended) or 0."""
         return int(track_one(self._stats, self._counts, self._episodes, bool(following),
                              int(nearest)))
+
+    def update_series(self, following: np.ndarray, nearest: np.ndarray) -> None:
+        """:meth:`update` for each element of two equally long arrays (a recorded series)."""
+        following = np.ascontiguousarray(following, dtype=np.bool_)
+        nearest = np.ascontiguousarray(nearest, dtype=np.int64)
+        if following.shape != nearest.shape or following.ndim != 1:
+            raise ValueError(f'following {following.shape} and nearest {nearest.shape}: '
+                             'expected two 1-d arrays of one length')
+        track_series(self._stats, self._counts, self._episodes, following, nearest)
 
     def finish(self) -> None:
         finish(self._stats, self._counts, self._episodes, 0)

@@ -37,14 +37,14 @@ from .jit import entry, equation, helper
 from .layout import loader, storer
 from .mathfn import flush_subnormals_on, restore
 from .objects import DRAWS_PER_SEGMENT, advance_objects
-from .params import kernel_fields
+from .params import INTEGRATORS, kernel_fields
 
 BLOCK = 8
 """Arms per block: two AVX2 vectors of float64 (one AVX-512 vector)."""
 N_MAX = 64
 """Most objects per arm (params: n_targets <= 64)."""
-EULER, RK4 = 0, 1
-INTEGRATOR_CODE = {'euler': EULER, 'rk4': RK4}
+INTEGRATOR_CODE = {name: code for code, name in enumerate(INTEGRATORS)}
+EULER, RK4 = INTEGRATOR_CODE['euler'], INTEGRATOR_CODE['rk4']
 SCRATCH_ROWS = 7
 """Per-object scratch rows of :func:`build`'s reference step: T^2, g, prefix, dx, dy, and the
 objects' RK4 stage positions x, y."""
@@ -105,8 +105,8 @@ def build(variant) -> Kernels:
     load_p = loader(NP, P)
     load_s = loader(NS)
     store_s = storer(NS)
-    C_U = 5 + NS                        # trace columns (trace_columns)
-    C_OBJ = C_U + 5
+    columns = trace_columns(variant, 1)   # where trace_after writes (trace_columns)
+    C_U, C_OBJ = columns.index('U'), columns.index('x_0')
 
     def entry_point(parallel=False, name=''):
         return entry(parallel=parallel, key=variant.key, tag=f'{tag}-{name}')

@@ -20,6 +20,7 @@ import numpy as np
 
 from .equations import FIXED, MOTIONS, draw_segment, move_object, reflect
 from .jit import DISABLED, entry, helper
+from .mathfn import sincos, sqrt
 
 DRAWS_PER_SEGMENT = 3
 
@@ -37,8 +38,9 @@ def initial_objects(params, rng: np.random.Generator):
     else:
         for i in range(n):
             u_r, u_phi = rng.random(2)
-            r, phi = params.r_area * math.sqrt(u_r), 2.0 * math.pi * u_phi
-            tx[i], ty[i] = r * math.cos(phi), r * math.sin(phi)
+            r, phi = params.r_area * sqrt(u_r), 2.0 * math.pi * u_phi
+            s, c = sincos(phi)           # the kernels' sin/cos: same bits on every machine
+            tx[i], ty[i] = r * c, r * s
     motion = MOTIONS.index(params.target_motion)
     if motion != FIXED:
         for i in range(n):

@@ -53,7 +53,8 @@ def run(ctx) -> str:
         '## Distance statistics rho(R_i) (Fig. 2)', '',
         f'Histogram of all R_i over every step, {len(points[0][2])} seeds x '
         f'{points[0][1]:.0e} steps per variant (the runs of `table`); band: seed standard '
-        'deviation. r_c = s_R artanh(sqrt(E_t/U_m)) = 0.23 m is where a lone well reaches E_t. '
+        f'deviation. r_c = s_R artanh(sqrt(E_t/U_m) / kappa_R) = {close_radius(points[0][0]):.2f} '
+        'm is where a lone well reaches E_t. '
         'Files: `distance.png`, `distance.json`.', '',
         table(['variant', 'weight of rho below r_c', 'near peak at R (m)',
                'mean R beyond r_c (m)'], rows), '',

@@ -9,10 +9,8 @@ runs it before anything starts, each node at its own start.
 """
 from __future__ import annotations
 
-import math
-
 from ..core.params import COMMON, ParameterError, Spec
-from .topics import JOINT_NAMES
+from .topics import JOINT_NAMES, joint_positions_from_angles
 
 TIME_MODES = ('realtime', 'lockstep')
 ARM_INTERFACES = ('simulated', 'external')
@@ -65,6 +63,14 @@ METRICS_SETTINGS: dict[str, Spec] = {s.name: s for s in [
        'shutdown (empty: only print it)', 'str', ''),
 ]}
 
+
+def _model_start() -> list[float]:
+    """The model's alpha0, beta0 (config/model.yaml) as joint positions (rad)."""
+    from ..core.config import model_file, read_parameter_file
+    values = read_parameter_file(model_file())
+    return list(joint_positions_from_angles(values['alpha0'], values['beta0']))
+
+
 DRIVER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
     _s('joints', '', 'joint names, also the order of the command array (forward_command_'
        'controller "joints")', 'names', list(JOINT_NAMES), source='ros2_control'),
@@ -72,8 +78,8 @@ DRIVER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
        hi=10_000.0, lo_open=True, source='ros2_control'),
     _s('max_velocity', 'rad/s', 'joint velocity limit: commands are clamped to it', 'float', 5.0,
        lo=0.0, hi=1e3, lo_open=True, source='ros2_control joint limits'),
-    _s('initial_positions', 'rad', "joint positions at start (the model's alpha0 = 0, "
-       'beta0 = pi/2 as joints)', 'floats', [0.0, math.pi / 2]),
+    _s('initial_positions', 'rad', "joint positions at start (default: the model's alpha0, "
+       'beta0 of config/model.yaml as joints)', 'floats', _model_start()),
     _s('command_timeout', 's', 'zero the velocity when no command came for this long (0: hold '
        'the last command, as forward_command_controller does)', 'float', 0.0, lo=0.0,
        hi=60.0, source='ros2_control'),
@@ -131,7 +137,7 @@ def check_suite(params, settings: dict) -> None:
     if len(joints) != 2:
         raise ParameterError(f"parameter 'joints' = {joints!r}: allowed exactly two names "
                              '(shoulder, elbow)')
-    q0 = settings.get('initial_positions', [0.0, math.pi / 2])
+    q0 = settings.get('initial_positions', DRIVER_SETTINGS['initial_positions'].default)
     if len(q0) != len(joints):
         raise ParameterError(f"parameter 'initial_positions' has {len(q0)} numbers: allowed "
                              f'exactly one per joint ({len(joints)})')

@@ -33,6 +33,11 @@ TOPIC_EPISODES = 'metrics/episodes'        # std_msgs/String, one JSON object pe
 # {"event": "end", "start": k0, "end": k1, "t": s, "target": i, "duration": s}
 
 
+def absolute(name: str) -> str:
+    """A topic name with its leading slash (controller/internals -> /controller/internals)."""
+    return name if name.startswith('/') else '/' + name
+
+
 def joint_positions_from_angles(alpha: float, beta: float) -> tuple[float, float]:
     """(shoulder_joint, elbow_joint) in rad from the paper's (alpha, beta)."""
     return alpha, math.pi - beta

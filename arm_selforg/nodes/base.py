@@ -232,7 +232,7 @@ def all_finite(values: Iterable[float]) -> bool:
 
 
 # --- main -------------------------------------------------------------------------------------
-def make_executor(kind: str | None = None):
+def ros_executor(kind: str | None = None):
     """EventsExecutor (about 3x the message rate of the SingleThreadedExecutor here) unless
     ``kind`` or ARM_SELFORG_EXECUTOR is 'single'."""
     if (kind or os.environ.get('ARM_SELFORG_EXECUTOR', 'events')) == 'single':
@@ -256,7 +256,7 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
     status = 0
     try:
         node = factory()
-        executor = make_executor(executor_kind)
+        executor = ros_executor(executor_kind)
         executor.add_node(node)
         # spin_once in a loop: EventsExecutor.spin() does not return on SIGINT/SIGTERM here
         context = node.context

@@ -29,10 +29,6 @@ SUITE_TOPICS = [T.TOPIC_TARGETS, T.TOPIC_TARGET_MARKERS, T.TOPIC_JOINT_STATES, T
 INTERNAL_TOPICS = ('/rosout', '/parameter_events')
 
 
-def absolute(name: str) -> str:
-    return name if name.startswith('/') else '/' + name
-
-
 def default_output() -> str:
     return time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
 
@@ -41,7 +37,7 @@ class Selection:
     """Which topics to record: explicit names, include regex, everything, minus exclude."""
 
     def __init__(self, names=(), include: str = '', exclude: str = '', everything=False):
-        self.names = {absolute(n) for n in names if n}
+        self.names = {T.absolute(n) for n in names if n}
         try:
             self.include = re.compile(include) if include else None
             self.exclude = re.compile(exclude) if exclude else None

@@ -18,8 +18,8 @@ The result is a dict with one entry per seed under ``runs`` (P_close, P_new, epi
 durations, time share per object, final state) plus ``arm_steps`` and ``wall_s``.
 
 Geometric criterion (``geometric``): a sample is *close* when the Euclidean distance to the
-nearest object is below r_c = s_R artanh(sqrt(E_t / U_m)) -- the radius inside which a single
-unbiased well is below E_t, the U < E_t of Eq. (9) without the bias of Eq. (10) -- and
+nearest object is below r_c = s_R artanh(sqrt(E_t / U_m) / kappa_R) -- the radius inside which
+a single unbiased well is below E_t, the U < E_t of Eq. (9) without the bias of Eq. (10) -- and
 |v_arm| < v_tar_max. Eq. (9) itself cannot score the DT variant: its bias lifts U above E_t
 while the arm still sits on the object (docs/CHOICES.md, Experiments).
 """
@@ -32,10 +32,12 @@ import numpy as np
 
 from ...core.config import resolve_values
 from ...core.engine import run_many
+from ...core.following import FollowingTracker
 
 
 def close_radius(params) -> float:
-    """r_c (m): inside it a single unbiased well U_m tanh^2(R / s_R) is below E_t."""
+    """r_c (m): inside it a single unbiased well U_m kappa_R^2 tanh^2(R / s_R) (Eqs. (3), (4))
+    is below E_t."""
     x = math.sqrt(params.E_t_over_U_m) / params.kappa_R
     return params.s_R * math.atanh(min(x, 1.0 - 1e-12))
 
@@ -61,17 +63,6 @@ def series(trace: np.ndarray, col: dict, n: int, E_t=None):
                               r'$v_\alpha$', r'$v_\beta$'))
 
 
-def episodes_from_mask(mask: np.ndarray, nearest: np.ndarray, n: int) -> np.ndarray:
-    """Maximal runs of True in ``mask`` as rows (start, end exclusive, target); the target is
-    the object most often nearest during the run (ties to the lower index), as in Eq. (9)."""
-    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    starts, ends = np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]
-    rows = np.zeros((len(starts), 3), np.int64)
-    for k, (a, b) in enumerate(zip(starts, ends)):
-        rows[k] = a, b, int(np.argmax(np.bincount(nearest[a:b], minlength=n)))
-    return rows
-
-
 def episode_stats(eps: np.ndarray, n: int, dt_sample: float, total: float) -> dict:
     """P_new, mean residence time and each object's share of the total time from episodes."""
     dur = (eps[:, 1] - eps[:, 0]) * dt_sample if len(eps) else np.zeros(0)
@@ -92,9 +83,11 @@ def geometric_score(trace: np.ndarray, col: dict, params, every: int) -> dict:
     R = distances(trace, col, n)
     near = np.argmin(R, axis=1)
     mask = (R.min(axis=1) < close_radius(params)) & (trace[:, col['v_arm']] < params.v_tar_max)
-    eps = episodes_from_mask(mask, near, n)
-    out = episode_stats(eps, n, every * params.dt, len(trace) * every * params.dt)
-    out['p_close'] = float(mask.mean())
+    tracker = FollowingTracker(n, capacity=len(mask) // 2 + 1)   # the episode rule of Eq. (9)
+    tracker.update_series(mask, near)
+    tracker.finish()
+    out = episode_stats(tracker.episodes, n, every * params.dt, len(trace) * every * params.dt)
+    out['p_close'] = tracker.p_close
     out['bias_mean'] = trace[:, [col[f'b_{i}'] for i in range(n)]].mean(axis=0).tolist()
     return out
 
@@ -151,5 +144,5 @@ def mean_sd(values) -> tuple[float, float]:
     return float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0
 
 
-__all__ = ['compute', 'close_radius', 'geometric_score', 'episodes_from_mask', 'mean_sd',
+__all__ = ['compute', 'close_radius', 'geometric_score', 'mean_sd',
            'distances', 'columns', 'series']
