@@ -20,6 +20,7 @@ import time
 from typing import Any, Callable, Iterable
 
 import rclpy
+from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 from rclpy.clock import Clock, ClockType
@@ -214,7 +215,6 @@ def steady_clock() -> Clock:
 
 def stamp_ns(ns: int):
     """builtin_interfaces/Time from integer nanoseconds."""
-    from builtin_interfaces.msg import Time
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
