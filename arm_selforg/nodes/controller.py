@@ -1,12 +1,9 @@
 """``controller``: the arm of Eq. (5) with its dissipation controller (its variant).
 
 Each step is one call of the core's :class:`~arm_selforg.core.stepper.Stepper` with the
-targets of that step. Publishes (:mod:`arm_selforg.graph.topics`): ``joint_states``
-(simulated arm; position (alpha, pi - beta) rad, velocity (T(v_alpha), -T(v_beta)) rad/s at the
-start of step k, stamped k * dt when the controller owns ``/clock``), ``hand``,
-``controller/internals`` (:mod:`arm_selforg.graph.internals`), ``/clock`` (sim time = step *
-dt) and, for an external arm, ``forward_velocity_controller/commands`` (the joint velocities
-in ``joints`` order, for a ros2_control velocity controller).
+targets of that step; :class:`~arm_selforg.nodes.arm_outputs.ArmOutputs` publishes it
+(joint_states, hand, internals, or commands for an external arm). Also publishes ``/clock``
+(sim time = step * dt; joint_states are then stamped k * dt for step k).
 
 Time (:mod:`arm_selforg.graph.pacing`): ``lockstep`` takes step k as soon as the targets
 stamped k * dt are in (bit-identical runs); ``realtime`` paces the steps on the steady clock.
@@ -15,20 +12,17 @@ malformed joint_states command zero velocity, with a throttled warning.
 """
 from __future__ import annotations
 
-from array import array
-
 import numpy as np
-from geometry_msgs.msg import PointStamped, PoseArray
+from geometry_msgs.msg import PoseArray
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..core.stepper import Stepper
-from ..graph import internals
 from ..graph import topics as T
 from ..graph.inputs import InputError, joint_angles, target_positions
 from ..graph.pacing import LatestTargets, LockstepQueue, MeasuredArm, RealtimePacer
 from . import base
+from .arm_outputs import ArmOutputs
 
 CLOCK_EVERY = 10
 """Lockstep publishes /clock every this many steps and whenever it waits for targets."""
@@ -46,33 +40,20 @@ class Controller(base.SuiteNode):
         self.arm.warm_up()
         self.dt_ns = base.dt_ns(prm.dt)
         self.steady = base.steady_clock()
-        stream = base.qos_lossless() if self.lockstep else base.qos_stream(100)
         self.queue = LockstepQueue(prm.dt)
         self.targets = LatestTargets(prm.n_targets)
         self.measured = MeasuredArm()
         self.create_subscription(PoseArray, T.TOPIC_TARGETS, self.on_targets,
                                  base.qos_latched(1000))
-        pub = self.create_publisher
-        self.pub_js = None if self.external else pub(JointState, T.TOPIC_JOINT_STATES,
-                                                     stream)
-        self.pub_hand = pub(PointStamped, T.TOPIC_HAND, stream)
-        self.pub_int = pub(Float64MultiArray, T.TOPIC_INTERNALS, stream)
         # lockstep loses no step: a slow reader (metrics, the recorder) holds the arm back
-        self.send = self.publish_waiting if self.lockstep else (lambda p, m: p.publish(m))
-        self.pub_clock = pub(Clock, T.TOPIC_CLOCK, base.qos_stream(10)) \
+        self.out = ArmOutputs(self, lossless=self.lockstep, external=self.external,
+                              joints=cfg['joints'], state_names=self.arm.state_names,
+                              n_targets=prm.n_targets)
+        self.pub_clock = self.create_publisher(Clock, T.TOPIC_CLOCK, base.qos_stream(10)) \
             if cfg['publish_clock'] else None
-        self.pub_cmd = pub(Float64MultiArray, T.TOPIC_COMMANDS, base.qos_stream(10)) \
-            if self.external else None
         if self.external:
             self.create_subscription(JointState, T.TOPIC_JOINT_STATES, self.on_joint_states,
                                      base.qos_stream(10))
-        self.js = JointState(name=list(cfg['joints']))
-        self.hand_msg = PointStamped()
-        self.hand_msg.header.frame_id = T.BASE_FRAME
-        label = internals.labels(self.arm.state_names, prm.n_targets)
-        self.int_msg = Float64MultiArray()
-        self.int_msg.layout.dim = [MultiArrayDimension(label=','.join(label), size=len(label),
-                                                       stride=len(label))]
         self.started = self.finished = False
         self.progress_mark = -1
         if self.lockstep:
@@ -141,36 +122,18 @@ class Controller(base.SuiteNode):
 
     def do_step(self, tx, ty, vx, vy) -> bool:
         arm, k = self.arm, self.arm.step
-        a, b = float(arm.arm[0]), float(arm.arm[1])
-        state = arm.state.copy()
-        wa, wb = arm.joint_speeds()
-        rx, ry = arm.hand()
+        angles, state = (float(arm.arm[0]), float(arm.arm[1])), arm.state.copy()
+        rates, hand = arm.joint_speeds(), arm.hand()
         obs = arm.advance(tx, ty, vx, vy)
         if obs is None:
             self.warn('non-finite', f'step {k} gave non-finite numbers: state kept')
             return False
-        stamp = self._stamp(k)
-        velocities = T.joint_velocities_from_rates(wa, wb)
-        if self.pub_js is not None:
-            self.js.header.stamp = stamp
-            self.js.position = T.joint_positions_from_angles(a, b)
-            self.js.velocity = velocities
-            self.send(self.pub_js, self.js)
-        if self.pub_cmd is not None:
-            self.pub_cmd.publish(Float64MultiArray(data=array('d', velocities)))
-        self.hand_msg.header.stamp = stamp
-        self.hand_msg.point.x, self.hand_msg.point.y = rx, ry
-        self.send(self.pub_hand, self.hand_msg)
-        p = self.params
-        self.int_msg.data = array('d', internals.encode(
-            stamp.sec + stamp.nanosec * 1e-9, k, obs.U, obs.f, obs.v_arm, p.E_t, p.v_tar_max,
-            obs.nearest, state, obs.distances))
-        self.send(self.pub_int, self.int_msg)
+        self.out.publish(self._stamp(k), k, angles, rates, hand, obs, state, self.params)
         return True
 
     def lockstep_watchdog(self):
         if not self.started:
-            if self.pub_int.get_subscription_count() >= self.cfg['wait_for_subscribers']:
+            if self.out.readers() >= self.cfg['wait_for_subscribers']:
                 self.started = True
                 self.get_logger().info('lockstep starts')
                 self.run_lockstep()
@@ -220,7 +183,7 @@ class Controller(base.SuiteNode):
         objects = self.targets.get()
         if why or objects is None:
             self.warn('zero velocity', f'{why or "no targets yet"}: commanding zero velocity')
-            self.pub_cmd.publish(Float64MultiArray(data=array('d', (0.0, 0.0))))
+            self.out.command_zero()
             return self.pacer.reanchor(now, self.arm.step)
         if self.pacer.due(now, self.arm.step) == 0:
             return
