@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from arm_selforg.cli import main
+from arm_selforg.core.stability import limit_of
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ED_YAML = os.path.join(ROOT, 'config', 'ed.yaml')
@@ -102,7 +103,8 @@ def write_bag(path, seconds=8.0):
             data = internals.encode(t, round(t / params.dt), row[col['U']], row[col['f']],
                                     row[col['v_arm']], params.E_t, params.v_tar_max,
                                     row[col['nearest']], (row[col['f0']],),
-                                    [row[col[f'R_{i}']] for i in range(3)])
+                                    [row[col[f'R_{i}']] for i in range(3)],
+                                    f_limit=limit_of(params))
             arr = T['std_msgs/msg/Float64MultiArray'](
                 layout=Layout(dim=[Dim(label=label, size=len(data), stride=len(data))],
                               data_offset=0),

@@ -197,6 +197,24 @@ def test_simulate_writes_json_with_mean_and_per_run(tmp_path):
     assert 'P_close' in out.stdout and 'mean over 3 runs' in out.stdout
 
 
+def test_simulate_reports_a_runaway_run(tmp_path):
+    """TP with s_v = 0.01 puts the stability limit at -0.47 1/s: the run is flagged in the
+    output, warned about on stderr and marked in the JSON with the time of entry."""
+    out_file = tmp_path / 'out.json'
+    out = _simulate('--variant', 'TP', '--set', 's_v=0.01', '--steps', '20000', '--runs', '2',
+                    '--json', str(out_file))
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count('RUNAWAY from t =') == 2 and 'runaway runs: 2 of 2' in out.stdout
+    assert out.stderr.count('below the stability limit -0.4651 1/s of euler') == 2
+    data = json.loads(out_file.read_text())
+    assert data['runaway'] == [True, True] and data['runaway_runs'] == 2
+    assert all(0 < t < 200 for t in data['runaway_t'])
+    assert data['p_close']['se_batches'] is None        # 10 s batches: too short
+    ok = _simulate('--variant', 'ED', '--steps', '20000', '--json', str(out_file))
+    assert 'RUNAWAY' not in ok.stdout and 'stability limit' not in ok.stderr
+    assert json.loads(out_file.read_text())['runaway'] is False
+
+
 def test_simulate_variant_switch_takes_its_table_1_row(tmp_path):
     out_file = tmp_path / 'at.json'
     out = _simulate('--config', preset_file('ED'), '--variant', 'AT', '--steps', '1000',

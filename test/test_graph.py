@@ -10,6 +10,7 @@ from arm_selforg.core.config import preset
 from arm_selforg.core.engine import run as engine_run
 from arm_selforg.core.objects import ObjectStream
 from arm_selforg.core.params import COMMON
+from arm_selforg.core.stability import limit_of
 from arm_selforg.core.stepper import Stepper
 from arm_selforg.core.variants import all_parameters
 from arm_selforg.graph import internals
@@ -30,7 +31,8 @@ def internals_stream(params, steps):
         state = arm.state.copy()
         obs = arm.advance(objs.tx, objs.ty, zero, zero)
         out.append((internals.encode(k * params.dt, k, obs.U, obs.f, obs.v_arm, params.E_t,
-                                     params.v_tar_max, obs.nearest, state, obs.distances),
+                                     params.v_tar_max, obs.nearest, state, obs.distances,
+                                     f_limit=obs.f_limit),
                     label))
         objs.advance()
     return out
@@ -40,10 +42,11 @@ def test_the_row_reads_back_what_was_written():
     params = preset('TP')
     data, label = internals_stream(params, 3)[2]
     assert label.split(',') == ['t', 'step', 'U', 'f', 'v_arm', 'E_t', 'v_tar_max', 'nearest',
-                                'f_TP', 'U_T', 'R_0', 'R_1', 'R_2']
+                                'f_limit', 'f_TP', 'U_T', 'R_0', 'R_1', 'R_2']
     row = internals.Decoder().decode(data, label)
     assert row.step == 2 and row.t == pytest.approx(0.02)
     assert (row.E_t, row.v_tar_max) == (params.E_t, params.v_tar_max)
+    assert row.f_limit == limit_of(params) == -2 * params.s_v / (params.kappa_v * params.dt)
     assert len(row.state) == 2 and len(row.distances) == 3
 
 

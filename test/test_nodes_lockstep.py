@@ -18,23 +18,26 @@ pytestmark = pytest.mark.ros
 STEPS = 1500
 
 
-def lockstep_run(env, folder, tag):
+def lockstep_run(env, folder, tag, config='ed.yaml', probe_topics=(), **overrides):
     """targets + controller + metrics in lockstep for STEPS steps; the recorded
-    joint_states as tuples and the metrics summary."""
+    joint_states as tuples and the metrics summary (and the probe, closed, when
+    ``probe_topics`` lists (type, topic, qos) to record as well)."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
     folder.mkdir()
     extra = write_yaml(folder / 'lockstep.yaml', time_mode='lockstep', max_steps=STEPS,
-                       wait_for_subscribers=2)
+                       wait_for_subscribers=2, **overrides)
     probe = Probe(env, f'probe_{tag}')
     probe.subscribe(JointState, TOPIC_JOINT_STATES)
     probe.subscribe(Float64MultiArray, TOPIC_INTERNALS)
+    for msg_type, topic, qos in probe_topics:
+        probe.subscribe(msg_type, topic, qos)
     summary = folder / 'metrics.json'
-    procs = [start_node('metrics', env, folder, extra_files=[extra],
+    procs = [start_node('metrics', env, folder, config=config, extra_files=[extra],
                         params={'use_sim_time': 'true', 'summary_file': str(summary)}),
-             start_node('targets', env, folder, extra_files=[extra],
+             start_node('targets', env, folder, config=config, extra_files=[extra],
                         params={'use_sim_time': 'true'}),
-             start_node('controller', env, folder, extra_files=[extra])]
+             start_node('controller', env, folder, config=config, extra_files=[extra])]
     try:
         done = wait_for(lambda: len(probe.messages(TOPIC_INTERNALS)) >= STEPS, timeout=90)
         assert done, [log_text(p)[-1500:] for p in procs]
@@ -47,6 +50,8 @@ def lockstep_run(env, folder, tag):
     assert codes == [0, 0, 0], [log_text(p)[-1500:] for p in procs]
     js = [((m.header.stamp.sec, m.header.stamp.nanosec), tuple(m.position), tuple(m.velocity))
           for m in probe.messages(TOPIC_JOINT_STATES)]
+    if probe_topics:
+        return js, json.loads(summary.read_text()), probe, procs
     return js, json.loads(summary.read_text())
 
 
@@ -70,3 +75,30 @@ def test_lockstep_is_bit_identical_and_equals_the_engine(ros_env, tmp_path):
         assert summary['p_close'] == ref.p_close
         assert summary['episodes'] == ref.n_episodes >= 1
         assert summary['final'] is True
+
+
+def test_a_live_runaway_is_flagged_where_the_engine_flags_it(ros_env, tmp_path):
+    """TP with s_v = 0.01 (f_limit -0.47 1/s) runs away within the run: metrics reports the
+    engine's first step and count, latches metrics/runaway true, sends the event once, and the
+    controller and metrics warn."""
+    from std_msgs.msg import Bool, String
+    from arm_selforg.core import following as fl
+    from arm_selforg.graph.topics import TOPIC_EPISODES, TOPIC_RUNAWAY
+    from arm_selforg.nodes.base import qos_latched
+    _, summary, probe, procs = lockstep_run(
+        ros_env, tmp_path / 'r', 'r', config='tp.yaml', s_v=0.01,
+        probe_topics=[(Bool, TOPIC_RUNAWAY, qos_latched(1)),
+                      (String, TOPIC_EPISODES, qos_latched(100))])
+    ref = engine_run(preset('TP', s_v=0.01), STEPS)
+    assert ref.runaway and summary['runaway'] is True
+    assert summary['runaway_step'] == ref.stats[fl.RUNAWAY_AT] - 1
+    assert summary['runaway_rows'] == ref.stats[fl.RUNAWAY_STEPS] > 0
+    assert summary['runaway_t'] == pytest.approx(ref.runaway_t)
+    assert [m.data for m in probe.messages(TOPIC_RUNAWAY)][-1] is True
+    events = [json.loads(m.data) for m in probe.messages(TOPIC_EPISODES)]
+    runaway = [e for e in events if e['event'] == 'runaway']
+    assert len(runaway) == 1 and runaway[0]['step'] == summary['runaway_step']
+    assert runaway[0]['f'] < runaway[0]['f_limit']
+    logs = {name: log_text(p) for name, p in zip(('metrics', 'targets', 'controller'), procs)}
+    assert 'below the stability limit' in logs['controller']
+    assert 'runaway since t =' in logs['metrics'] and 'RUNAWAY from t =' in logs['metrics']

@@ -2,13 +2,14 @@
 from __future__ import annotations
 
 import json
-import math
 import os
-import statistics
 import sys
 import time
 
 HELP = 'run the model headless (no ROS) and print P_close, P_new and the episode count'
+
+BATCHES = 20
+"""Batches per run for the batch-means standard errors (arm_selforg.core.uncertainty)."""
 
 
 def add_arguments(p) -> None:
@@ -45,6 +46,7 @@ def build_params(args, extra=None):
 def run(args) -> int:
     from ..cli import UserError
     from ..core.engine import run_many
+    from ..core.uncertainty import batch_means, seed_spread
     if args.steps < 1:
         raise UserError(f'--steps {args.steps}: allowed 1 or more')
     if args.runs < 1:
@@ -60,29 +62,62 @@ def run(args) -> int:
         from tqdm import tqdm
         bar = tqdm(total=total, unit='step', unit_scale=True, desc='simulate', file=sys.stderr)
     t0 = time.perf_counter()
-    results = run_many(plist, args.steps, progress=bar, episode_capacity=0)
+    results = run_many(plist, args.steps, progress=bar, episode_capacity=0, batches=BATCHES)
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()
     rows = [r.summary() for r in results]
     for r in rows:
         print(f"variant {r['variant']}  seed {r['seed']}  steps {r['steps']}  "
-              f"P_close {r['p_close']:.4f}  P_new {r['p_new']:.4f}  episodes {r['episodes']}")
+              f"P_close {r['p_close']:.4f}  P_new {r['p_new']:.4f}  episodes {r['episodes']}" +
+              (f"  RUNAWAY from t = {r['runaway_t']:.1f} s" if r['runaway'] else ''))
+        if r['runaway']:
+            print(f"warning: seed {r['seed']}: runaway from t = {r['runaway_t']:.1f} s, "
+                  f"{100 * r['runaway_share']:.1f} % of the steps: f fell below the stability "
+                  f"limit {r['f_limit']:.4g} 1/s of {params.integrator} dt = {params.dt} s and "
+                  'the arm jitters; the numbers after that are an artefact of the scheme '
+                  '(docs/CHOICES.md, "Runaway")', file=sys.stderr)
+    bm = batch_means([r.batch_stats for r in results], params.dt)
     out = {'params': params.public(), 'steps': args.steps, 'runs': args.runs,
-           'wall_time_s': wall}
+           'wall_time_s': wall, 'runaway_runs': sum(r['runaway'] for r in rows),
+           'batches': {'count': bm['batches'], 'batch_s': bm['batch_s'],
+                       'p_close': bm['p_close'], 'p_close_se': bm['p_close_se'],
+                       'p_new': bm['p_new'], 'p_new_se': bm['p_new_se']}}
+    for key in ('runaway', 'runaway_t', 'runaway_share'):
+        out[key] = [r[key] for r in rows] if args.runs > 1 else rows[0][key]
     if args.runs == 1:
         out.update({k: rows[0][k] for k in ('p_close', 'p_new', 'episodes')})
+        print(f"batch means ({bm['batches']} batches of {bm['batch_s']:.0f} s): "
+              f"P_close {rows[0]['p_close']:.4f} +- {bm['p_close_se']:.4f}  "
+              f"P_new {rows[0]['p_new']:.4f} +- {bm['p_new_se']:.4f} (standard errors)")
     else:
         for key in ('p_close', 'p_new', 'episodes'):
-            vals = [r[key] for r in rows if not (isinstance(r[key], float) and math.isnan(r[key]))]
-            out[key] = {'mean': statistics.fmean(vals) if vals else float('nan'),
-                        'std': statistics.stdev(vals) if len(vals) > 1 else 0.0,
+            sp = seed_spread([r[key] for r in rows])
+            out[key] = {'mean': sp['mean'], 'std': sp['sd'], 'se_seeds': sp['se'],
                         'per_run': [r[key] for r in rows]}
-        print(f"mean over {args.runs} runs: P_close {out['p_close']['mean']:.4f} "
-              f"+- {out['p_close']['std']:.4f}  P_new {out['p_new']['mean']:.4f} "
-              f"+- {out['p_new']['std']:.4f}  episodes {out['episodes']['mean']:.1f}")
+        out['p_close']['se_batches'] = bm['p_close_se']
+        out['p_new']['se_batches'] = bm['p_new_se']
+        pc, pn = out['p_close'], out['p_new']
+        print(f"mean over {args.runs} runs: P_close {pc['mean']:.4f} +- {pc['std']:.4f}  "
+              f"P_new {pn['mean']:.4f} +- {pn['std']:.4f} (seed sd)  episodes "
+              f"{out['episodes']['mean']:.1f}")
+        print(f"standard error of the mean: P_close {pc['se_seeds']:.4f} (seeds), "
+              f"{pc['se_batches']:.4f} (batch means)  P_new {pn['se_seeds']:.4f} (seeds), "
+              f"{pn['se_batches']:.4f} (batch means; {bm['batches']} batches of "
+              f"{bm['batch_s']:.0f} s)")
+    if out['runaway_runs']:
+        print(f"runaway runs: {out['runaway_runs']} of {args.runs}")
     out['seeds'] = [r['seed'] for r in rows]
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:
-            json.dump(out, fh, indent=2, default=float)
+            json.dump(_null_nan(out), fh, indent=2, default=float)
     return 0
+
+
+def _null_nan(v):
+    """NaN (undefined: P_new of one episode, an error of short batches) as JSON null."""
+    if isinstance(v, dict):
+        return {k: _null_nan(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_null_nan(x) for x in v]
+    return None if isinstance(v, float) and v != v else v

@@ -16,6 +16,7 @@ from .equations import MOTIONS
 from .kernels import BLOCK, INTEGRATOR_CODE, N_MAX, build, trace_columns
 from .objects import initial_objects
 from .params import Params, kernel_vector
+from .stability import limit_of
 
 RAND_BLOCK = 4096
 """Random numbers buffered per arm between returns to Python."""
@@ -40,6 +41,7 @@ class RunResult:
     trace: np.ndarray | None = None       # rows of trace_columns
     final_arm: np.ndarray = field(default_factory=lambda: np.zeros(4))
     final_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    batch_stats: np.ndarray | None = None  # stats rows at the end of each batch (cumulative)
 
     @property
     def p_close(self) -> float:
@@ -58,6 +60,26 @@ class RunResult:
         return bool(self.stats[fl.OVERFLOW])
 
     @property
+    def runaway(self) -> bool:
+        """f went below the scheme's stability limit f_limit (:mod:`.stability`)."""
+        return bool(self.stats[fl.RUNAWAY_AT])
+
+    @property
+    def runaway_t(self) -> float:
+        """Time (s) of the first step past f_limit; NaN when never."""
+        at = int(self.stats[fl.RUNAWAY_AT])
+        return (at - 1) * self.params.dt if at else float('nan')
+
+    @property
+    def runaway_share(self) -> float:
+        """Fraction of the steps with f below f_limit."""
+        return float(self.stats[fl.RUNAWAY_STEPS]) / self.steps if self.steps else 0.0
+
+    @property
+    def f_limit(self) -> float:
+        return limit_of(self.params)
+
+    @property
     def columns(self) -> dict[str, int]:
         """Trace column name -> index (:func:`.kernels.trace_columns`)."""
         return {c: i for i, c in enumerate(trace_columns(self.params.variant_module,
@@ -65,7 +87,9 @@ class RunResult:
 
     def summary(self) -> dict:
         return {'p_close': self.p_close, 'p_new': self.p_new, 'episodes': self.n_episodes,
-                'steps': self.steps, 'seed': self.params.seed, 'variant': self.params.variant}
+                'steps': self.steps, 'seed': self.params.seed, 'variant': self.params.variant,
+                'runaway': self.runaway, 'runaway_t': self.runaway_t,
+                'runaway_share': self.runaway_share, 'f_limit': self.f_limit}
 
 
 class Ensemble:
@@ -188,11 +212,13 @@ def run(params: Params, steps: int, **options) -> RunResult:
 
 
 def run_many(params_list: list[Params], steps: int, *, chunk: int = 100_000, progress=None,
-             **options) -> list[RunResult]:
+             batches: int = 0, **options) -> list[RunResult]:
     """Many arms, grouped into ensembles by (variant, n_targets, integrator); results in
     input order. Ensembles whose kernel runs on one thread (at most one block of arms) run side
     by side in threads, one per core; larger ones one after another on all cores.
-    ``progress``: an object with ``update(arm_steps)`` (e.g. tqdm)."""
+    ``progress``: an object with ``update(arm_steps)`` (e.g. tqdm). ``batches`` > 0: each
+    result's ``batch_stats`` holds its stats row at the end of each of that many equal batches
+    (the last ones one step longer when they do not divide ``steps``), for batch means."""
     import threading
     from concurrent.futures import ThreadPoolExecutor
 
@@ -203,16 +229,21 @@ def run_many(params_list: list[Params], steps: int, *, chunk: int = 100_000, pro
     results: list[RunResult | None] = [None] * len(params_list)
     lock = threading.Lock()
 
+    ends = [steps * (b + 1) // batches for b in range(batches)] if batches > 0 else [steps]
+
     def advance(idx, ens):
-        left = steps
-        while left > 0:
-            k = min(chunk, left)
-            ens.advance(k)
-            left -= k
-            if progress is not None:
-                with lock:
-                    progress.update(k * len(idx))
-        for i, res in zip(idx, ens.results()):
+        snaps = []
+        for end in ends:
+            while ens.steps_done < end:
+                k = min(chunk, end - ens.steps_done)
+                ens.advance(k)
+                if progress is not None:
+                    with lock:
+                        progress.update(k * len(idx))
+            snaps.append(ens.stats.copy())
+        for j, (i, res) in enumerate(zip(idx, ens.results())):
+            if batches > 0:
+                res.batch_stats = np.stack([s[j] for s in snaps])
             results[i] = res
 
     ensembles = [(idx, Ensemble([params_list[i] for i in idx], **options))

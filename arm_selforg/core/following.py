@@ -22,10 +22,10 @@ import numpy as np
 
 from .jit import entry, equation, helper
 
-# layout of a tracker's ``stats`` row
+# layout of an arm's ``stats`` row: the tracker's, then the runaway record (.stability)
 N_STEPS, N_CLOSE, N_EPISODES, N_SWITCH, IN_EPISODE, EPISODE_START, LAST_TARGET, \
-    OVERFLOW = range(8)
-N_STATS = 8
+    OVERFLOW, RUNAWAY_AT, RUNAWAY_STEPS = range(10)
+N_STATS = 10
 
 
 @equation

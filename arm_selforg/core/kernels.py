@@ -38,6 +38,7 @@ from .layout import loader, storer
 from .mathfn import flush_subnormals_on, restore
 from .objects import DRAWS_PER_SEGMENT, advance_objects
 from .params import INTEGRATORS, kernel_fields
+from .stability import RK4_INTERVAL, f_limit, runaway_step
 
 BLOCK = 8
 """Arms per block: two AVX2 vectors of float64 (one AVX-512 vector)."""
@@ -126,6 +127,11 @@ def build(variant) -> Kernels:
             row[C_OBJ + 3 * i + 1] = y
             row[C_OBJ + 3 * i + 2] = norm(r1 - x, r2 - y)
             row[C_OBJ + 3 * n + i] = ob[obo + i * stride]
+
+    @equation
+    def limit(p, method):
+        """f_limit (1/s) of the arm's parameters and scheme (:mod:`.stability`)."""
+        return f_limit(p.kappa_v, p.s_v, p.dt, 2.0 if method == EULER else RK4_INTERVAL)
 
     @equation
     def hist_bin(R, p, nb):
@@ -224,6 +230,7 @@ def build(variant) -> Kernels:
         ks, ss = np.empty((4, NS)), np.empty(NS)
         nrow, nbins = trace.shape[1], hist.shape[1]
         need = DRAWS_PER_SEGMENT * n
+        flim = limit(p, method)
         x, sv, ox, oy, ovx, ovy, olf, ob = arm[k], S[k], tx[k], ty[k], vx[k], vy[k], \
             left[k], bias[k]
         while done[k] < target:
@@ -240,6 +247,8 @@ def build(variant) -> Kernels:
             U, f, speed, nearest = arm_step(p, method, x, sv, ox, oy, ovx, ovy, ob, n, sc,
                                             ks, ss)
             follow = is_following(U, f, speed, p.E_t, p.v_tar_max)
+            stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS] = runaway_step(
+                stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS], step, f, flim)
             ts = stats[k, fl.N_STEPS]        # the tracker (core/following.py), its scalars
             stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], change = \
                 fl.tracker_step(ts, stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], follow)
@@ -461,13 +470,16 @@ def build(variant) -> Kernels:
                 k = k0 + j
                 follow = B[FOL + j] == 1.0
                 nearest = int(B[OBS + 3 * W + j])
+                p = load_p(B, PB + j, W)
+                stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS] = runaway_step(
+                    stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS], step, B[OBS + W + j],
+                    limit(p, method))
                 ts = stats[k, fl.N_STEPS]    # the tracker, as in advance_arm
                 stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], change = \
                     fl.tracker_step(ts, stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], follow)
                 if change != 0:
                     fl.episode_event(stats, counts, episodes, k, ts, change)
                 counts[k, nearest] += 1 if follow else 0
-                p = load_p(B, PB + j, W)
                 if HAS_BIAS:
                     for i in range(n):
                         q = i * W + j

@@ -14,6 +14,7 @@ import numpy as np
 from .equations import hand, squash
 from .kernels import INTEGRATOR_CODE, SCRATCH_ROWS, build
 from .params import Params, kernel_vector
+from .stability import limit_of
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,12 @@ class Observables:
     nearest: int        # object nearest to the hand
     following: bool     # Eq. (9)
     distances: tuple    # R_i (m)
+    f_limit: float      # the scheme's stability limit of f (1/s), .stability
+
+    @property
+    def runaway(self) -> bool:
+        """f is below the scheme's stability limit (:mod:`.stability`)."""
+        return self.f < self.f_limit
 
 
 class Stepper:
@@ -51,6 +58,7 @@ class Stepper:
         self._p = np.array(kernel_vector(params))
         self._method = INTEGRATOR_CODE[params.integrator]
         self._weights = np.array(params.variant_module.weights(params), dtype=float)
+        self.f_limit = limit_of(params)
 
     def warm_up(self) -> None:
         """Compile (or load from the cache) the step now, on a throw-away copy of the state:
@@ -90,4 +98,4 @@ class Stepper:
             return None
         self.step += 1
         return Observables(float(U), float(f), float(v_arm), int(nearest), bool(follow),
-                           tuple(float(r) for r in self._R))
+                           tuple(float(r) for r in self._R), self.f_limit)

@@ -4,10 +4,12 @@ One ``std_msgs/Float64MultiArray`` per step, its ``layout.dim[0].label`` the com
 field names (PlotJuggler and Foxglove show them), ``data`` the values in that order:
 
     t (s), step, U (J), f (1/s), v_arm (m/s), E_t (J), v_tar_max (m/s), nearest,
-    the variant's state (its names, e.g. f0 for ED), then R_0 ... R_{n-1} (m)
+    f_limit (1/s), the variant's state (its names, e.g. f0 for ED), then R_0 ... R_{n-1} (m)
 
-E_t and v_tar_max are the controller's values at that step, so the metrics node and a bag's
-analysis evaluate Eq. (9) with the thresholds in force, also after a live parameter change.
+E_t, v_tar_max and f_limit (the scheme's stability limit, :mod:`arm_selforg.core.stability`)
+are the controller's values at that step, so the metrics node and a bag's analysis evaluate
+Eq. (9) and the runaway check with the values in force, also after a live parameter change.
+Rows of bags recorded before f_limit existed (labels without it) decode with f_limit NaN.
 :func:`encode` is the one writer (controller), :class:`Decoder` the one reader (metrics node,
 ``analyze``, ``animate``, tests).
 """
@@ -17,7 +19,8 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-FIXED = ('t', 'step', 'U', 'f', 'v_arm', 'E_t', 'v_tar_max', 'nearest')
+FIXED = ('t', 'step', 'U', 'f', 'v_arm', 'E_t', 'v_tar_max', 'nearest', 'f_limit')
+LEGACY_FIXED = FIXED[:8]     # rows recorded before f_limit was added
 
 
 class InternalsError(ValueError):
@@ -29,10 +32,12 @@ def labels(state_names: Sequence[str], n: int) -> list[str]:
     return list(FIXED) + list(state_names) + [f'R_{i}' for i in range(n)]
 
 
-def encode(t, step, U, f, v_arm, E_t, v_tar_max, nearest, state, distances) -> list[float]:
+def encode(t, step, U, f, v_arm, E_t, v_tar_max, nearest, state, distances, *,
+           f_limit) -> list[float]:
     """The row's values, in :func:`labels` order."""
     return [float(t), float(step), float(U), float(f), float(v_arm), float(E_t),
-            float(v_tar_max), float(nearest), *map(float, state), *map(float, distances)]
+            float(v_tar_max), float(nearest), float(f_limit), *map(float, state),
+            *map(float, distances)]
 
 
 @dataclass(frozen=True)
@@ -47,6 +52,7 @@ class Row:
     E_t: float
     v_tar_max: float
     nearest: int
+    f_limit: float      # NaN in rows recorded before it existed
     state: tuple
     distances: tuple
 
@@ -58,21 +64,27 @@ class Decoder:
         self._label = None
         self.state_names: tuple = ()
         self.n = 0
+        self.fixed = len(FIXED)
 
     def layout(self, label: str) -> None:
         """Take a row label; InternalsError when it lacks a field."""
         if label == self._label:
             return
         names = [s.strip() for s in (label or '').split(',')]
-        if names[:len(FIXED)] != list(FIXED):
+        if names[:len(FIXED)] == list(FIXED):
+            fixed = len(FIXED)
+        elif names[:len(LEGACY_FIXED)] == list(LEGACY_FIXED):
+            fixed = len(LEGACY_FIXED)
+        else:
             raise InternalsError(f'internals label {label!r}: expected it to start with '
                                  f'{", ".join(FIXED)}')
-        rest = names[len(FIXED):]
+        rest = names[fixed:]
         n = sum(1 for s in rest if s.startswith('R_'))
         if rest[len(rest) - n:] != [f'R_{i}' for i in range(n)] or n == 0:
             raise InternalsError(f'internals label {label!r}: expected the distances '
                                  'R_0, R_1, ... last')
         self._label, self.state_names, self.n = label, tuple(rest[:len(rest) - n]), n
+        self.fixed = fixed
 
     def decode(self, data: Sequence[float], label: str | None = None) -> Row:
         """The row of ``data`` (with ``label``, or the last one learnt)."""
@@ -80,17 +92,19 @@ class Decoder:
             self.layout(label)
         if self._label is None:
             raise InternalsError('internals row without a label')
-        width = len(FIXED) + len(self.state_names) + self.n
+        nf = self.fixed
+        width = nf + len(self.state_names) + self.n
         if len(data) != width:
             raise InternalsError(f'internals row has {len(data)} values, expected {width} '
                                  f'({self._label})')
         if not all(math.isfinite(v) for v in data):
             raise InternalsError('internals row holds a non-finite value')
-        t, step, U, f, v_arm, E_t, v_tar_max, nearest = (data[i] for i in range(len(FIXED)))
+        t, step, U, f, v_arm, E_t, v_tar_max, nearest = (data[i] for i in range(8))
+        f_limit = data[8] if nf == len(FIXED) else math.nan
         if not 0 <= nearest < self.n or nearest != int(nearest):
             raise InternalsError(f'internals nearest object {nearest} outside 0..{self.n - 1}')
         if step != int(step) or step < 0:
             raise InternalsError(f'internals step {step} is not a step index')
         ns = len(self.state_names)
-        return Row(t, int(step), U, f, v_arm, E_t, v_tar_max, int(nearest),
-                   tuple(data[len(FIXED):len(FIXED) + ns]), tuple(data[len(FIXED) + ns:]))
+        return Row(t, int(step), U, f, v_arm, E_t, v_tar_max, int(nearest), f_limit,
+                   tuple(data[nf:nf + ns]), tuple(data[nf + ns:]))

@@ -6,6 +6,10 @@ is_following` with the thresholds the row carries (E_t, v_tar_max: the controlle
 that step), the bookkeeping the core's :class:`~arm_selforg.core.following.FollowingTracker`,
 so a lockstep run through the graph gives exactly the numbers of the engine for the same steps.
 
+The runaway check (:mod:`arm_selforg.core.stability`) uses the row's f_limit: the first
+accepted row with f < f_limit marks the run runaway (``runaway_step``, ``runaway_t``; the rows
+below the limit are counted in ``runaway_rows``).
+
 Rows are accepted in step order: a repeated or older step is ignored (``out_of_order``), a jump
 forward is counted in ``missed_steps``; an unreadable row is ``rejected`` with its reason.
 """
@@ -17,6 +21,7 @@ from typing import Sequence
 
 from ..core.equations import is_following
 from ..core.following import N_CLOSE, N_STEPS, FollowingTracker
+from ..core.stability import runaway_step
 from .internals import Decoder, InternalsError, encode, labels
 
 
@@ -30,6 +35,7 @@ class StepResult:
     target: int            # current target while following, else -1
     event: str             # 'start', 'end' or ''
     episode: tuple | None  # (start step, end step exclusive, target) when event == 'end'
+    runaway: bool          # this row's f is below its f_limit
 
 
 class FollowingMonitor:
@@ -49,6 +55,10 @@ class FollowingMonitor:
         self.out_of_order = 0
         self.rejected = 0
         self.last_reject_reason = ''
+        self.runaway_at = 0          # first step past f_limit plus one (0: never)
+        self.runaway_rows = 0
+        self.runaway_t = math.nan
+        self.last_row = None         # the last accepted row (internals.Row)
         self._finished = False
 
     def update(self, data: Sequence[float], label: str | None = None) -> StepResult | None:
@@ -77,15 +87,25 @@ class FollowingMonitor:
         if self.first_t is None:
             self.first_t, self.first_step = row.t, row.step
         self.last_t = row.t
+        self.last_row = row
         self.E_t, self.v_tar_max = row.E_t, row.v_tar_max
         follow = bool(is_following(row.U, row.f, row.v_arm, row.E_t, row.v_tar_max))
+        beyond = row.f < row.f_limit             # False for NaN (rows without f_limit)
+        if beyond and not self.runaway_at:
+            self.runaway_t = row.t
+        self.runaway_at, self.runaway_rows = runaway_step(
+            self.runaway_at, self.runaway_rows, row.step, row.f, row.f_limit)
         change = self.tracker.update(follow, row.nearest)
         episode = None
         if change == -1:
             episode = tuple(int(v) for v in self.tracker.episodes[-1]) if \
                 self.tracker.episodes.shape[0] else None
         return StepResult(row.step, row.t, follow, self.tracker.current_target,
-                          {1: 'start', -1: 'end'}.get(change, ''), episode)
+                          {1: 'start', -1: 'end'}.get(change, ''), episode, beyond)
+
+    @property
+    def runaway(self) -> bool:
+        return bool(self.runaway_at)
 
     def finish(self) -> tuple | None:
         """Close an open episode (end of run); returns it, or None."""
@@ -137,6 +157,10 @@ class FollowingMonitor:
             'E_t': self.E_t,
             'v_tar_max': self.v_tar_max,
             'variant_state': list(self.decoder.state_names),
+            'runaway': self.runaway,
+            'runaway_step': self.runaway_at - 1,
+            'runaway_t': self.runaway_t,
+            'runaway_rows': self.runaway_rows,
         }
 
 
@@ -144,7 +168,8 @@ def warm_up() -> None:
     """Compile (or load) the monitor's numba code now: a node must not spend its first
     message's time compiling while the rows queue up."""
     mon = FollowingMonitor(capacity=1)
-    mon.update(encode(0.0, 0, 1.0, -1.0, 0.0, 2.0, 1.0, 0, (), (0.0,)), ','.join(labels((), 1)))
+    mon.update(encode(0.0, 0, 1.0, -1.0, 0.0, 2.0, 1.0, 0, (), (0.0,), f_limit=-2.0),
+               ','.join(labels((), 1)))
     mon.finish()
 
 
@@ -166,4 +191,6 @@ def format_summary(s: dict) -> str:
     return (f'{who}: steps {s["steps"]} (sim time {s["sim_time"]:.2f} s), '
             f'P_close {num(s["p_close"])}, P_new {num(s["p_new"])}, '
             f'episodes {s["episodes"]}, missed steps {s["missed_steps"]}, '
-            f'rejected messages {s["rejected"] + s["out_of_order"]}')
+            f'rejected messages {s["rejected"] + s["out_of_order"]}' +
+            (f', RUNAWAY from t = {s["runaway_t"]:.2f} s (f below the scheme\'s stability '
+             'limit, docs/CHOICES.md)' if s.get('runaway') else ''))

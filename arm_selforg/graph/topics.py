@@ -30,7 +30,9 @@ TOPIC_PHASE = 'metrics/phase'              # std_msgs/String 'following' | 'expl
 TOPIC_TARGET = 'metrics/target'            # std_msgs/Int32 followed object, -1 exploring, latched
 TOPIC_EPISODES = 'metrics/episodes'        # std_msgs/String, one JSON object per event:
 # {"event": "start", "step": k, "t": s, "target": i} or
-# {"event": "end", "start": k0, "end": k1, "t": s, "target": i, "duration": s}
+# {"event": "end", "start": k0, "end": k1, "t": s, "target": i, "duration": s} or, once,
+# {"event": "runaway", "step": k, "t": s, "f": 1/s, "f_limit": 1/s} (core.stability)
+TOPIC_RUNAWAY = 'metrics/runaway'          # std_msgs/Bool, latched: f passed the stability limit
 
 
 def absolute(name: str) -> str:

@@ -58,7 +58,7 @@ class ArmOutputs:
         self.send(self.pub_hand, self.hand_msg)
         self.int_msg.data = array('d', internals.encode(
             stamp.sec + stamp.nanosec * 1e-9, k, obs.U, obs.f, obs.v_arm, params.E_t,
-            params.v_tar_max, obs.nearest, state, obs.distances))
+            params.v_tar_max, obs.nearest, state, obs.distances, f_limit=obs.f_limit))
         self.send(self.pub_int, self.int_msg)
 
     def command_zero(self) -> None:

@@ -128,6 +128,10 @@ class Controller(base.SuiteNode):
         if obs is None:
             self.warn('non-finite', f'step {k} gave non-finite numbers: state kept')
             return False
+        if obs.runaway:
+            self.warn('runaway', f'step {k}: f = {obs.f:.4g} 1/s is below the stability limit '
+                      f'{obs.f_limit:.4g} 1/s of the scheme: the arm jitters (runaway, '
+                      'arm_selforg.core.stability)', 10.0)
         self.out.publish(self._stamp(k), k, angles, rates, hand, obs, state, self.params)
         return True
 

@@ -4,8 +4,10 @@ A pure function of that topic's rows in arrival order (thresholds included): the
 :class:`arm_selforg.graph.monitor.FollowingMonitor`, which the bag analyser runs on a
 recording. Publishes ``metrics/p_close`` and ``metrics/p_new`` (Float64 at ``publish_rate``;
 P_new only once two episodes exist), ``metrics/phase`` (String, latched), ``metrics/target``
-(Int32, latched) and ``metrics/episodes`` (String, one JSON object per episode start/end). On
-shutdown it closes an open episode, prints the summary and writes it to ``summary_file``.
+(Int32, latched), ``metrics/episodes`` (String, one JSON object per episode start/end and the
+runaway event) and ``metrics/runaway`` (Bool, latched: true once f passed the scheme's
+stability limit, :mod:`arm_selforg.core.stability`, with a throttled warning). On shutdown it
+closes an open episode, prints the summary and writes it to ``summary_file``.
 """
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ import json
 import math
 import os
 
-from std_msgs.msg import Float64, Float64MultiArray, Int32, String
+from std_msgs.msg import Bool, Float64, Float64MultiArray, Int32, String
 
 from ..graph import topics as T
 from ..graph.monitor import FollowingMonitor, format_summary, warm_up
@@ -34,6 +36,8 @@ class Metrics(base.SuiteNode):
         self.pub_phase = pub(String, T.TOPIC_PHASE, base.qos_latched(1))
         self.pub_target = pub(Int32, T.TOPIC_TARGET, base.qos_latched(1))
         self.pub_events = pub(String, T.TOPIC_EPISODES, base.qos_latched(100))
+        self.pub_runaway = pub(Bool, T.TOPIC_RUNAWAY, base.qos_latched(1))
+        self.pub_runaway.publish(Bool(data=False))
         self.steady = base.steady_clock()
         self.timer = None
         self._start_timer()
@@ -63,6 +67,8 @@ class Metrics(base.SuiteNode):
             self.warn(' '.join(reason.split()[:3]), f'internals message ignored: {reason}')
         if res is None:
             return
+        if res.runaway:
+            self.on_runaway(self.monitor.last_row)
         if res.event == 'end' and res.episode is not None:
             start, end, target = res.episode
             self.publish_event({'event': 'end', 'start': start, 'end': end, 't': res.t,
@@ -72,6 +78,15 @@ class Metrics(base.SuiteNode):
             self.publish_event({'event': 'start', 'step': res.step, 't': res.t,
                                 'target': res.target})
         self.publish_phase(res.following, res.target)
+
+    def on_runaway(self, row):
+        if self.monitor.runaway_rows == 1:
+            self.pub_runaway.publish(Bool(data=True))
+            self.publish_event({'event': 'runaway', 'step': row.step, 't': row.t, 'f': row.f,
+                                'f_limit': row.f_limit})
+        self.warn('runaway', f'runaway since t = {self.monitor.runaway_t:.2f} s: f = '
+                  f'{row.f:.4g} 1/s is below the stability limit {row.f_limit:.4g} 1/s '
+                  f'({self.monitor.runaway_rows} steps so far)', 10.0)
 
     def publish_event(self, event):
         self.pub_events.publish(String(data=json.dumps(event)))
