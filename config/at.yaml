@@ -7,4 +7,4 @@
     s_v: 2.0                # rad/s, Table 1
     mu_U_m: 34.0            # Table 1: mu = 34 / U_m
     tau_theta: 1.0          # s, Table 1
-    f_0: 0.5                # 1/s, Table 1
+    f_0: 0.5                # 1/(J s), Table 1

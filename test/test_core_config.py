@@ -50,9 +50,12 @@ def test_each_value_has_one_home():
         own = set(variants.load(name).parameters)
         assert set(row) - {'variant'} == own | {'kappa_v', 's_v'}, name
         assert not (set(row) - {'variant'}) & set(model), name
-    # and no Spec row carries a preset value as a default
+    # and no Spec row carries a preset value as a default (common rows and every variant's)
     for spec in COMMON.values():
         assert spec.default is None, spec.name
+    for name in variants.builtin_names():
+        for spec in variants.load(name).parameters.values():
+            assert spec.default is None, (name, spec.name)
 
 
 def test_the_kernel_parameter_tuple_follows_the_spec_tables():

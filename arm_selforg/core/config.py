@@ -249,8 +249,11 @@ def preset(variant: str = 'ED', **changes) -> Params:
 
 
 def with_variant(params: Params, variant: str) -> Params:
-    """Switch ``params`` to ``variant``: its preset values replace those of the old variant's
-    preset, other changes are kept."""
+    """Switch ``params`` to ``variant`` with its preset. Every key the old variant's preset
+    sets (kappa_v, s_v and the old variant's own parameters) is dropped, changed or not, so
+    those of the new variant come from its preset (``preset('ED', kappa_v=3.0)`` switched to
+    TP has TP's kappa_v 4.3); changes to the other parameters (config/model.yaml's, e.g. U_m)
+    are kept."""
     mine = {k: v for k, v in params.items() if k in params.given or k == 'variant'}
     return resolve([Layer('parameters', mine), Layer('switch', {'variant': variant})]).params
 

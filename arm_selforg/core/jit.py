@@ -15,7 +15,8 @@ Three kinds of compiled functions:
   checks only the time stamp of the file that defines the entry point.
 
 ``NUMBA_DISABLE_JIT=1`` runs all of it as plain Python (the transcendentals of
-:mod:`.mathfn` included), bit for bit the same arithmetic, only slower; caching is then off.
+:mod:`.mathfn` included), bit for bit the same arithmetic except that subnormals are not
+flushed to zero there (no FTZ/DAZ), only slower; caching is then off.
 """
 from __future__ import annotations
 

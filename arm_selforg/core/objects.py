@@ -89,7 +89,10 @@ class ObjectStream:
         ObjectStream(self.params).advance()
 
     def set_params(self, params) -> None:
-        """Take motion parameters changed on the fly (t_max, r_area) from the next step."""
+        """Use ``params`` (dt, r_area, v_max, t_max, target_motion) from the next step; the number
+        of objects stays as constructed. On the targets node only t_max is live (see
+        ``arm_selforg/graph/parameters.py``, LIVE); the other motion parameters are read-only
+        there."""
         self.params = params
         self.motion = MOTIONS.index(params.target_motion)
 

@@ -240,7 +240,7 @@ class Params(Mapping):
 
     @property
     def E_t(self) -> float:
-        """Reference energy (J), section "Parameters": E_t = 0.05 U_m."""
+        """Reference energy (J), section "Parameters": E_t = E_t_over_U_m * U_m."""
         return self.E_t_over_U_m * self.U_m
 
     def specs(self) -> dict[str, Spec]:
@@ -249,8 +249,11 @@ class Params(Mapping):
 
     def replace(self, **changes) -> 'Params':
         """A new validated set with ``changes``; derived values are derived again unless
-        they were given (or are among the changes). A new ``variant`` switches with its
-        preset (:func:`.config.with_variant`), then the other changes apply."""
+        they were given (or are among the changes). A new ``variant`` first switches with
+        :func:`.config.with_variant`: the keys of the old variant's preset (kappa_v, s_v, its
+        own parameters) are dropped even where they had been changed, so kappa_v, s_v and the
+        new variant's parameters take the new preset's values; changes to the model's other
+        parameters are kept. Then the other ``changes`` of this call apply on top."""
         from .config import resolve_values, with_variant
         variant = changes.pop('variant', self.variant)
         base = self if variant == self.variant else with_variant(self, variant)

@@ -3,8 +3,9 @@
     f = f_0 (U_theta - U) exp(-mu U),        tau_theta dU_theta/dt = E_t - U,
     mu = mu_U_m / U_m.
 
-f turns positive when U falls below the threshold U_theta, which itself sinks while the hand
-stays close to an object. Preset: ``config/at.yaml`` (Table 1).
+f turns positive when U falls below the threshold U_theta, which itself relaxes towards E_t:
+near an object U < E_t, so U_theta rises while the hand stays close and sinks while it is far.
+Preset: ``config/at.yaml`` (Table 1).
 """
 from ..jit import equation
 from ..mathfn import exp
@@ -16,7 +17,7 @@ PARAMETERS = (
     MU_U_M,
     Spec('tau_theta', 's', 'time constant of the threshold U_theta', 'Table 1', lo=0.0,
          hi=1e6, lo_open=True),
-    Spec('f_0', '1/s', 'overall scale of f', 'Table 1', lo=-1e3, hi=1e3),
+    Spec('f_0', '1/(J s)', 'overall scale of f', 'Table 1', lo=-1e3, hi=1e3),
 )
 
 

@@ -3,10 +3,14 @@ with an on-disk cache of finished tasks and a progress bar.
 
 ``Runner.map(tasks, desc)`` returns the results of :func:`tasks.compute` in task order. A task
 whose result is in the cache is not computed again, so an interrupted sweep resumes where it
-stopped. Cache key: SHA-256 of the task (complete parameter dict, steps, seeds, options) and of
-the *code version* -- the hash of the sources of ``arm_selforg/core`` (:data:`arm_selforg.core.
-jit.CORE_KEY`) and of ``tasks.py`` -- so that a change of the model or of the engine
-invalidates old numbers.
+stopped. Tasks that can share an ensemble (:func:`tasks.pack_key`) are sent together, up to
+:data:`PACK_ARMS` arms (one SIMD block), so that 2-seed tasks fill the engine's lanes; an arm's
+numbers do not depend on its neighbours, so packing changes only the speed.
+
+Cache key: SHA-256 of the task (complete parameter dict, steps, seeds, options), of the *code
+version* -- the hash of the sources of ``arm_selforg/core`` (:data:`arm_selforg.core.jit.
+CORE_KEY`) and of ``tasks.py`` -- and of the variant's module (a variant outside the package
+has its own source), so that a change of the model or of the engine invalidates old numbers.
 """
 from __future__ import annotations
 
@@ -22,6 +26,9 @@ import time
 from . import tasks as task_module
 
 _CODE_VERSION: str | None = None
+
+PACK_ARMS = 8
+"""Most arms per packed unit of work: one block of the ensemble engine (core.kernels.BLOCK)."""
 
 
 class ExecutorError(RuntimeError):
@@ -41,7 +48,10 @@ def code_version() -> str:
 
 def task_key(task: dict) -> str:
     """Cache key of a task (includes the code version)."""
-    blob = json.dumps({'task': task, 'code': code_version()}, sort_keys=True, default=float)
+    from ...core.variants import load
+    blob = json.dumps({'task': task, 'code': code_version(),
+                       'variant': load(task['params']['variant']).key},
+                      sort_keys=True, default=float)
     return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
 
@@ -97,10 +107,10 @@ class LocalExecutor:
                                                 initializer=_init_worker)
         return self._pool
 
-    def submit_all(self, tasks: list[dict]):
-        """Yield (index, result) as tasks finish."""
+    def submit_all(self, packs: list[list[dict]]):
+        """Yield (index, results) as packs of tasks finish (:func:`tasks.compute_pack`)."""
         pool = self._get_pool()
-        futs = {pool.submit(task_module.compute, t): i for i, t in enumerate(tasks)}
+        futs = {pool.submit(task_module.compute_pack, t): i for i, t in enumerate(packs)}
         try:
             for fut in cf.as_completed(futs):
                 yield futs[fut], fut.result()
@@ -129,9 +139,9 @@ class DaskExecutor:
             raise ExecutorError(f'--scheduler {address}: cannot connect ({exc})') from None
         self.workers = workers or max(1, sum(self.client.nthreads().values()))
 
-    def submit_all(self, tasks: list[dict]):
+    def submit_all(self, packs: list[list[dict]]):
         from distributed import as_completed
-        futs = [self.client.submit(task_module.compute, t, pure=False) for t in tasks]
+        futs = [self.client.submit(task_module.compute_pack, t, pure=False) for t in packs]
         index = {f.key: i for i, f in enumerate(futs)}
         try:
             for fut in as_completed(futs):
@@ -174,15 +184,18 @@ class Runner:
                        bar_format='{desc}: {n_fmt}/{total_fmt} points |{bar}| '
                                   '[{elapsed}<{remaining}]')
         t0 = time.perf_counter()
+        packs = pack([tasks[i] for i in todo])
         try:
-            for j, res in self.executor.submit_all([tasks[i] for i in todo]):
-                i = todo[j]
-                self.cache.put(keys[i], res)
-                results[i] = res
-                self.computed += 1
-                self.arm_steps += int(res['arm_steps'])
+            for j, res_list in self.executor.submit_all([[tasks[todo[i]] for i in p]
+                                                         for p in packs]):
+                for i, res in zip(packs[j], res_list):
+                    i = todo[i]
+                    self.cache.put(keys[i], res)
+                    results[i] = res
+                    self.computed += 1
+                    self.arm_steps += int(res['arm_steps'])
                 if bar is not None:
-                    bar.update(1)
+                    bar.update(len(packs[j]))
         finally:
             self.busy_s += time.perf_counter() - t0
             if bar is not None:
@@ -195,6 +208,19 @@ class Runner:
 
     def close(self) -> None:
         self.executor.close()
+
+
+def pack(tasks: list[dict], arms: int = PACK_ARMS) -> list[list[int]]:
+    """Indices of ``tasks`` in packs: tasks of one :func:`tasks.pack_key`, in order, up to
+    ``arms`` seeds together (a task with more seeds is a pack of its own)."""
+    groups: dict[str, list[list[int]]] = {}
+    for i, t in enumerate(tasks):
+        packs = groups.setdefault(task_module.pack_key(t), [[]])
+        size = sum(len(tasks[j]['seeds']) for j in packs[-1])
+        if packs[-1] and size + len(t['seeds']) > arms:
+            packs.append([])
+        packs[-1].append(i)
+    return [p for packs in groups.values() for p in packs]
 
 
 def make_executor(scheduler: str | None, workers: int | None):

@@ -13,9 +13,12 @@ Options (all optional):
   tasks meant to be plotted, traces are large).
 * ``geometric``: also score the run with the bias-free geometric criterion (below), from a
   trace taken every ``geo_every`` steps that is dropped afterwards.
+* ``batches``: keep each run's stats at the end of that many equal batches (``batch_stats``),
+  for batch-means error bars (:mod:`arm_selforg.core.uncertainty`).
 
 The result is a dict with one entry per seed under ``runs`` (P_close, P_new, episodes, episode
-durations, time share per object, final state) plus ``arm_steps`` and ``wall_s``.
+durations, time share per object, final state, the runaway record) plus ``arm_steps`` and
+``wall_s`` (a packed task's share of its pack's wall time).
 
 Geometric criterion (``geometric``): a sample is *close* when the Euclidean distance to the
 nearest object is below r_c = s_R artanh(sqrt(E_t / U_m) / kappa_R) -- the radius inside which
@@ -92,13 +95,32 @@ def geometric_score(trace: np.ndarray, col: dict, params, every: int) -> dict:
     return out
 
 
+def pack_key(task: dict) -> str:
+    """Tasks with equal keys can run in one ensemble: the same steps and options, variant,
+    number of objects and integrator (what core.engine.Ensemble requires)."""
+    import json
+    p = task['params']
+    return json.dumps([task['steps'], task.get('options', {}), p.get('variant'),
+                       p.get('n_targets'), p.get('integrator')], sort_keys=True, default=float)
+
+
 def compute(task: dict) -> dict:
     """Run one task (see the module docstring) and return its JSON/pickle-able result."""
+    return compute_pack([task])[0]
+
+
+def compute_pack(tasks: list[dict]) -> list[dict]:
+    """Run tasks of one :func:`pack_key` as one ensemble; their results, in order (each as
+    :func:`compute` gives it alone: an arm's numbers do not depend on its neighbours)."""
     import numba
-    numba.set_num_threads(1)    # parallelism comes from running many tasks at once
+    numba.set_num_threads(1)    # parallelism comes from running many packs at once
+    task = tasks[0]
     opts = dict(task.get('options', {}))
-    base = resolve_values(task['params'])
-    plist = [base.replace(seed=int(s)) for s in task['seeds']]
+    plists = []
+    for t in tasks:
+        base = resolve_values(t['params'])
+        plists.append([base.replace(seed=int(s)) for s in t['seeds']])
+    plist = [p for pl in plists for p in pl]
     steps = int(task['steps'])
     kw = {'episode_capacity': int(opts.get('episode_capacity', 20_000))}
     if opts.get('hist_bins'):
@@ -111,7 +133,7 @@ def compute(task: dict) -> dict:
         kw['trace_every'] = geo_every
         kw['trace_rows'] = -(-steps // geo_every)
     t0 = time.perf_counter()
-    results = run_many(plist, steps, **kw)
+    results = run_many(plist, steps, batches=int(opts.get('batches', 0)), **kw)
     wall = time.perf_counter() - t0
     runs = []
     for prm, res in zip(plist, results):
@@ -119,7 +141,11 @@ def compute(task: dict) -> dict:
         eps = res.episodes
         row = {'seed': prm.seed, 'p_close': res.p_close, 'p_new': res.p_new,
                'episodes': res.n_episodes, 'truncated': res.episodes_truncated,
-               'final_arm': res.final_arm.tolist(), 'final_state': res.final_state.tolist()}
+               'final_arm': res.final_arm.tolist(), 'final_state': res.final_state.tolist(),
+               'runaway': res.runaway, 'runaway_t': res.runaway_t,
+               'runaway_share': res.runaway_share}
+        if res.batch_stats is not None:
+            row['batch_stats'] = res.batch_stats
         st = episode_stats(eps, n, prm.dt, steps * prm.dt)
         row.update({'residence_mean_s': st['residence_mean_s'], 'durations_s': st['durations_s'],
                     'share': st['share'], 'targets': st['targets'],
@@ -133,7 +159,12 @@ def compute(task: dict) -> dict:
             row['columns'] = list(res.columns)
             row['trace'] = res.trace.astype(np.float32 if opts.get('trace_f32') else np.float64)
         runs.append(row)
-    return {'runs': runs, 'arm_steps': steps * len(plist), 'wall_s': wall}
+    out, k = [], 0
+    for pl in plists:
+        out.append({'runs': runs[k:k + len(pl)], 'arm_steps': steps * len(pl),
+                    'wall_s': wall * len(pl) / len(plist)})
+        k += len(pl)
+    return out
 
 
 def mean_sd(values) -> tuple[float, float]:
