@@ -14,10 +14,10 @@ from arm_selforg.core.config import preset
 from arm_selforg.core.kernels import trace_columns
 from arm_selforg.experiments.convergence import outliers
 from arm_selforg.experiments.distinguishable import cyclic_fraction, visits
-from arm_selforg.experiments.fixed import limit_cycle_period
+from arm_selforg.experiments.fixed import return_map_period
 from arm_selforg.experiments.machinery.context import Context, point_tasks
 from arm_selforg.experiments.machinery.executor import Cache, LocalExecutor, Runner, task_key
-from arm_selforg.experiments.machinery.tasks import compute
+from arm_selforg.experiments.machinery.tasks import compute, poincare
 
 SCALE = 0.15
 """Step counts of --quick times this: every code path, statistics too small to mean much."""
@@ -82,7 +82,10 @@ def test_report_table_has_paper_and_our_values(full_quick):
     for row in rows:
         cells = [c.strip() for c in row.strip('|').split('|')]
         v = cells[0]
-        assert cells[1] == paper[v][0] and cells[3] == paper[v][1]
+        assert cells[1] == paper[v][0] and cells[4] == paper[v][1]
+        se_seeds = float(cells[3].split('/')[0])
+        assert se_seeds == pytest.approx(np.std(ours[v], ddof=1) / np.sqrt(len(ours[v])),
+                                         abs=1e-4)
         mean = float(cells[2].split('±')[0])
         assert mean == pytest.approx(np.mean(ours[v]), abs=6e-4)
         assert 0.05 < mean < 0.95        # a working arm follows part of the time
@@ -170,17 +173,32 @@ def test_geometric_score_and_helpers():
     assert outliers([0.40, 0.41, 0.42, 0.43, 0.44]) == []
 
 
-def test_limit_cycle_period_of_a_known_signal():
-    t = np.arange(0, 200, 0.05)
+def test_return_map_period_finds_a_period_3_cycle_and_no_period_in_noise():
+    """A section sequence repeating every 3 crossings (tiny jitter, seed 0) has period 3 and
+    the sum of 3 intervals; a random one (seed 1) has none up to K_MAX."""
+    rng = np.random.default_rng(0)
+    base = rng.normal(size=(3, 5))
+    state = np.tile(base, (40, 1)) + 1e-5 * rng.normal(size=(120, 5))
+    gaps = np.tile([5.0, 6.0, 7.5], 40)
+    per = return_map_period(np.cumsum(gaps), state)
+    assert per['period_crossings'] == 3 and per['period_s'] == pytest.approx(18.5)
+    assert per['intervals_s'] == pytest.approx([5.0, 6.0, 7.5])
+    noise = return_map_period(np.arange(120.0), np.random.default_rng(1).normal(size=(120, 5)))
+    assert noise['period_crossings'] is None and len(noise['errors']) == 10
+
+
+def test_poincare_section_interpolates_upward_crossings():
+    t = np.arange(0, 100, 0.05)
     columns = trace_columns(preset('ED').variant_module, 1)
     col = {c: i for i, c in enumerate(columns)}
     tr = np.zeros((len(t), len(columns)))
     tr[:, col['t']] = t
-    tr[:, col['f0']] = np.sin(2 * np.pi * t / 12.5)
-    tr[:, col['alpha']] = np.cos(2 * np.pi * t / 12.5)
-    per = limit_cycle_period(tr, col)
-    assert per['period_s'] == pytest.approx(12.5, rel=1e-3)
-    assert per['repeats'] and per['crossings_per_period'] == 1
+    tr[:, col['R_0']] = 0.5 + 0.5 * np.sin(2 * np.pi * t / 12.5)
+    tr[:, col['v_alpha']] = t
+    sec = poincare(tr, col, 'R_0', 0.5, 30.0, ('f0',))
+    assert sec['t'] == pytest.approx(np.arange(37.5, 100, 12.5), abs=1e-4)
+    assert sec['state'][:, 4] == pytest.approx(sec['t'], abs=1e-9)    # v_alpha = t, linear
+    assert sec['names'][-1] == 'f0'
 
 
 def test_cli_user_errors(tmp_path, capsys):

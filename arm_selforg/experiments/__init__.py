@@ -19,6 +19,7 @@ EXPERIMENTS = {
     'targets': 'many_targets',
     'fixed': 'fixed',
     'convergence': 'convergence',
+    'trap': 'trap',
     'distinguishable': 'distinguishable',
 }
 """Experiment name -> module in this package, in report order."""
@@ -51,17 +52,21 @@ def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = F
     try:
         for name in names:
             mod = load(name)
-            before = (runner.computed, runner.cached, runner.arm_steps)
+            before = (runner.computed, runner.cached, runner.arm_steps, runner.runs,
+                      runner.runaway)
             t0 = time.perf_counter()
             md = mod.run(ctx)
             wall = time.perf_counter() - t0
             write_section(out, list(EXPERIMENTS).index(name), name, md)
             info = {'wall_s': wall, 'tasks_computed': runner.computed - before[0],
                     'tasks_cached': runner.cached - before[1],
-                    'arm_steps': runner.arm_steps - before[2]}
+                    'arm_steps': runner.arm_steps - before[2],
+                    'runs': runner.runs - before[3], 'runaway_runs': runner.runaway - before[4]}
             summary['experiments'][name] = info
             log(f'{name}: {wall:.1f} s, {info["tasks_computed"]} tasks computed, '
-                f'{info["tasks_cached"]} from the cache, {info["arm_steps"]:.3g} arm-steps')
+                f'{info["tasks_cached"]} from the cache, {info["arm_steps"]:.3g} arm-steps' +
+                (f', {info["runaway_runs"]} of {info["runs"]} runs runaway'
+                 if info['runaway_runs'] else ''))
     finally:
         runner.close()
     wall = time.perf_counter() - t_all
@@ -75,7 +80,10 @@ def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = F
         f'This invocation ({", ".join(names)}): wall time {wall:.1f} s, '
         f'{runner.computed} tasks computed and {runner.cached} taken from the cache, '
         f'{runner.arm_steps:.3g} arm-steps computed, '
-        f'{summary["arm_steps_per_s"]:.3g} arm-steps/s over the wall time.']
+        f'{summary["arm_steps_per_s"]:.3g} arm-steps/s over the wall time.',
+        'Runaway runs (f below the scheme\'s stability limit, `core/stability.py`), per '
+        'experiment: ' + '; '.join(f'{n} {i["runaway_runs"]} of {i["runs"]}'
+                                   for n, i in summary['experiments'].items()) + '.']
     assemble(out, header)
     import json
     with open(os.path.join(out, 'benchmark.json'), 'w', encoding='utf-8') as fh:

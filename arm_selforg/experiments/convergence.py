@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.config import preset
+from ..core.stability import STABILITY_INTERVAL, limit_of
 from .paper import PAPER_RESULTS
 from .. import figures as pl
 from .machinery.context import pm, run_points, stat
@@ -79,7 +80,7 @@ def run(ctx) -> str:
                                                   'trace_rows': -(-steps // every),
                                                   'trace_f32': True}))
             comp_where.append((v, method, dt))
-    comp_rows = []
+    comp_rows, both = [], {}
     for (v, method, dt), rr, (prm, *_r) in zip(comp_where,
                                                run_points(ctx, comp_points, 'convergence eq9'),
                                                comp_points):
@@ -87,6 +88,7 @@ def run(ctx) -> str:
         a = tr[:, col['U']] < prm.E_t
         b = tr[:, col['f']] < 0
         c = tr[:, col['v_arm']] < prm.v_tar_max
+        both[(v, method, dt)] = float((a & b).mean())
         comp_rows.append([v, label(method, dt), f'{a.mean():.3f}', f'{b.mean():.3f}',
                           f'{c.mean():.3f}', f'{(a & b).mean():.3f}', f'{(a & b & c).mean():.3f}',
                           f'{np.median(tr[a & b, col["v_arm"]]) if (a & b).any() else 0:.3f}'])
@@ -155,8 +157,15 @@ def run(ctx) -> str:
     ctx.write_csv('convergence.csv', ['variant', 'integrator', 'dt', 'seed', 'p_close', 'p_new',
                                       'episodes', 'residence_mean_s', 'longest_episode_s',
                                       'final_state_0', 'final_state_1'], csv)
-    stuck = {(m, d): sum(1 for r in by[('TP', m, d)] if r['final_state'][0] < -50)
-             for m, d in SETTINGS}
+    runaway = {(v, m, d): sum(1 for r in by[(v, m, d)] if r['runaway'])
+               for v in VARIANTS for m, d in SETTINGS}
+    clause = []
+    for v in VARIANTS:
+        x0, x1 = both[(v, 'euler', 0.01)], both[(v, 'euler', 0.001)]
+        same = abs(x1 - x0) <= 0.1 * x0
+        clause.append(f'{v}: U < E_t and f < 0 hold {x0:.3f} -> {x1:.3f} of the time (Euler '
+                      f'0.01 -> 0.001; RK4 {both[(v, "rk4", 0.01)]:.3f}), '
+                      + ('about as often' if same else 'not as often'))
     verdict = []
     for v in VARIANTS:
         ref = stat(by[(v, 'euler', 0.001)], 'p_close')
@@ -193,37 +202,19 @@ def run(ctx) -> str:
         f'**Runs that stand apart** (more than max(4 robust s.d., {OUTLIER_MIN}) from the '
         f'median of their setting): {len(found) or "none"}.', '',
         *(notes or ['No run stands apart from the others of its setting.']),
-        *(['', '**Warning for TP users**: TP\'s f has no lower bound. When the arm comes '
-           'to rest far from every object (where U is flat at about U_m), f falls at up to '
-           f'(U_m - E_t) / tau_f = {fall_rate():.1f} 1/s per second; past |f| = 2 s_v / '
-           '(kappa_v dt) '
-           f'({stability_bound("euler", 0.01):.0f} 1/s for Euler at dt = 0.01, '
-           f'{stability_bound("rk4", 0.01):.0f} for RK4) the explicit integration of Eq. (5) '
-           'is unstable and the run never recovers. The first half is the model, the second '
-           'the integrator. Watch f (the `controller/internals` field f) in long TP runs; a '
-           'run whose f stays below about -50 1/s is stuck. Runs of ours that ended with '
-           'f < -50 1/s: '
-           + '; '.join(f'{label(m, d)}: {stuck[(m, d)]} of {len(by[("TP", m, d)])}'
-                       for m, d in SETTINGS) + '.']
-          if any('does not recover' in n for n in notes) else []),
-        '', 'Reading the clause table: U < E_t and f < 0 hold about as often at every dt; '
-        'what changes is |v_arm| < v_tar_max. Near its object the accurately integrated arm '
-        'moves faster than v_tar_max = 0.1 m/s more often, so Eq. (9)\'s P_close falls; '
-        'explicit Euler at dt = 0.01 damps that motion numerically. The paper\'s ED and AT '
-        'numbers are therefore numbers of the scheme Euler dt = 0.01 (which we reproduce), '
-        'not of the continuous model; its TP P_close is close to converged, its TP P_new '
-        'is not.'])
-
-
-STABILITY = {'euler': 2.0, 'rk4': 2.785}
-"""h * gamma below which explicit Euler / classical RK4 damp dv/dt = -gamma v stably."""
-
-
-def stability_bound(method: str, dt: float, params=None) -> float:
-    """|f| (1/s) above which the linearised damping f T(v) ~ f kappa_v / s_v v is unstable
-    (kappa_v, s_v of ``params``; default: the TP preset)."""
-    p = params or preset('TP')
-    return STABILITY[method] * p.s_v / (p.kappa_v * dt)
+        '', '**Runaway runs** (f below the scheme\'s stability limit, `core/stability.py`; the '
+        '`trap` section measures its rate): ' + '; '.join(
+            f'{v} {label(m, d)}: {runaway[(v, m, d)]} of {len(by[(v, m, d)])}'
+            for v in VARIANTS for m, d in SETTINGS if runaway[(v, m, d)]) +
+        ('' if any(runaway.values()) else 'none') + '. TP\'s f has no lower bound: with the '
+        'arm at rest far from every object (U about U_m) it falls at up to (U_m - E_t) / '
+        f'tau_f = {fall_rate():.1f} 1/s per second, and past f_limit the explicit scheme '
+        'makes the arm jitter and f keeps falling.',
+        '', 'Reading the clause table: ' + '; '.join(clause) + '. What moves for every variant '
+        'is |v_arm| < v_tar_max: near its object the accurately integrated arm moves faster '
+        'than v_tar_max more often, so Eq. (9)\'s P_close falls; explicit Euler at dt = 0.01 '
+        'damps that motion numerically. The paper\'s ED and AT numbers are therefore numbers '
+        'of the scheme Euler dt = 0.01 (which we reproduce), not of the continuous model.'])
 
 
 def fall_rate(params=None) -> float:
@@ -252,11 +243,11 @@ def describe(v, method, dt, me, others, tr, col) -> str:
     typical = float(np.median([abs(o['final_state'][0]) for o in others])) if others else 0.0
     if v == 'TP' and d0.min() < -100 and abs(d0.min()) > 10 * max(typical, 1.0):
         t = tr[:, col['t']]
-        k_run = int(np.argmax(d0 < -50))
+        bound = -limit_of(preset('TP', integrator=method, dt=dt))
+        k_bad = int(np.argmax(d0 < -bound)) if (d0 < -bound).any() else len(d0) - 1
+        k_run = int(np.argmax(d0 < -0.1 * bound))   # where the fall began, for the story
         before = (t > t[k_run] - 150) & (t <= t[k_run])
         u_before = float(np.max(tr[before, col['U']])) if before.any() else float('nan')
-        bound = stability_bound(method, dt)
-        k_bad = int(np.argmax(d0 < -bound)) if (d0 < -bound).any() else len(d0) - 1
         v_after = float(np.median(tr[k_bad:, col['v_arm']]))
         v_norm = float(np.median(tr[:k_run, col['v_arm']])) if k_run else float('nan')
         parts.append(
@@ -265,7 +256,7 @@ def describe(v, method, dt, me, others, tr, col) -> str:
             'there and exert almost no force). TP\'s f obeys tau_f df/dt = E_t - U_T and is '
             'not bounded, so with U_T > E_t it falls steadily. Once |f| exceeds the explicit '
             f'scheme\'s stability limit for the velocity damping, |f| kappa_v / s_v dt < '
-            f'{STABILITY[method]:.2f}, i.e. |f| > {bound:.0f} 1/s here (from t = '
+            f'{STABILITY_INTERVAL[method]:.2f}, i.e. |f| > {bound:.0f} 1/s here (from t = '
             f'{t[k_bad]:.0f} s), Eq. (5) is integrated unstably: the hand jitters at a median '
             f'{v_after:.2f} m/s (before the trap {v_norm:.2f} m/s), Eq. (9)\'s |v_arm| < '
             'v_tar_max fails, U_T stays above E_t and f keeps falling -- the run does not '

@@ -35,36 +35,37 @@ def fixed_params(variant: str, **kw):
     return preset(variant, n_targets=1, target_motion='fixed', target_positions=[x, y], **kw)
 
 
-def crossings(t: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Times of upward zero crossings of x (linear interpolation)."""
-    k = np.nonzero((x[:-1] < 0) & (x[1:] >= 0))[0]
-    return t[k] - x[k] * (t[k + 1] - t[k]) / (x[k + 1] - x[k])
+SECTION_R = 0.1
+"""The Poincare section: the hand leaving the object, R_0 crossing this radius (m) upwards --
+the arm moving, away from the rest point where every cycle looks alike."""
+PERIOD_SETTINGS = (('euler', 0.01), ('euler', 0.001), ('rk4', 0.01))
+PERIOD_SECONDS = 6000.0
+"""Run length of each period run (s); crossings are taken over its second half."""
+K_MAX = 10
+"""Longest period (in section crossings) looked for."""
 
 
-def limit_cycle_period(tr: np.ndarray, col: dict) -> dict:
-    """Period of the late-time motion from the upward zero crossings of f0 (d0): the smallest
-    number m of crossing intervals after which the state repeats, and the mean of the sums of
-    m consecutive intervals."""
-    t, d0 = tr[:, col['t']], tr[:, col['f0']]
-    late = t >= t[-1] / 2
-    tc = crossings(t[late], d0[late])
-    if len(tc) < 4:
-        return {'period_s': float('nan'), 'crossings': int(len(tc))}
-    idx = np.searchsorted(t, tc)
-    state = np.stack([np.cos(tr[idx, col['alpha']]), np.sin(tr[idx, col['alpha']]),
-                      np.cos(tr[idx, col['beta']]), np.sin(tr[idx, col['beta']]),
-                      tr[idx, col['v_alpha']], tr[idx, col['v_beta']]], axis=1)
-    best = None
-    for m in range(1, min(6, len(tc) // 3) + 1):
-        err = float(np.max(np.abs(state[m:] - state[:-m])))
-        if err < 0.05:
-            best = m
-            break
-    m = best or 1
-    sums = tc[m:] - tc[:-m]
-    return {'period_s': float(np.mean(sums)), 'period_sd_s': float(np.std(sums)),
-            'crossings_per_period': m, 'crossings': int(len(tc)),
-            'repeats': best is not None}
+def return_map_period(t: np.ndarray, state: np.ndarray, k_max: int = K_MAX) -> dict:
+    """The period of a sequence of section states: the smallest m <= k_max whose repeat error
+    max |x_{n+m} - x_n| is below a tenth of the median error over m = 1..k_max and below 5 %
+    of the state's spread; the period in time is the mean of the sums of m consecutive
+    crossing intervals. ``errors`` lists the repeat error of every m."""
+    n = len(t)
+    ks = [m for m in range(1, k_max + 1) if n - m >= 3 * m]
+    if not ks:
+        return {'period_crossings': None, 'period_s': float('nan'), 'crossings': n,
+                'errors': []}
+    errors = [float(np.max(np.abs(state[m:] - state[:-m]))) for m in ks]
+    spread = float(np.max(np.ptp(state, axis=0)))
+    cut = min(0.1 * float(np.median(errors)), 0.05 * spread)
+    m = next((k for k, e in zip(ks, errors) if e < cut), None)
+    out = {'period_crossings': m, 'crossings': n, 'errors': errors, 'k_max': ks[-1],
+           'threshold': cut, 'interval_mean_s': float(np.mean(np.diff(t)))}
+    if m is None:
+        return dict(out, period_s=float('nan'), period_sd_s=float('nan'))
+    sums = t[m:] - t[:-m]
+    return dict(out, period_s=float(np.mean(sums)), period_sd_s=float(np.std(sums)),
+                intervals_s=[float(x) for x in np.diff(t[-m - 1:])])
 
 
 def run(ctx) -> str:
@@ -73,6 +74,14 @@ def run(ctx) -> str:
     every = 5
     cycle_point = (ed, steps_cycle, [0], {'trace_every': every,
                                           'trace_rows': -(-steps_cycle // every)})
+    seconds = PERIOD_SECONDS * ctx.steps(1_000_000, 300_000) / 1_000_000
+    period_points = []
+    for method, dt in PERIOD_SETTINGS:
+        steps = int(round(seconds / dt))
+        section = {'column': 'R_0', 'level': SECTION_R, 'from_t': seconds / 2,
+                   'every': max(1, int(round(0.01 / dt)))}
+        period_points.append((fixed_params('ED', integrator=method, dt=dt), steps, [0],
+                              {'section': section}))
     alphas = np.linspace(0.0, 2 * math.pi, 12, endpoint=False)
     betas = np.linspace(0.3, 2 * math.pi - 0.3, 8)
     steps_fp = ctx.steps(30_000, 20_000)
@@ -81,9 +90,15 @@ def run(ctx) -> str:
         for b in betas:
             fp_points.append((fixed_params('DT', f_0=F0_CONSTANT, b_max=0.0,
                                            alpha0=float(a), beta0=float(b)), steps_fp, [0], {}))
-    runs = run_points(ctx, [cycle_point] + fp_points, 'fixed')
+    runs = run_points(ctx, [cycle_point] + period_points + fp_points, 'fixed')
     tr, col = np.asarray(runs[0][0]['trace']), columns(runs[0][0])
-    per = limit_cycle_period(tr, col)
+    periods = {}
+    for (method, dt), rr in zip(PERIOD_SETTINGS, runs[1:1 + len(period_points)]):
+        sec = rr[0]['section']
+        periods[f'{method} {dt:g}'] = return_map_period(np.asarray(sec['t']),
+                                                        np.asarray(sec['state']))
+    per = periods['euler 0.01']
+    runs = runs[:1] + runs[1 + len(period_points):]
     # --- figure: Fig. 7-like panels for the last ~3 periods, plus the fixpoints -----------
     fig = pl.plt.figure(figsize=(13, 9))
     gs = fig.add_gridspec(4, 2, width_ratios=[2.2, 1])
@@ -92,7 +107,7 @@ def run(ctx) -> str:
     window = tr[tr[:, col['t']] >= tr[-1, col['t']] - span]
     pl.timeseries_panels(axes, series(window, col, 1))
     axes[0].set_title(f'ED, object at (3/8, 3/8) L: limit cycle, period '
-                      f'{per["period_s"]:.2f} s', loc='left', fontsize=10)
+                      f'{per["period_s"]:.2f} s (Euler 0.01)', loc='left', fontsize=10)
     ax = fig.add_subplot(gs[0:2, 1])
     _, _, hx, hy = arm_points(window[:, col['alpha']], window[:, col['beta']], ed.l1, ed.l2)
     ax.plot(hx, hy, lw=0.6, color=pl.BLUE, label='hand, limit cycle')
@@ -143,14 +158,25 @@ def run(ctx) -> str:
             return 'n/a'
         vals = np.unwrap([g[key] for g in group])
         return f'{np.mean(vals) % (2 * math.pi):.4f} (spread {np.ptp(vals):.1e})'
-    ctx.write_json('fixed.json', {'limit_cycle': per, 'steps_cycle': steps_cycle,
+    ctx.write_json('fixed.json', {'limit_cycle': periods, 'section_R_m': SECTION_R,
+                                  'period_seconds': seconds, 'steps_cycle': steps_cycle,
                                   'fixpoint_runs': ends, 'f_0': F0_CONSTANT,
                                   'steps_fixpoint': steps_fp})
-    rows = [['ED limit-cycle period (s)',
-             f"{per['period_s']:.3f} ± {per.get('period_sd_s', float('nan')):.1e}"],
-            ['f0 zero crossings per period', str(per.get('crossings_per_period', 'n/a'))],
-            ['state repeats after one period (to 0.05)', str(per.get('repeats'))],
-            ['constant f: runs ending on the object at rest',
+    prow = []
+    for name, p in periods.items():
+        if p['period_crossings'] is None:
+            prow.append([name, f"none up to {p.get('k_max', K_MAX)}", 'n/a',
+                         f"{min(p['errors']):.2g}" if p['errors'] else 'n/a',
+                         f"mean {p['interval_mean_s']:.2f}" if 'interval_mean_s' in p else
+                         'n/a'])
+        else:
+            m = p['period_crossings']
+            other = [e for k, e in enumerate(p['errors'], 1) if k % m]
+            prow.append([name, str(m), f"{p['period_s']:.3f} ± {p['period_sd_s']:.1e}",
+                         f"{p['errors'][m - 1]:.2g} (best other m: "
+                         f"{min(other) if other else float('nan'):.2g})",
+                         ' / '.join(f'{x:.2f}' for x in p['intervals_s'])])
+    rows = [['constant f: runs ending on the object at rest',
              f'{len(converged)} of {len(ends)}'],
             ['left bend: runs, final (alpha, beta)',
              f"{len(left)}: {spread(left, 'alpha')}, {spread(left, 'beta')}"],
@@ -158,12 +184,22 @@ def run(ctx) -> str:
              f"{len(right)}: {spread(right, 'alpha')}, {spread(right, 'beta')}"]]
     return '\n'.join([
         '## A single resting object (Fig. 7)', '',
-        f'Object fixed at (3/8, 3/8) L = (0.75, 0.75) m, deterministic. ED: {steps_cycle:.0e} '
-        f'steps from rest; the period is measured over the second half. Fixpoints: constant '
+        f'Object fixed at (3/8, 3/8) L = (0.75, 0.75) m, deterministic. ED: the figure shows '
+        f'the last periods of {steps_cycle:.0e} steps from rest (Euler 0.01). Fixpoints: constant '
         f'f = f_0 = {F0_CONSTANT} 1/s (DT variant with b_max = 0, i.e. no bias: exactly Eq. '
         f'(5) with f = f_0), {len(ends)} runs of {steps_fp:.0e} steps from a 12 x 8 grid of '
         'initial (alpha, beta), at rest. Files: `fixed.png`, `fixed.json`.', '',
         table(['quantity', 'value'], rows), '',
+        f'ED limit cycle, periods from a Poincare section away from the rest point: the hand '
+        f'leaving the object (R_0 crossing {SECTION_R} m upwards, the arm moving), over the '
+        f'second half of {seconds:.0f} s from rest; s_R = {ed.s_R:.3f} m (sqrt(3/n) L/2 with '
+        'n = 1). The period is the smallest number m of crossings after which the section '
+        'state (cos, sin of both angles, both velocities, f0) repeats to a tenth of the '
+        'typical repeat error and to 5 % of its spread; "none up to k" when no m <= k does. '
+        'The state at f0\'s zero crossing (our first test) cannot tell: there the arm rests on '
+        'the fixpoint and every cycle looks alike.', '',
+        table(['scheme', 'period (crossings)', 'period (s)', 'repeat error at m',
+               'crossing intervals (s)'], prow), '',
         'Paper: the constant-dissipation arm has two stable fixpoints, a right and a left bend '
         '-- we find exactly two end states, the two mirror solutions of the inverse kinematics '
         'for the object. With ED the arm settles into a limit cycle that revisits the '

@@ -164,9 +164,18 @@ class Runner:
         self.computed = 0          # tasks computed (not from the cache)
         self.cached = 0            # tasks taken from the cache
         self.arm_steps = 0         # arm-steps computed
+        self.runs = 0              # runs returned (computed or cached)
+        self.runaway = 0           # of those, runs flagged runaway (core.stability)
         self.busy_s = 0.0          # wall time spent waiting for computed tasks
 
     def map(self, tasks: list[dict], desc: str = 'tasks') -> list[dict]:
+        out = self._map(tasks, desc)
+        for res in out:
+            self.runs += len(res['runs'])
+            self.runaway += sum(1 for r in res['runs'] if r.get('runaway'))
+        return out
+
+    def _map(self, tasks: list[dict], desc: str) -> list[dict]:
         keys = [task_key(t) for t in tasks]
         results: list = [self.cache.get(k) for k in keys]
         first: dict[str, int] = {}          # equal tasks (same key) are computed once

@@ -15,6 +15,9 @@ Options (all optional):
   trace taken every ``geo_every`` steps that is dropped afterwards.
 * ``batches``: keep each run's stats at the end of that many equal batches (``batch_stats``),
   for batch-means error bars (:mod:`arm_selforg.core.uncertainty`).
+* ``section``: ``{'column', 'level', 'from_t', 'every'}``: a Poincare section of the trace
+  (taken every ``every`` steps, then dropped) where ``column`` crosses ``level`` upwards after
+  ``from_t`` s: the crossing times and the state there (:func:`poincare`).
 
 The result is a dict with one entry per seed under ``runs`` (P_close, P_new, episodes, episode
 durations, time share per object, final state, the runaway record) plus ``arm_steps`` and
@@ -104,6 +107,30 @@ def pack_key(task: dict) -> str:
                        p.get('n_targets'), p.get('integrator')], sort_keys=True, default=float)
 
 
+SECTION_STATE = ('cos alpha', 'sin alpha', 'cos beta', 'sin beta', 'v_alpha', 'v_beta')
+"""The state at a section crossing: the angles as points on the circle, the velocities (rad/s),
+then the variant's state."""
+
+
+def poincare(trace: np.ndarray, col: dict, column: str, level: float, from_t: float,
+             state_names) -> dict:
+    """Upward crossings of ``column`` through ``level`` after ``from_t`` (s), linearly
+    interpolated between trace rows: ``t`` (s) and ``state`` rows (SECTION_STATE, then the
+    variant's state)."""
+    t = trace[:, col['t']]
+    x = trace[:, col[column]] - level
+    k = np.nonzero((x[:-1] < 0) & (x[1:] >= 0) & (t[:-1] >= from_t))[0]
+    w = -x[k] / (x[k + 1] - x[k])
+
+    def at(name):
+        return trace[k, col[name]] * (1 - w) + trace[k + 1, col[name]] * w
+    a, b = at('alpha'), at('beta')
+    rows = [np.cos(a), np.sin(a), np.cos(b), np.sin(b), at('v_alpha'), at('v_beta')] + \
+        [at(s) for s in state_names]
+    return {'t': t[k] + w * (t[k + 1] - t[k]), 'state': np.stack(rows, axis=1),
+            'names': list(SECTION_STATE) + list(state_names)}
+
+
 def compute(task: dict) -> dict:
     """Run one task (see the module docstring) and return its JSON/pickle-able result."""
     return compute_pack([task])[0]
@@ -132,6 +159,9 @@ def compute_pack(tasks: list[dict]) -> list[dict]:
     elif opts.get('geometric'):
         kw['trace_every'] = geo_every
         kw['trace_rows'] = -(-steps // geo_every)
+    elif opts.get('section'):
+        kw['trace_every'] = int(opts['section']['every'])
+        kw['trace_rows'] = -(-steps // kw['trace_every'])
     t0 = time.perf_counter()
     results = run_many(plist, steps, batches=int(opts.get('batches', 0)), **kw)
     wall = time.perf_counter() - t0
@@ -155,6 +185,10 @@ def compute_pack(tasks: list[dict]) -> list[dict]:
             row['hist_edges'] = res.hist_edges
         if opts.get('geometric') and res.trace is not None:
             row['geo'] = geometric_score(res.trace, res.columns, prm, kw['trace_every'])
+        if opts.get('section') and res.trace is not None:
+            sec = opts['section']
+            row['section'] = poincare(res.trace, res.columns, sec['column'], sec['level'],
+                                      sec['from_t'], prm.variant_module.state_names)
         if opts.get('trace_every') and res.trace is not None:
             row['columns'] = list(res.columns)
             row['trace'] = res.trace.astype(np.float32 if opts.get('trace_f32') else np.float64)
