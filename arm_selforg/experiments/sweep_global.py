@@ -57,4 +57,20 @@ def run(ctx) -> str:
         'Paper (text, no numbers): P_close increases monotonically with U_m while P_new '
         'decreases; a larger s_R decreases P_close "dramatically" while P_new increases; '
         'kappa_v and s_v can be changed considerably without affecting either. Compare the '
-        'first -> last columns above and the figure.'])
+        'first -> last columns above and the figure.', '',
+        '**Where we disagree**: ' +
+        '; '.join(flat_claim(sw[k], res[(k, 'main')], seeds) for k in (2, 3)) + '.'])
+
+
+def flat_claim(sweep, data, seeds) -> str:
+    """The paper's "without affecting" tested: the largest change of P_close and P_new over
+    the sweep against 3 standard errors of a point's mean (seed s.d. / sqrt(seeds))."""
+    parts = []
+    for j, name in ((1, 'P_close'), (2, 'P_new')):
+        means = [d[j][0] for d in data]
+        se = max(d[j][1] for d in data) / len(seeds) ** 0.5
+        change = max(means) - min(means)
+        verdict = 'affected' if change > 3 * se else 'not affected'
+        parts.append(f'{name} {min(means):.2f}-{max(means):.2f} ({verdict}: range {change:.2f} '
+                     f'vs 3 s.e. = {3 * se:.3f})')
+    return f'{sweep.key} {sweep.values[0]:g}-{sweep.values[-1]:g}: ' + ', '.join(parts)

@@ -105,7 +105,10 @@ def run(ctx) -> str:
                'came back', 'P_close (all runs)', 'P_close (untrapped time)',
                'P_close (untrapped runs, mean ± sd)'], rows), '',
         'Once past the limit the explicit scheme makes the arm jitter instead of rest, U stays '
-        'above E_t and TP\'s f keeps falling: the trap is absorbing (see "came back"). With a '
+        'above E_t and TP\'s f keeps falling. The trap is nearly absorbing: of '
+        f'{sum(s["trapped"] for s in out.values())} trapped runs, '
+        f'{sum(s["came_back"] for s in out.values())} spent some time back above the limit '
+        'after their entry (the hazard counts first entries only). With a '
         'nonzero hazard every TP run is trapped eventually, so TP has no nonzero long-time '
         'P_close: the paper\'s 0.69 (and ours in `table`) is a quasi-stationary value, the '
         'P_close of the untrapped time. Every run of every experiment is checked: the report\'s '

@@ -33,12 +33,16 @@ def run_sweeps(ctx, name: str, sweeps: list[Sweep], title: str) -> tuple[list, l
                 where.append((j, series, v))
     runs = run_points(ctx, points, name)
     res: dict = {}
+    runaway: dict = {}
     csv = []
     for (j, series, v), rr, (params, *_rest) in zip(where, runs, points):
         pc, pn = stat(rr, 'p_close'), stat(rr, 'p_new')
         res.setdefault((j, series), []).append((v, pc, pn))
+        bad = sum(1 for r in rr if r['runaway'])
+        if bad:
+            runaway.setdefault((j, series), []).append(f'{v:g}: {bad} of {len(rr)}')
         csv.append([sweeps[j].key, series, v, pc[0], pc[1], pn[0], pn[1],
-                    stat(rr, 'episodes')[0], len(rr), steps])
+                    stat(rr, 'episodes')[0], len(rr), steps, bad])
     cols = 2
     rows_n = -(-len(sweeps) // cols)
     fig, axes = pl.figure(rows_n, cols, size=(10, 3.6 * rows_n))
@@ -62,21 +66,25 @@ def run_sweeps(ctx, name: str, sweeps: list[Sweep], title: str) -> tuple[list, l
         md_rows.append([sw.label, f'{sw.values[0]:g} ... {sw.values[-1]:g} ({len(sw.values)})',
                         f'{sw.ref:g}',
                         f'{lo[1][0]:.2f} → {hi[1][0]:.2f}', f'{lo[2][0]:.2f} → {hi[2][0]:.2f}',
-                        f'{max(d[1][1] for d in data):.3f} / {max(d[2][1] for d in data):.3f}'])
+                        f'{max(d[1][1] for d in data):.3f} / {max(d[2][1] for d in data):.3f}',
+                        ', '.join(runaway.get((j, 'main'), [])) or 'none'])
         if sw.alt:
             alt = res[(j, 'alt')]
             md_rows.append([f'{sw.label}, {sw.alt[0]}', '(same values)', f'{sw.ref:g}',
                             f'{alt[0][1][0]:.2f} → {alt[-1][1][0]:.2f}',
                             f'{alt[0][2][0]:.2f} → {alt[-1][2][0]:.2f}',
                             f'{max(d[1][1] for d in alt):.3f} / '
-                            f'{max(d[2][1] for d in alt):.3f}'])
+                            f'{max(d[2][1] for d in alt):.3f}',
+                            ', '.join(runaway.get((j, 'alt'), [])) or 'none'])
     for k in range(len(sweeps), rows_n * cols):
         axes[k // cols, k % cols].axis('off')
     fig.suptitle(f'{title}; {len(seeds)} seeds x {steps:.0e} steps per point, bars: seed s.d.; '
                  'stars: paper at the reference', fontsize=10)
     pl.save(fig, ctx.path(f'{name}.png'))
     ctx.write_csv(f'{name}.csv', ['parameter', 'series', 'value', 'p_close', 'p_close_sd',
-                                  'p_new', 'p_new_sd', 'episodes_mean', 'seeds', 'steps'], csv)
+                                  'p_new', 'p_new_sd', 'episodes_mean', 'seeds', 'steps',
+                                  'runaway_runs'], csv)
     header = ['parameter', 'swept range (points)', 'reference', 'P_close first → last',
-              'P_new first → last', 'largest seed s.d. P_close / P_new']
+              'P_new first → last', 'largest seed s.d. P_close / P_new',
+              'runaway runs (value: runs)']
     return csv, [table(header, md_rows), steps, seeds, res]
