@@ -75,6 +75,7 @@ def test_report_table_has_paper_and_our_values(full_quick):
     rows = [r for r in section.splitlines() if r.startswith('| ED') or r.startswith('| TP')
             or r.startswith('| AT')]
     assert len(rows) == 3
+    assert section.count('ours - paper =') == 6        # every variant and statistic
     paper = {'ED': ('0.44', '0.17'), 'TP': ('0.69', '0.07'), 'AT': ('0.44', '0.14')}
     ours = {r['variant']: [] for r in read_csv(os.path.join(out, 'table.csv'))}
     for r in read_csv(os.path.join(out, 'table.csv')):

@@ -1,6 +1,6 @@
-"""``convergence``: the ``table`` again at dt = 0.01, 0.005, 0.0025, 0.001 (explicit Euler) and
-with RK4 at dt = 0.01, every run over the same physical time. Per-run distributions, and a look
-at every run that stands apart from the others of its setting."""
+"""``convergence``: the ``table`` again at dt = 0.01, 0.005, 0.0025, 0.001, 0.0005 (explicit
+Euler) and with RK4 at dt = 0.01 and 0.005, every run over the same physical time. Per-run
+distributions, and a look at every run that stands apart from the others of its setting."""
 from __future__ import annotations
 
 import numpy as np
@@ -15,9 +15,9 @@ from .table import VARIANTS, paper_points
 from .machinery.tasks import columns
 
 NAME = 'convergence'
-TITLE = 'Time-step convergence of the table (Euler dt = 0.01 ... 0.001, RK4)'
+TITLE = 'Time-step convergence of the table (Euler dt = 0.01 ... 0.0005, RK4 0.01, 0.005)'
 SETTINGS = [('euler', 0.01), ('euler', 0.005), ('euler', 0.0025), ('euler', 0.001),
-            ('rk4', 0.01)]
+            ('euler', 0.0005), ('rk4', 0.01), ('rk4', 0.005)]
 OUTLIER_MIN = 0.05
 """A run is an outlier when it lies more than max(4 robust s.d., 0.05) from its setting's
 median in P_close or P_new (robust s.d. = 1.4826 x median absolute deviation)."""
@@ -167,26 +167,37 @@ def run(ctx) -> str:
                       f'0.01 -> 0.001; RK4 {both[(v, "rk4", 0.01)]:.3f}), '
                       + ('about as often' if same else 'not as often'))
     verdict = []
+
+    def gap(key, a, b):
+        """'x -> y (difference d, s.e. e)' between settings a and b (seed s.e.)."""
+        (ma, sa), (mb, sb) = stat(by[(v, *a)], key), stat(by[(v, *b)], key)
+        err = np.hypot(sa, sb) / np.sqrt(len(seeds))
+        agree = abs(ma - mb) <= 2 * err
+        return (f'{ma:.3f} -> {mb:.3f} ({label(*a)} -> {label(*b)}: {mb - ma:+.3f} ± '
+                f'{err:.3f}, {"agree" if agree else "differ"})'), agree
     for v in VARIANTS:
-        ref = stat(by[(v, 'euler', 0.001)], 'p_close')
-        base = stat(by[(v, 'euler', 0.01)], 'p_close')
-        rk = stat(by[(v, 'rk4', 0.01)], 'p_close')
-        refn = stat(by[(v, 'euler', 0.001)], 'p_new')
-        basen = stat(by[(v, 'euler', 0.01)], 'p_new')
-        err = np.hypot(ref[1], base[1]) / np.sqrt(len(seeds))
-        verdict.append(f'- {v}: P_close {base[0]:.3f} at dt = 0.01 vs {ref[0]:.3f} at dt = 0.001 '
-                       f'(RK4 0.01: {rk[0]:.3f}); difference {base[0] - ref[0]:+.3f}, '
-                       f'standard error of the difference {err:.3f}. P_new {basen[0]:.3f} vs '
-                       f'{refn[0]:.3f}.')
+        parts, rk_ok = [], True
+        for key, name in (('p_close', 'P_close'), ('p_new', 'P_new')):
+            e1, _ = gap(key, ('euler', 0.01), ('euler', 0.001))
+            e2, ok2 = gap(key, ('euler', 0.001), ('euler', 0.0005))
+            r1, ok3 = gap(key, ('rk4', 0.01), ('rk4', 0.005))
+            x, ok4 = gap(key, ('euler', 0.0005), ('rk4', 0.005))
+            rk_ok = rk_ok and ok3
+            parts.append(f'{name} {e1}; {e2}; {r1}; Euler 0.0005 vs RK4 0.005: {x}')
+        verdict.append(f'- {v}: ' + '. '.join(parts) + '. ' +
+                       ('RK4 agrees with itself at half the step within 2 s.e.: the converged '
+                        'value is the RK4 one.' if rk_ok else
+                        'RK4 at half the step differs: not converged even there.'))
     ctx.write_json('convergence.json', {'settings': SETTINGS, 'seeds': seeds,
                                         'outliers': [{'variant': v, 'integrator': m, 'dt': d,
                                                       'seed': s} for v, m, d, s, _ in found],
                                         'notes': notes})
     return '\n'.join([
         '## Time-step convergence', '',
-        f'The `table` runs repeated with explicit Euler at dt = 0.01, 0.005, 0.0025, 0.001 s and '
-        f'RK4 at dt = 0.01 s; every run covers the same physical time, {points[0][1] * 0.01:.0f} '
-        f's ({points[0][1]:.0e} steps at dt = 0.01, ten times as many at 0.001); '
+        'The `table` runs repeated with explicit Euler at dt = 0.01, 0.005, 0.0025, 0.001, '
+        '0.0005 s and RK4 at dt = 0.01, 0.005 s; every run covers the same physical time, '
+        f'{points[0][1] * 0.01:.0f} s ({points[0][1]:.0e} steps at dt = 0.01, twenty times as '
+        'many at 0.0005); '
         f'{len(seeds)} seeds per setting. The objects move the same way at every dt (their '
         'speeds and segment durations are in time units). Files: `convergence.png` (every run), '
         '`convergence.csv`, `convergence.json`' +
@@ -255,11 +266,12 @@ def describe(v, method, dt, me, others, tr, col) -> str:
             f'object (U up to {u_before:.1f} J, close to U_m: the tanh wells are saturated '
             'there and exert almost no force). TP\'s f obeys tau_f df/dt = E_t - U_T and is '
             'not bounded, so with U_T > E_t it falls steadily. Once |f| exceeds the explicit '
-            f'scheme\'s stability limit for the velocity damping, |f| kappa_v / s_v dt < '
-            f'{STABILITY_INTERVAL[method]:.2f}, i.e. |f| > {bound:.0f} 1/s here (from t = '
+            f'scheme\'s stability limit for the velocity damping (stable while |f| kappa_v dt '
+            f'/ s_v < {STABILITY_INTERVAL[method]:.2f}), i.e. |f| > {bound:.0f} 1/s here (from t = '
             f'{t[k_bad]:.0f} s), Eq. (5) is integrated unstably: the hand jitters at a median '
             f'{v_after:.2f} m/s (before the trap {v_norm:.2f} m/s), Eq. (9)\'s |v_arm| < '
-            'v_tar_max fails, U_T stays above E_t and f keeps falling -- the run does not '
-            f'recover (f reaches {d0.min():.0f} 1/s; the median run ends at |f| = '
-            f'{typical:.1f}).')
+            'v_tar_max fails, U_T stays above E_t and f keeps falling -- ' +
+            ('the run does not recover' if me['final_state'][0] <= 0.99 * d0.min() else
+             'the run partly recovers') + f' (f reaches {d0.min():.0f} 1/s and ends at '
+            f"{me['final_state'][0]:.0f}; the median run ends at |f| = {typical:.1f}).")
     return ' '.join(parts)

@@ -195,7 +195,9 @@ def run(ctx) -> str:
         'long-lived, tau_b_down, the bias is):', '',
         table(['b_max (m)', 'tau_b_down (s)', 'cyclic fraction', 'geometric P_close',
                'geometric P_new'], order_rows), '',
-        f'ED picks the next object at random (cyclic fraction {ed_cyc:.2f}). With a shallow, '
+        f'ED\'s cyclic fraction is {ed_cyc:.2f} ('
+        + ('close to' if abs(ed_cyc - 0.5) < 0.05 else 'below' if ed_cyc < 0.5 else 'above')
+        + ' the 0.5 of a random pick of the next object). With a shallow, '
         'short-lived bias DT alternates between two neighbouring objects (a -> b -> a: the '
         'nearest well wins even if it is still a little charged); a deeper bias that is '
         'remembered longer pushes the arm on to the object it has not visited, towards the '

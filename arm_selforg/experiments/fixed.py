@@ -202,7 +202,12 @@ def run(ctx) -> str:
                'crossing intervals (s)'], prow), '',
         'Paper: the constant-dissipation arm has two stable fixpoints, a right and a left bend '
         '-- we find exactly two end states, the two mirror solutions of the inverse kinematics '
-        'for the object. With ED the arm settles into a limit cycle that revisits the '
+        'for the object. With ED the paper\'s arm settles into a limit cycle that revisits the '
         'destabilized fixpoint; the paper gives no period (its figure\'s axis is not in the '
-        'text), so the number is ours. Eq. (9) does not apply here (v_tar_max = 0), as the '
-        'paper notes.'])
+        'text), so the numbers are ours. A closed cycle holds for the schemes with a period '
+        'above (' + (', '.join(k for k, p in periods.items() if p['period_crossings']) or
+                     'none') + '); ' + (', '.join(k for k, p in periods.items()
+                                                  if not p['period_crossings']) or 'none') +
+        ' shows no period up to 10 crossings: there the motion near the object is not one '
+        'closed cycle (quasi-periodic or chaotic; issue 10\'s Lyapunov study would tell). Eq. '
+        '(9) does not apply here (v_tar_max = 0), as the paper notes.'])

@@ -38,4 +38,19 @@ def run(ctx) -> str:
         md_table, '',
         'Paper: the dependence on E_t, mu and tau_f is "moderate"; P_close stays flat in n; '
         f'P_new vanishes for n = 1 "as it must" (ours: {p_new_n1:.3f}) and becomes substantial '
-        'for large n.'])
+        'for large n.', '',
+        '**Where we disagree** ("moderate" read as less than a factor 1.5 between the '
+        'smallest and the largest mean over the range): ' + '; '.join(
+            spread_text(sw[k], res[(k, 'main')]) for k in range(3)) + '. Runaway points '
+        '(table) are included in these means.'])
+
+
+def spread_text(sweep, data) -> str:
+    """The largest / smallest mean of P_close and P_new over a sweep."""
+    out = []
+    for j, name in ((1, 'P_close'), (2, 'P_new')):
+        means = [d[j][0] for d in data]
+        ratio = max(means) / min(means) if min(means) > 0 else float('inf')
+        out.append(f'{name} {min(means):.2f}-{max(means):.2f} (x{ratio:.1f}, '
+                   f'{"moderate" if ratio < 1.5 else "not moderate"})')
+    return f'{sweep.key} {sweep.values[0]:g}-{sweep.values[-1]:g}: ' + ', '.join(out)

@@ -55,14 +55,14 @@ def run(ctx) -> str:
             s = max(se[key])
             if s > 0 and abs(m - ref) - PAPER_ROUNDING > 2 * s:
                 beyond.append(f'{v} {key} ({m - ref:+.3f})')
+            gaps.append(f'{v} {key}: ours - paper = {m - ref:+.3f} '
+                        f'({abs(m - ref) / s:.1f} standard errors of our mean)'
+                        if s > 0 else f'{v} {key}: ours - paper = {m - ref:+.3f}')
         clean = [r for r in rr if not r['runaway']]
         if len(clean) < len(rr):
             cp, cn = stat(clean, 'p_close'), stat(clean, 'p_new')
             trapped.append(f'{v} without its {len(rr) - len(clean)} runaway runs: P_close '
                            f'{pm(*cp)}, P_new {pm(*cn)}')
-            gaps.append(f'{v} {key}: ours - paper = {m - ref:+.3f} '
-                        f'({abs(m - ref) / s:.1f} standard errors of our mean)'
-                        if s > 0 else f'{v} {key}: ours - paper = {m - ref:+.3f}')
         for r in rr:
             csv.append([v, r['seed'], steps, r['p_close'], r['p_new'], r['episodes'],
                         r['residence_mean_s']])
@@ -101,9 +101,9 @@ def run(ctx) -> str:
           f'± {PAPER_ROUNDING}): ' + (', '.join(beyond) if beyond else 'none') + '.' +
           (' Runaway runs (`trap` section) pull the mean down: ' + '; '.join(trapped) + '.'
            if trapped else ''), '',
-          'Why they differ where they do: the paper gives no error bars, so a difference of a '
-          'few hundredths is within what a different seed set, run length or initial state '
-          'gives (see the seed spread). P_new depends on details the paper leaves open -- '
+          'Why they differ where they do: the paper gives two decimals and no error bars, so '
+          'only a gap beyond its rounding and our standard errors (above) is a disagreement. '
+          'P_new depends on details the paper leaves open -- '
           'how an episode\'s target is assigned '
           '(we take the object nearest most often) and, mainly, what counts as one episode: '
           'Eq. (9) flickers when |v_arm| crosses v_tar_max, which splits one visit into '

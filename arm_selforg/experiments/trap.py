@@ -91,7 +91,7 @@ def run(ctx) -> str:
     pl.save(fig, ctx.path('trap.png'))
     ctx.write_json('trap.json', {'seconds': seconds, 'seeds': seeds, 'settings': out})
     return '\n'.join([
-        "## TP's trap: runaway is absorbing, and TP's P_close is quasi-stationary", '',
+        "## TP's trap: runaway is nearly absorbing, and TP's P_close is quasi-stationary", '',
         f'{len(seeds)} seeds per scheme, {seconds:.0f} s each (TP preset, n = 3, M-PV); '
         'a run is trapped from the first step whose f is below the scheme\'s stability limit '
         'f_limit = -c s_v / (kappa_v dt) (c = 2 Euler, 2.785 RK4; `core/stability.py`). '
