@@ -6,8 +6,8 @@
 /**:
   ros__parameters:
     variant: DT
-    kappa_v: 2.8            # rad/s: ED's (Table 1), DT has no row of its own
-    s_v: 1.0                # rad/s: ED's
+    kappa_v: 2.8            # rad/s: ours, equal to ED's (docs/CHOICES.md, DT defaults)
+    s_v: 1.0                # rad/s: ours, equal to ED's (docs/CHOICES.md, DT defaults)
     f_0: -1.0               # 1/s: the constant dissipation (negative: dissipative)
     tau_b_up: 15.0          # s
     tau_b_down: 30.0        # s

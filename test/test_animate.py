@@ -57,8 +57,9 @@ def test_user_errors(tmp_path, capsys):
         assert words in capsys.readouterr().err, extra
 
 
-def write_bag(path, seconds=8.0):
-    """A bag as the nodes record it, from an engine run (joint_states, targets, internals)."""
+def write_bag(path, seconds=8.0, custom_data=None, reverse_joints=False):
+    """A bag as the nodes record it, from an engine run (joint_states, targets, internals);
+    ``custom_data`` for its metadata, ``reverse_joints``: joint_states name the elbow first."""
     from rosbags.typesys import Stores, get_typestore
 
     from arm_selforg.bag.writer import BagWriter
@@ -82,7 +83,7 @@ def write_bag(path, seconds=8.0):
     Pose = T['geometry_msgs/msg/Pose']
     Layout = T['std_msgs/msg/MultiArrayLayout']
     Dim = T['std_msgs/msg/MultiArrayDimension']
-    with BagWriter(path) as bag:
+    with BagWriter(path, custom_data=custom_data) as bag:
         bag.add_topic(TOPIC_JOINT_STATES, 'sensor_msgs/msg/JointState')
         bag.add_topic(TOPIC_TARGETS, 'geometry_msgs/msg/PoseArray')
         bag.add_topic(TOPIC_INTERNALS, 'std_msgs/msg/Float64MultiArray')
@@ -92,8 +93,11 @@ def write_bag(path, seconds=8.0):
             stamp = Time(sec=ns // 10**9, nanosec=ns % 10**9)
             hdr = Header(stamp=stamp, frame_id='base_link')
             q = joint_positions_from_angles(row[col['alpha']], row[col['beta']])
+            names = ['shoulder_joint', 'elbow_joint']
+            if reverse_joints:
+                q, names = q[::-1], names[::-1]
             js = T['sensor_msgs/msg/JointState'](
-                header=hdr, name=['shoulder_joint', 'elbow_joint'],
+                header=hdr, name=names,
                 position=np.array(q), velocity=np.zeros(2), effort=np.zeros(0))
             bag.write(TOPIC_JOINT_STATES, ts.serialize_cdr(js, 'sensor_msgs/msg/JointState'), ns)
             poses = [Pose(position=Point(x=row[col[f'x_{i}']], y=row[col[f'y_{i}']], z=0.0),
@@ -126,3 +130,20 @@ def test_gif_from_a_bag(tmp_path):
     assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).sum() > 0
     assert imageio.imread(png)[..., :3].std() > 20
     assert math.isfinite(frames[0].mean())
+
+
+def test_a_bag_is_drawn_with_its_own_arm_and_joint_order(tmp_path):
+    """The stored parameters give the arm's lengths (not config/model.yaml's) and joints are
+    read by name, whatever their order in the message."""
+    import argparse
+    pytest.importorskip('rosbags')
+    from arm_selforg.commands.animate import movie_from_bag
+    bag = str(tmp_path / 'run')
+    stored = '/**:\n  ros__parameters:\n    variant: ED\n    l1: 1.5\n    l2: 0.5\n'
+    tr = write_bag(bag, seconds=2.0, custom_data={'arm_selforg.params': stored},
+                   reverse_joints=True)
+    args = argparse.Namespace(bag=bag, start=0.0, duration=1.0, speed=1.0, fps=10)
+    movie = movie_from_bag(args)
+    assert (movie.l1, movie.l2) == (1.5, 0.5)
+    assert movie.alpha[0] == pytest.approx(tr[0, 1]) and movie.beta[0] == pytest.approx(tr[0, 2])
+    assert movie.E_t == pytest.approx(0.05 * 17.0)

@@ -8,7 +8,7 @@ import pytest
 from arm_selforg.graph.topics import JOINT_NAMES, TOPIC_COMMANDS, TOPIC_EPISODES, TOPIC_JOINT_STATES
 
 from common import wait_for
-from nodes_helpers import CONFIG, Probe, log_text, start_node, stop
+from nodes_helpers import CONFIG, Probe, log_text, start_node, stop, write_yaml
 
 pytestmark = pytest.mark.ros
 
@@ -57,3 +57,23 @@ def test_external_driver_loop_has_episodes_then_stale_gives_zero_velocity(ros_en
         stop(driver)
         probe.close()
     assert codes == [0, 0, 0], [log_text(p)[-1500:] for p in others]
+
+
+def test_the_driver_starts_where_the_resolved_model_starts(ros_env, tmp_path):
+    """initial_positions unset: the driver's first joint_states are the model's alpha0, beta0
+    as resolved for this run (here given in a file), not config/model.yaml's."""
+    import math
+    from sensor_msgs.msg import JointState
+    overlay = write_yaml(tmp_path / 'start.yaml', alpha0=1.0, beta0=2.0)
+    probe = Probe(ros_env)
+    probe.subscribe(JointState, TOPIC_JOINT_STATES)
+    driver = start_node('mock_arm_driver', ros_env, tmp_path,
+                        extra_files=[f'{CONFIG}/external.yaml', overlay])
+    try:
+        assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) > 0, timeout=60), \
+            log_text(driver)[-1500:]
+        first = probe.messages(TOPIC_JOINT_STATES)[0]
+        assert list(first.position) == [1.0, math.pi - 2.0]
+    finally:
+        assert stop(driver) == [0]
+        probe.close()

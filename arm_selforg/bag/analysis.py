@@ -43,6 +43,8 @@ def analyze(reader: BagReader, *, keep_series: bool = True) -> dict:
     joints = _topic(reader, T.TOPIC_JOINT_STATES)
     if joints is not None and reader.topics()[joints].type != JOINT_STATES_TYPE:
         joints = None
+    stored = stored_configuration(reader.custom_data().get('arm_selforg.params') or '')
+    joint_names = (stored.extra.get('joints') if stored else None) or list(T.JOINT_NAMES)
     mon = FollowingMonitor()
     rows, follow, js = [], [], []
     undecodable = 0
@@ -59,9 +61,8 @@ def analyze(reader: BagReader, *, keep_series: bool = True) -> dict:
                 msg = deserialize(m.data, JOINT_STATES_TYPE)
                 t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
                 names, vel = list(msg.name), list(msg.velocity)
-                if len(vel) >= 2:
-                    idx = [names.index(j) if j in names else k
-                           for k, j in enumerate(T.JOINT_NAMES)]
+                if len(vel) == len(names) and all(j in names for j in joint_names):
+                    idx = [names.index(j) for j in joint_names]
                     js.append((t, m.log_time, vel[idx[0]], vel[idx[1]]))
         except DecodeError:
             undecodable += 1
@@ -93,6 +94,23 @@ def stored_variant(params_file: str) -> str | None:
         if v is not None:
             return str(v)
     return None
+
+
+def stored_configuration(params_file: str):
+    """The resolved configuration (:class:`~arm_selforg.core.config.Resolved`: ``params``,
+    node settings in ``extra``) of the parameter file a recorder stored; None if it is missing
+    or cannot be resolved."""
+    import yaml
+
+    from ..core.config import Layer, load_yaml, parameter_values, resolve
+    from ..core.params import ParameterError
+    from ..graph.parameters import ALL_SETTINGS
+    try:
+        values = parameter_values(load_yaml(params_file), "the bag's stored parameters")
+        return resolve([Layer("the bag's stored parameters", values)], extra=ALL_SETTINGS,
+                       strict=False)
+    except (yaml.YAMLError, ParameterError):
+        return None
 
 
 def json_summary(summary: dict) -> dict:

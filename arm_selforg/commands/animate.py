@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -59,9 +60,9 @@ class Movie:
     ty: np.ndarray
     f: np.ndarray
     U: np.ndarray
-    l1: float = 1.0
-    l2: float = 1.0
-    r_area: float = 2.0
+    l1: float                    # arm lengths (m) and the objects' disc (m)
+    l2: float
+    r_area: float
     E_t: float | None = None
     following: np.ndarray | None = None
     bias: np.ndarray | None = None
@@ -103,16 +104,24 @@ def movie_from_config(args) -> Movie:
 
 
 def movie_from_bag(args) -> Movie:
+    from ..bag.analysis import stored_configuration
     from ..bag.decode import DecodeError, deserialize
     from ..bag.reader import BagError, open_bag
     from ..cli import UserError
+    from ..core.config import resolve
     from ..graph.internals import Decoder, InternalsError
-    from ..graph.topics import (TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_TARGETS,
-                                angles_from_joint_positions)
+    from ..graph.inputs import InputError, joint_angles
+    from ..graph.topics import JOINT_NAMES, TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_TARGETS
     try:
         bag = open_bag(args.bag)
     except BagError as exc:
         raise UserError(str(exc)) from None
+    stored = stored_configuration(bag.custom_data().get('arm_selforg.params') or '')
+    if stored is None:
+        print(f'note: {args.bag} has no readable stored parameters: the arm of '
+              'config/model.yaml is drawn', file=sys.stderr)
+        stored = resolve([])
+    params, joint_names = stored.params, stored.extra.get('joints') or list(JOINT_NAMES)
     names = {t.lstrip('/') for t in (TOPIC_JOINT_STATES, TOPIC_TARGETS, TOPIC_INTERNALS)}
     joints, targets, internals = [], [], []
     decoder = Decoder()
@@ -126,7 +135,10 @@ def movie_from_bag(args) -> Movie:
             raise UserError(f'{args.bag}: {m.topic} at {m.log_time} ns: {exc}') from None
         t = m.log_time * 1e-9
         if topic == TOPIC_JOINT_STATES:
-            a, b = angles_from_joint_positions(float(msg.position[0]), float(msg.position[1]))
+            try:
+                a, b = joint_angles(msg.name, msg.position, joint_names)
+            except InputError:
+                continue            # another arm's joints or a malformed message
             joints.append((t, a, b))
         elif topic == TOPIC_TARGETS:
             targets.append((t, [(p.position.x, p.position.y) for p in msg.poses]))
@@ -165,8 +177,9 @@ def movie_from_bag(args) -> Movie:
         hist = {'t': it, 'f': fv, 'U': Uv}
     return Movie(t=grid, alpha=np.array([joints[i][1] for i in ji]),
                  beta=np.array([joints[i][2] for i in ji]), tx=tpos[ti, :, 0],
-                 ty=tpos[ti, :, 1], f=f, U=U, title=os.path.basename(os.path.abspath(args.bag)),
-                 hist=hist)
+                 ty=tpos[ti, :, 1], f=f, U=U, l1=params.l1, l2=params.l2,
+                 r_area=params.r_area, E_t=internals[-1][1].E_t if internals else params.E_t,
+                 title=os.path.basename(os.path.abspath(args.bag)), hist=hist)
 
 
 def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi: int,

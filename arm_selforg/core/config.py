@@ -109,13 +109,19 @@ def read_parameter_file(path: str) -> dict:
     except yaml.YAMLError as exc:
         raise ParameterError(f'parameter file {path!r} is not valid YAML: '
                              f'{" ".join(str(exc).split())}') from None
+    return parameter_values(doc, f'parameter file {path!r}')
+
+
+def parameter_values(doc, source: str) -> dict:
+    """The merged ``ros__parameters`` blocks of a parsed ROS 2 parameter file ('/**' first);
+    ``source`` names it in errors."""
     if not isinstance(doc, dict):
-        raise ParameterError(f'parameter file {path!r}: expected a mapping of node names to '
+        raise ParameterError(f'{source}: expected a mapping of node names to '
                              '{ros__parameters: {...}}')
     blocks = []
     for node, body in doc.items():
         if not isinstance(body, dict) or not isinstance(body.get('ros__parameters'), dict):
-            raise ParameterError(f'parameter file {path!r}: node entry {node!r} has no '
+            raise ParameterError(f'{source}: node entry {node!r} has no '
                                  "'ros__parameters' mapping")
         blocks.append((0 if node == '/**' else 1, body['ros__parameters']))
     merged: dict = {}

@@ -68,6 +68,24 @@ def return_map_period(t: np.ndarray, state: np.ndarray, k_max: int = K_MAX) -> d
                 intervals_s=[float(x) for x in np.diff(t[-m - 1:])])
 
 
+def return_map_figure(ctx, sections: dict, periods: dict) -> str:
+    """v_alpha at crossing n + 1 against crossing n, one panel per scheme."""
+    fig, axes = pl.figure(1, len(sections), size=(4 * len(sections), 3.8))
+    for k, (name, state) in enumerate(sections.items()):
+        ax = axes[0, k]
+        v = state[:, 4]             # v_alpha (SECTION_STATE)
+        ax.plot(v[:-1], v[1:], '.', ms=4, color=pl.BLUE)
+        m = periods[name]['period_crossings']
+        ax.set_title(f'{name}: ' + (f'period {m} crossings' if m else 'no period up to '
+                                    f'{K_MAX}'), fontsize=9)
+        ax.set_xlabel(r'$v_\alpha$ at crossing n (rad/s)')
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel(r'$v_\alpha$ at crossing n + 1 (rad/s)')
+    fig.suptitle(f'ED, one resting object: return map of the section R_0 = {SECTION_R} m '
+                 '(upwards)', fontsize=10)
+    return pl.save(fig, ctx.path('fixed-return-map.png'))
+
+
 def run(ctx) -> str:
     ed = fixed_params('ED')
     steps_cycle = ctx.steps(200_000, 60_000)
@@ -92,11 +110,13 @@ def run(ctx) -> str:
                                            alpha0=float(a), beta0=float(b)), steps_fp, [0], {}))
     runs = run_points(ctx, [cycle_point] + period_points + fp_points, 'fixed')
     tr, col = np.asarray(runs[0][0]['trace']), columns(runs[0][0])
-    periods = {}
+    periods, sections = {}, {}
     for (method, dt), rr in zip(PERIOD_SETTINGS, runs[1:1 + len(period_points)]):
         sec = rr[0]['section']
+        sections[f'{method} {dt:g}'] = np.asarray(sec['state'])
         periods[f'{method} {dt:g}'] = return_map_period(np.asarray(sec['t']),
                                                         np.asarray(sec['state']))
+    return_map_figure(ctx, sections, periods)
     per = periods['euler 0.01']
     runs = runs[:1] + runs[1 + len(period_points):]
     # --- figure: Fig. 7-like panels for the last ~3 periods, plus the fixpoints -----------
@@ -188,7 +208,8 @@ def run(ctx) -> str:
         f'the last periods of {steps_cycle:.0e} steps from rest (Euler 0.01). Fixpoints: constant '
         f'f = f_0 = {F0_CONSTANT} 1/s (DT variant with b_max = 0, i.e. no bias: exactly Eq. '
         f'(5) with f = f_0), {len(ends)} runs of {steps_fp:.0e} steps from a 12 x 8 grid of '
-        'initial (alpha, beta), at rest. Files: `fixed.png`, `fixed.json`.', '',
+        'initial (alpha, beta), at rest. Files: `fixed.png`, `fixed-return-map.png`, '
+        '`fixed.json`.', '',
         table(['quantity', 'value'], rows), '',
         f'ED limit cycle, periods from a Poincare section away from the rest point: the hand '
         f'leaving the object (R_0 crossing {SECTION_R} m upwards, the arm moving), over the '

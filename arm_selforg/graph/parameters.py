@@ -64,13 +64,6 @@ METRICS_SETTINGS: dict[str, Spec] = {s.name: s for s in [
 ]}
 
 
-def _model_start() -> list[float]:
-    """The model's alpha0, beta0 (config/model.yaml) as joint positions (rad)."""
-    from ..core.config import model_file, read_parameter_file
-    values = read_parameter_file(model_file())
-    return list(joint_positions_from_angles(values['alpha0'], values['beta0']))
-
-
 DRIVER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
     _s('joints', '', 'joint names, also the order of the command array (forward_command_'
        'controller "joints")', 'names', list(JOINT_NAMES), source='ros2_control'),
@@ -78,12 +71,22 @@ DRIVER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
        hi=10_000.0, lo_open=True, source='ros2_control'),
     _s('max_velocity', 'rad/s', 'joint velocity limit: commands are clamped to it', 'float', 5.0,
        lo=0.0, hi=1e3, lo_open=True, source='ros2_control joint limits'),
-    _s('initial_positions', 'rad', "joint positions at start (default: the model's alpha0, "
-       'beta0 of config/model.yaml as joints)', 'floats', _model_start()),
+    _s('initial_positions', 'rad', "joint positions at start (empty: the resolved model's "
+       'alpha0, beta0 as joints)', 'floats', []),
     _s('command_timeout', 's', 'zero the velocity when no command came for this long (0: hold '
        'the last command, as forward_command_controller does)', 'float', 0.0, lo=0.0,
        hi=60.0, source='ros2_control'),
 ]}
+
+
+def derive_settings(params, cfg: dict) -> dict:
+    """A node's settings with the ones derived from the model filled in: an empty
+    ``initial_positions`` becomes the model's (alpha0, beta0) as joint positions."""
+    if 'initial_positions' in cfg and not cfg['initial_positions']:
+        cfg = dict(cfg, initial_positions=list(joint_positions_from_angles(params.alpha0,
+                                                                           params.beta0)))
+    return cfg
+
 
 SETTINGS = {'controller': CONTROLLER_SETTINGS, 'targets': TARGETS_SETTINGS,
             'metrics': METRICS_SETTINGS, 'mock_arm_driver': DRIVER_SETTINGS}
@@ -137,7 +140,7 @@ def check_suite(params, settings: dict) -> None:
     if len(joints) != 2:
         raise ParameterError(f"parameter 'joints' = {joints!r}: allowed exactly two names "
                              '(shoulder, elbow)')
-    q0 = settings.get('initial_positions', DRIVER_SETTINGS['initial_positions'].default)
-    if len(q0) != len(joints):
+    q0 = settings.get('initial_positions') or []
+    if q0 and len(q0) != len(joints):
         raise ParameterError(f"parameter 'initial_positions' has {len(q0)} numbers: allowed "
                              f'exactly one per joint ({len(joints)})')

@@ -85,8 +85,9 @@ class SuiteNode(Node):
             resolved = resolve([Layer(f'the parameters of /{name}', overrides)],
                                extra=gp.ALL_SETTINGS)
             self.params = resolved.params
-            self.cfg = {k: resolved.extra[k] if resolved.extra.get(k) is not None
-                        else s.default for k, s in self._table.items()}
+            self.cfg = gp.derive_settings(self.params, {
+                k: resolved.extra[k] if resolved.extra.get(k) is not None else s.default
+                for k, s in self._table.items()})
             gp.check_suite(self.params, self.cfg)
         except ParameterError as exc:
             raise StartupError(str(exc)) from None
