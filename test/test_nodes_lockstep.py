@@ -18,10 +18,12 @@ pytestmark = pytest.mark.ros
 STEPS = 1500
 
 
-def lockstep_run(env, folder, tag, config='ed.yaml', probe_topics=(), **overrides):
+def lockstep_run(env, folder, tag, config='ed.yaml', probe_topics=(), until=None,
+                 **overrides):
     """targets + controller + metrics in lockstep for STEPS steps; the recorded
     joint_states as tuples and the metrics summary (and the probe, closed, when
-    ``probe_topics`` lists (type, topic, qos) to record as well)."""
+    ``probe_topics`` lists (type, topic, qos) to record as well; ``until(probe)`` is waited
+    for before the nodes stop)."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
     folder.mkdir()
@@ -44,6 +46,8 @@ def lockstep_run(env, folder, tag, config='ed.yaml', probe_topics=(), **override
         # metrics has its own queue: wait until its summary shows every step
         assert wait_for(lambda: summary.exists() and
                         json.loads(summary.read_text())['steps'] >= STEPS, timeout=30)
+        if until is not None:       # discovery of late publishers can lag on a busy machine
+            assert wait_for(lambda: until(probe), timeout=60)
     finally:
         codes = stop(*procs)
         probe.close()
@@ -85,8 +89,12 @@ def test_a_live_runaway_is_flagged_where_the_engine_flags_it(ros_env, tmp_path):
     from arm_selforg.core import following as fl
     from arm_selforg.graph.topics import TOPIC_EPISODES, TOPIC_RUNAWAY
     from arm_selforg.nodes.base import qos_latched
+
+    def flagged(probe):
+        return any(m.data for m in probe.messages(TOPIC_RUNAWAY)) and \
+            any('runaway' in m.data for m in probe.messages(TOPIC_EPISODES))
     _, summary, probe, procs = lockstep_run(
-        ros_env, tmp_path / 'r', 'r', config='tp.yaml', s_v=0.01,
+        ros_env, tmp_path / 'r', 'r', config='tp.yaml', s_v=0.01, until=flagged,
         probe_topics=[(Bool, TOPIC_RUNAWAY, qos_latched(1)),
                       (String, TOPIC_EPISODES, qos_latched(100))])
     ref = engine_run(preset('TP', s_v=0.01), STEPS)

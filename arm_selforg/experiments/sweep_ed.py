@@ -53,4 +53,5 @@ def spread_text(sweep, data) -> str:
         ratio = max(means) / min(means) if min(means) > 0 else float('inf')
         out.append(f'{name} {min(means):.2f}-{max(means):.2f} (x{ratio:.1f}, '
                    f'{"moderate" if ratio < 1.5 else "not moderate"})')
-    return f'{sweep.key} {sweep.values[0]:g}-{sweep.values[-1]:g}: ' + ', '.join(out)
+    name = sweep.label.replace('$', '').replace('\\', '')      # plain text of the axis label
+    return f'{name} {sweep.values[0]:g}-{sweep.values[-1]:g}: ' + ', '.join(out)
