@@ -331,7 +331,8 @@ def build(variant) -> Kernels:
     K1 = SR + 11 * W
     K2, K3, K4 = K1 + KR * W, K1 + 2 * KR * W, K1 + 3 * KR * W
     OBS = K1 + 4 * KR * W               # U, f, |v_arm|, nearest at the start of the step
-    TX = OBS + 4 * W                    # objects: N_MAX rows each from here on
+    FL, RA, RB = OBS + 4 * W, OBS + 5 * W, OBS + 6 * W   # f_limit, runaway record (.stability)
+    TX = OBS + 7 * W                    # objects: N_MAX rows each from here on
     TY, VX, VY, BIAS, LEFT, SX, SY, DX, DY, T2, G, PRE, RR = \
         (TX + N_MAX * W * (r + 1) for r in range(13))
     B_SIZE = RR + N_MAX * W
@@ -435,6 +436,8 @@ def build(variant) -> Kernels:
             k = k0 + (j if j < m else 0)     # padding lanes: copies of lane 0, objects at rest
             for r in range(NP):
                 B[PB + r * W + j] = P[k, r]
+            B[FL + j] = limit(load_p(B, PB + j, W), method)
+            B[RA + j], B[RB + j] = stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS]
             B[MOV + j] = 1.0 if j < m and (motion[k] == M_PV or motion[k] == M_CV) else 0.0
             for r in range(4):
                 B[X + r * W + j] = arm[k, r]
@@ -466,14 +469,14 @@ def build(variant) -> Kernels:
                 B[FOL + j] = 1.0 if is_following(
                     B[OBS + j], B[OBS + W + j], B[OBS + 2 * W + j],
                     B[PB + I_E_T * W + j], B[PB + I_V_TAR_MAX * W + j]) else 0.0
+            for j in range(W):      # the runaway record (.stability)
+                B[RA + j], B[RB + j] = runaway_step(B[RA + j], B[RB + j], float(step),
+                                                    B[OBS + W + j], B[FL + j])
             for j in range(m):
                 k = k0 + j
                 follow = B[FOL + j] == 1.0
                 nearest = int(B[OBS + 3 * W + j])
                 p = load_p(B, PB + j, W)
-                stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS] = runaway_step(
-                    stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS], step, B[OBS + W + j],
-                    limit(p, method))
                 ts = stats[k, fl.N_STEPS]    # the tracker, as in advance_arm
                 stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], change = \
                     fl.tracker_step(ts, stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], follow)
@@ -536,6 +539,7 @@ def build(variant) -> Kernels:
         for j in range(m):
             k = k0 + j
             done[k] = step
+            stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS] = int(B[RA + j]), int(B[RB + j])
             for r in range(4):
                 arm[k, r] = B[X + r * W + j]
             for r in range(NS):

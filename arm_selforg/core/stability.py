@@ -37,9 +37,8 @@ def f_limit(kappa_v, s_v, dt, c):
 def runaway_step(at, beyond, step, f, limit):
     """The runaway record of one step: (at, beyond) with ``at`` the first step past the limit
     plus one (0: never) and ``beyond`` the number of steps with f < limit."""
-    if f < limit:
-        return (step + 1 if at == 0 else at), beyond + 1
-    return at, beyond
+    below = f < limit            # selects, no branch: the lane loop stays vectorised
+    return (step + 1 if below and at == 0 else at), beyond + (1 if below else 0)
 
 
 def limit_of(params) -> float:
