@@ -32,6 +32,7 @@ setup(
             'controller = arm_selforg.nodes.controller:main',
             'metrics = arm_selforg.nodes.metrics:main',
             'mock_arm_driver = arm_selforg.nodes.mock_arm_driver:main',
+            'mujoco_arm_driver = arm_selforg.nodes.mujoco_arm_driver:main',
         ],
     },
 )

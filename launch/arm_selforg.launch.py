@@ -2,9 +2,10 @@
 arm_selforg.launch.py config:=/path/to.yaml).
 
 The controller owns /clock (publish_clock, default true), so every other node runs on sim time.
-With ``mock_driver:=true`` a mock_arm_driver is started too (for a YAML with
-``arm_interface: external``). robot_state_publisher draws the arm from joint_states and
-urdf/arm.urdf. Where launch is not installed (PyPI wheels), ``arm_selforg up`` does the same.
+With ``mock_driver:=true`` a mock_arm_driver is started too, with ``mujoco_driver:=true`` the
+MuJoCo arm mujoco_arm_driver (for a YAML with ``arm_interface: external``).
+robot_state_publisher draws the arm from joint_states and urdf/arm.urdf. Where launch is not
+installed (PyPI wheels), ``arm_selforg up`` does the same.
 """
 import os
 
@@ -29,6 +30,8 @@ def generate_launch_description():
                               description='false when the controller does not publish /clock'),
         DeclareLaunchArgument('mock_driver', default_value='false',
                               description='start mock_arm_driver (arm_interface: external)'),
+        DeclareLaunchArgument('mujoco_driver', default_value='false',
+                              description='start mujoco_arm_driver (arm_interface: external)'),
         Node(package='arm_selforg', executable='controller', name='controller',
              parameters=[config], output='screen'),
         Node(package='arm_selforg', executable='targets', name='targets',
@@ -38,6 +41,9 @@ def generate_launch_description():
         Node(package='arm_selforg', executable='mock_arm_driver', name='mock_arm_driver',
              parameters=[config, {'use_sim_time': sim_time}], output='screen',
              condition=IfCondition(LaunchConfiguration('mock_driver'))),
+        Node(package='arm_selforg', executable='mujoco_arm_driver', name='mujoco_arm_driver',
+             parameters=[config, {'use_sim_time': sim_time}], output='screen',
+             condition=IfCondition(LaunchConfiguration('mujoco_driver'))),
         Node(package='robot_state_publisher', executable='robot_state_publisher',
              parameters=[{'robot_description': robot_description,
                           'use_sim_time': sim_time}], output='screen'),

@@ -28,6 +28,7 @@ PYTHON = {
     'imageio_ffmpeg': ('imageio-ffmpeg', None),
     'mcap': ('mcap', None),
     'distributed': ('dask', None),
+    'mujoco': ('mujoco', None),
     'llvmlite': ('numba', 'python3-numba'),      # numba's own compiler, comes with it
 }
 TEST_PYTHON = {
@@ -39,9 +40,12 @@ TEST_PYTHON = {
 }
 INDIRECT = {'zstandard', 'lz4'}
 """pip requirements that nothing imports: mcap loads them for chunk compression."""
-RUNTIME_ONLY = {'robot_state_publisher', 'python3-pytest-timeout', 'python3-flake8'}
-"""Keys no import names: a node the launch file starts, a pytest plugin, a linter run as
-``python -m flake8`` (test/test_flake8.py)."""
+RUNTIME_ONLY = {'robot_state_publisher', 'controller_manager', 'hardware_interface',
+                'joint_state_broadcaster', 'forward_command_controller',
+                'python3-pytest-timeout', 'python3-flake8'}
+"""Keys no import names: nodes and plugins the launch files start (robot_state_publisher;
+ros2_control.launch.py's controller manager, mock hardware and controllers), a pytest plugin,
+a linter run as ``python -m flake8`` (test/test_flake8.py)."""
 
 
 def third_party_imports(*folders) -> dict[str, set]:

@@ -77,3 +77,41 @@ def test_the_driver_starts_where_the_resolved_model_starts(ros_env, tmp_path):
     finally:
         assert stop(driver) == [0]
         probe.close()
+
+
+def test_the_suite_runs_through_the_mujoco_arm_and_the_driver_stops_safely(ros_env, tmp_path):
+    """config/mujoco.yaml: the controller drives mujoco_arm_driver; joint_states carry
+    position, velocity and effort; episodes happen; a malformed command is ignored; without
+    commands the physical arm comes to rest (zero velocity held)."""
+    pytest.importorskip('mujoco')
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, String
+    from arm_selforg.nodes.base import qos_latched, qos_stream
+    overlay = f'{CONFIG}/mujoco.yaml'
+    probe = Probe(ros_env)
+    probe.subscribe(JointState, TOPIC_JOINT_STATES)
+    probe.subscribe(String, TOPIC_EPISODES, qos_latched(100))
+    driver = start_node('mujoco_arm_driver', ros_env, tmp_path, extra_files=[overlay])
+    others = [start_node(n, ros_env, tmp_path, extra_files=[overlay])
+              for n in ('metrics', 'targets', 'controller')]
+    bad = probe.node.create_publisher(Float64MultiArray, TOPIC_COMMANDS, qos_stream(10))
+    try:
+        ok = wait_for(lambda: any(json.loads(m.data)['event'] == 'end'
+                                  for m in probe.messages(TOPIC_EPISODES)), timeout=120)
+        assert ok, [log_text(p)[-1500:] for p in [driver] + others]
+        js = probe.messages(TOPIC_JOINT_STATES)[-1]
+        assert list(js.name) == list(JOINT_NAMES) and len(js.effort) == 2
+        assert any(abs(e) > 0 for m in probe.messages(TOPIC_JOINT_STATES) for e in m.effort)
+        bad.publish(Float64MultiArray(data=[1.0, 2.0, 3.0]))
+        assert wait_for(lambda: 'values ignored' in log_text(driver), timeout=30)
+        assert stop(*others) == [0, 0, 0]
+        n = len(probe.messages(TOPIC_JOINT_STATES))
+        assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) > n + 100, timeout=30)
+        last = probe.messages(TOPIC_JOINT_STATES)[-1]
+        assert max(abs(v) for v in last.velocity) < 0.05, list(last.velocity)
+        assert driver.poll() is None
+    finally:
+        stop(*others)
+        codes = stop(driver)
+        probe.close()
+    assert codes == [0], log_text(driver)[-1500:]

@@ -33,6 +33,11 @@ def add_arguments(p) -> None:
 def build_params(args, extra=None):
     """The validated parameters of --config/--variant/--set and the named flags; the notes
     of the resolution go to stderr, one line each."""
+    return resolve_args(args, extra).params
+
+
+def resolve_args(args, extra=None):
+    """:func:`build_params`'s resolution (``.params`` and the settings in ``.extra``)."""
     from ..core.config import command_line
     from ..graph.parameters import ALL_SETTINGS
     flags = {k: getattr(args, k, None) for k in ('seed', 'integrator', 'dt')}
@@ -40,13 +45,36 @@ def build_params(args, extra=None):
                        extra=ALL_SETTINGS if extra is None else extra)
     for note in res.notes:
         print(f'note: {note}', file=sys.stderr)
-    return res.params
+    return res
+
+
+def plant_results(params, plist, steps, extra):
+    """``simulate --set plant=mujoco``: each run on the physical arm (arm_selforg.plant), one
+    after another; summaries as the engine's (no batch means: NaN)."""
+    from ..graph.parameters import HEADLESS_SETTINGS
+    from ..plant.loop import run_plant
+    from ..plant.mujoco_arm import PlantConfig, PlantError
+    cfg = PlantConfig.from_settings({k: extra.get(k) if extra.get(k) is not None else s.default
+                                     for k, s in HEADLESS_SETTINGS.items()})
+    rows = []
+    for p in plist:
+        try:
+            r = run_plant(p, cfg, steps)
+        except PlantError as exc:
+            from ..cli import UserError
+            raise UserError(str(exc)) from None
+        if r['plant_failure']:
+            print(f"warning: seed {p.seed}: the plant stopped after {r['steps']} steps: "
+                  f"{r['plant_failure']}", file=sys.stderr)
+        rows.append(r)
+    wall = sum(r['wall_s'] for r in rows)
+    print(f"plant mujoco: {sum(r['steps'] for r in rows) / wall:.3g} steps/s", file=sys.stderr)
+    return rows, cfg, wall
 
 
 def run(args) -> int:
     from ..cli import UserError
     from ..core.engine import run_many
-    from ..core.uncertainty import batch_means, seed_spread
     if args.steps < 1:
         raise UserError(f'--steps {args.steps}: allowed 1 or more')
     if args.runs < 1:
@@ -54,8 +82,14 @@ def run(args) -> int:
     if args.json and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
         raise UserError(f'--json {args.json}: folder '
                         f'{os.path.dirname(os.path.abspath(args.json))} does not exist')
-    params = build_params(args)
+    res = resolve_args(args)
+    params = res.params
     plist = [params.replace(seed=params.seed + i) for i in range(args.runs)]
+    if (res.extra.get('plant') or 'kinematic') == 'mujoco':
+        rows, cfg, wall = plant_results(params, plist, args.steps, res.extra)
+        return report(args, params, rows, None, wall,
+                      {'plant': dict(vars(cfg), kind='mujoco'),
+                       'plant_failures': [r['plant_failure'] for r in rows]})
     total = args.steps * args.runs
     bar = None
     if not args.no_progress and total >= 2_000_000 and sys.stderr.isatty():
@@ -66,7 +100,14 @@ def run(args) -> int:
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()
-    rows = [r.summary() for r in results]
+    return report(args, params, [r.summary() for r in results],
+                  [r.batch_stats for r in results], wall)
+
+
+def report(args, params, rows, batch_stats, wall, more=None) -> int:
+    """Print the runs and their means, write --json (``batch_stats`` None: no batch means;
+    ``more``: further JSON fields)."""
+    from ..core.uncertainty import batch_means, seed_spread
     for r in rows:
         print(f"variant {r['variant']}  seed {r['seed']}  steps {r['steps']}  "
               f"P_close {r['p_close']:.4f}  P_new {r['p_new']:.4f}  episodes {r['episodes']}" +
@@ -77,19 +118,22 @@ def run(args) -> int:
                   f"limit {r['f_limit']:.4g} 1/s of {params.integrator} dt = {params.dt} s and "
                   'the arm jitters; the numbers after that are an artefact of the scheme '
                   '(docs/CHOICES.md, "Runaway")', file=sys.stderr)
-    bm = batch_means([r.batch_stats for r in results], params.dt)
+    bm = batch_means(batch_stats, params.dt) if batch_stats else \
+        {'batches': 0, 'batch_s': 0.0, 'p_close': float('nan'), 'p_new': float('nan'),
+         'p_close_se': float('nan'), 'p_new_se': float('nan')}
     out = {'params': params.public(), 'steps': args.steps, 'runs': args.runs,
            'wall_time_s': wall, 'runaway_runs': sum(r['runaway'] for r in rows),
            'batches': {'count': bm['batches'], 'batch_s': bm['batch_s'],
                        'p_close': bm['p_close'], 'p_close_se': bm['p_close_se'],
-                       'p_new': bm['p_new'], 'p_new_se': bm['p_new_se']}}
+                       'p_new': bm['p_new'], 'p_new_se': bm['p_new_se']}, **(more or {})}
     for key in ('runaway', 'runaway_t', 'runaway_share'):
         out[key] = [r[key] for r in rows] if args.runs > 1 else rows[0][key]
     if args.runs == 1:
         out.update({k: rows[0][k] for k in ('p_close', 'p_new', 'episodes')})
-        print(f"batch means ({bm['batches']} batches of {bm['batch_s']:.0f} s): "
-              f"P_close {rows[0]['p_close']:.4f} +- {bm['p_close_se']:.4f}  "
-              f"P_new {rows[0]['p_new']:.4f} +- {bm['p_new_se']:.4f} (standard errors)")
+        if batch_stats:
+            print(f"batch means ({bm['batches']} batches of {bm['batch_s']:.0f} s): "
+                  f"P_close {rows[0]['p_close']:.4f} +- {bm['p_close_se']:.4f}  "
+                  f"P_new {rows[0]['p_new']:.4f} +- {bm['p_new_se']:.4f} (standard errors)")
     else:
         for key in ('p_close', 'p_new', 'episodes'):
             sp = seed_spread([r[key] for r in rows])
@@ -101,10 +145,11 @@ def run(args) -> int:
         print(f"mean over {args.runs} runs: P_close {pc['mean']:.4f} +- {pc['std']:.4f}  "
               f"P_new {pn['mean']:.4f} +- {pn['std']:.4f} (seed sd)  episodes "
               f"{out['episodes']['mean']:.1f}")
-        print(f"standard error of the mean: P_close {pc['se_seeds']:.4f} (seeds), "
-              f"{pc['se_batches']:.4f} (batch means)  P_new {pn['se_seeds']:.4f} (seeds), "
-              f"{pn['se_batches']:.4f} (batch means; {bm['batches']} batches of "
-              f"{bm['batch_s']:.0f} s)")
+        if batch_stats:
+            print(f"standard error of the mean: P_close {pc['se_seeds']:.4f} (seeds), "
+                  f"{pc['se_batches']:.4f} (batch means)  P_new {pn['se_seeds']:.4f} (seeds), "
+                  f"{pn['se_batches']:.4f} (batch means; {bm['batches']} batches of "
+                  f"{bm['batch_s']:.0f} s)")
     if out['runaway_runs']:
         print(f"runaway runs: {out['runaway_runs']} of {args.runs}")
     out['seeds'] = [r['seed'] for r in rows]

@@ -22,7 +22,7 @@ import time
 
 HELP = 'start targets, controller and metrics as ROS 2 processes, run, print the metrics'
 
-PRODUCERS = ('controller', 'mock_arm_driver', 'targets')
+PRODUCERS = ('controller', 'mock_arm_driver', 'mujoco_arm_driver', 'targets')
 GRACE_S = 10.0
 STARTUP_TIMEOUT_S = 120.0
 """--duration counts from the first step the metrics node saw (start-up takes seconds)."""
@@ -85,8 +85,9 @@ def _resolve(args) -> tuple[dict, str, str]:
 def run(args) -> int:
     settings, params_text, variant = _resolve(args)
     names = ['metrics', 'targets', 'controller']
-    if args.mock_driver:
-        names.append('mock_arm_driver')
+    driver = 'mock' if args.mock_driver else settings.get('arm_driver') or 'none'
+    if driver != 'none':
+        names.append({'mock': 'mock_arm_driver', 'mujoco': 'mujoco_arm_driver'}[driver])
     bag = None
     if not args.no_record:     # the recorder is stopped with metrics, after the producers
         bag = os.path.abspath(args.record or os.path.join(

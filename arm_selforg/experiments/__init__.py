@@ -21,6 +21,7 @@ EXPERIMENTS = {
     'convergence': 'convergence',
     'trap': 'trap',
     'distinguishable': 'distinguishable',
+    'plant': 'plant',
 }
 """Experiment name -> module in this package, in report order."""
 

@@ -88,9 +88,56 @@ def derive_settings(params, cfg: dict) -> dict:
     return cfg
 
 
+PLANTS = ('kinematic', 'mujoco')
+PLANT_SOURCE = 'docs/CHOICES.md (Physical arm)'
+PLANT_SETTINGS: dict[str, Spec] = {s.name: s for s in [
+    _s('actuator_gain', 'N m s/rad', 'velocity actuator gain: torque per unit velocity error',
+       'float', 200.0, lo=0.0, hi=1e6, lo_open=True, source=PLANT_SOURCE),
+    _s('torque_limit', 'N m', 'actuator torque limit (each joint)', 'float', 100.0, lo=0.0,
+       hi=1e6, lo_open=True, source=PLANT_SOURCE),
+    _s('joint_damping', 'N m s/rad', 'viscous joint damping', 'float', 0.1, lo=0.0, hi=1e4,
+       source=PLANT_SOURCE),
+    _s('joint_friction', 'N m', 'dry joint friction (MuJoCo frictionloss)', 'float', 0.0,
+       lo=0.0, hi=1e4, source=PLANT_SOURCE),
+    _s('sensor_noise', 'rad', 'standard deviation of the measured joint positions', 'float',
+       0.0, lo=0.0, hi=1.0, source=PLANT_SOURCE),
+    _s('command_latency', 's', 'delay between a command and its effect', 'float', 0.0,
+       lo=0.0, hi=1.0, source=PLANT_SOURCE),
+    _s('physics_timestep', 's', "MuJoCo's integration step", 'float', 0.001, lo=0.0,
+       hi=0.01, lo_open=True, source=PLANT_SOURCE),
+    _s('urdf', '', "the arm's URDF (empty: the package's urdf/arm.urdf)", 'str', '',
+       source=PLANT_SOURCE),
+]}
+"""The physical arm (arm_selforg.plant): the mujoco_arm_driver node's and the headless
+plant's (simulate --set plant=mujoco)."""
+
+MUJOCO_DRIVER_SETTINGS: dict[str, Spec] = {
+    **{k: DRIVER_SETTINGS[k] for k in ('joints', 'rate', 'initial_positions')},
+    'command_timeout': _s('command_timeout', 's', 'hold zero velocity when no command came '
+                          'for this long, as a safe driver does (0: hold the last command)',
+                          'float', 0.1, lo=0.0, hi=60.0, source=PLANT_SOURCE),
+    **PLANT_SETTINGS}
+
+HEADLESS_SETTINGS: dict[str, Spec] = {
+    'plant': _s('plant', '', "the arm simulate and the experiments integrate: kinematic (the "
+                "model's own Eq. (5)) or mujoco (a physical arm, arm_selforg.plant)", 'str',
+                'kinematic', choices=PLANTS, source=PLANT_SOURCE),
+    **PLANT_SETTINGS}
+"""Settings of the headless runs (simulate, experiments), not of a node."""
+
+DRIVERS = ('none', 'mock', 'mujoco')
+SUITE_SETTINGS: dict[str, Spec] = {
+    'arm_driver': _s('arm_driver', '', "the arm driver `arm_selforg up` starts for "
+                     "arm_interface external: none (a real one runs), mock (mock_arm_driver) or "
+                     "mujoco (mujoco_arm_driver)", 'str', 'none', choices=DRIVERS)}
+"""Settings of ``arm_selforg up`` itself, not of a node."""
+
 SETTINGS = {'controller': CONTROLLER_SETTINGS, 'targets': TARGETS_SETTINGS,
-            'metrics': METRICS_SETTINGS, 'mock_arm_driver': DRIVER_SETTINGS}
-ALL_SETTINGS: dict[str, Spec] = {k: s for table in SETTINGS.values() for k, s in table.items()}
+            'metrics': METRICS_SETTINGS, 'mock_arm_driver': DRIVER_SETTINGS,
+            'mujoco_arm_driver': MUJOCO_DRIVER_SETTINGS}
+ALL_SETTINGS: dict[str, Spec] = {
+    k: s for table in [*SETTINGS.values(), HEADLESS_SETTINGS, SUITE_SETTINGS]
+    for k, s in table.items()}
 """Every node setting: names a parameter file for the suite may hold beside the model's."""
 
 TARGETS_MODEL = ('seed', 'dt', 'n_targets', 'target_motion', 'v_max', 't_max', 'r_area',
@@ -136,6 +183,9 @@ def check_suite(params, settings: dict) -> None:
     if mode == 'lockstep' and not settings.get('publish_clock', True):
         raise ParameterError("parameter 'time_mode' = 'lockstep' needs 'publish_clock' = true "
                              '(the controller owns /clock)')
+    if settings.get('arm_driver', 'none') != 'none' and interface != 'external':
+        raise ParameterError(f"parameter 'arm_driver' = {settings['arm_driver']!r} needs "
+                             "'arm_interface' = 'external' (the controller must listen to it)")
     joints = settings.get('joints', list(JOINT_NAMES))
     if len(joints) != 2:
         raise ParameterError(f"parameter 'joints' = {joints!r}: allowed exactly two names "

@@ -224,6 +224,9 @@ def pack(tasks: list[dict], arms: int = PACK_ARMS) -> list[list[int]]:
     ``arms`` seeds together (a task with more seeds is a pack of its own)."""
     groups: dict[str, list[list[int]]] = {}
     for i, t in enumerate(tasks):
+        if t.get('options', {}).get('plant'):       # no ensemble: a pack of its own
+            groups[f'plant {i}'] = [[i]]
+            continue
         packs = groups.setdefault(task_module.pack_key(t), [[]])
         size = sum(len(tasks[j]['seeds']) for j in packs[-1])
         if packs[-1] and size + len(t['seeds']) > arms:

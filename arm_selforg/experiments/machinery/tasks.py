@@ -15,6 +15,9 @@ Options (all optional):
   trace taken every ``geo_every`` steps that is dropped afterwards.
 * ``batches``: keep each run's stats at the end of that many equal batches (``batch_stats``),
   for batch-means error bars (:mod:`arm_selforg.core.uncertainty`).
+* ``plant``: the fields of :class:`arm_selforg.plant.mujoco_arm.PlantConfig`: each seed runs
+  on the physical arm through the seam's loop (:func:`arm_selforg.plant.loop.run_plant`)
+  instead of the engine (P_close, P_new, episodes, the runaway record, the plant's failure).
 * ``section``: ``{'column', 'level', 'from_t', 'every'}``: a Poincare section of the trace
   (taken every ``every`` steps, then dropped) where ``column`` crosses ``level`` upwards after
   ``from_t`` s: the crossing times and the state there (:func:`poincare`).
@@ -136,13 +139,32 @@ def compute(task: dict) -> dict:
     return compute_pack([task])[0]
 
 
+def compute_plant(task: dict) -> dict:
+    """A task with the ``plant`` option: each seed on the physical arm."""
+    from ...plant.loop import run_plant
+    from ...plant.mujoco_arm import PlantConfig
+    cfg = PlantConfig(**task['options']['plant'])
+    base = resolve_values(task['params'])
+    runs, wall = [], 0.0
+    for s in task['seeds']:
+        r = run_plant(base.replace(seed=int(s)), cfg, int(task['steps']))
+        wall += r['wall_s']
+        runs.append({k: r[k] for k in ('seed', 'p_close', 'p_new', 'episodes', 'steps',
+                                       'runaway', 'runaway_t', 'runaway_share',
+                                       'plant_failure', 'steps_per_s')})
+    return {'runs': runs, 'arm_steps': int(task['steps']) * len(runs), 'wall_s': wall}
+
+
 def compute_pack(tasks: list[dict]) -> list[dict]:
     """Run tasks of one :func:`pack_key` as one ensemble; their results, in order (each as
-    :func:`compute` gives it alone: an arm's numbers do not depend on its neighbours)."""
+    :func:`compute` gives it alone: an arm's numbers do not depend on its neighbours).
+    Tasks with the ``plant`` option run one by one on the physical arm."""
     import numba
     numba.set_num_threads(1)    # parallelism comes from running many packs at once
     task = tasks[0]
     opts = dict(task.get('options', {}))
+    if opts.get('plant'):
+        return [compute_plant(t) for t in tasks]
     plists = []
     for t in tasks:
         base = resolve_values(t['params'])

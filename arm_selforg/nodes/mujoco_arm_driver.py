@@ -1,0 +1,83 @@
+"""``mujoco_arm_driver``: a physical arm in MuJoCo that speaks what a ros2_control arm speaks.
+
+Subscribes ``forward_velocity_controller/commands`` (std_msgs/Float64MultiArray, one velocity
+per joint in ``joints`` order, rad/s), advances the MuJoCo arm of ``urdf/arm.urdf``
+(:mod:`arm_selforg.plant.mujoco_arm`: velocity actuators with ``actuator_gain`` and
+``torque_limit``, joint damping and friction, ``sensor_noise``, ``command_latency``) by one
+period at ``rate`` in real time (steady clock) and publishes ``joint_states`` with position,
+velocity and effort, like ``joint_state_broadcaster``. No command for ``command_timeout``, or a
+malformed one (wrong length, NaN/inf: ignored with a throttled warning): zero velocity, as a
+safe driver holds. A MuJoCo step that goes unstable: zero velocity, the arm reset to the last
+finite state, an error naming the parameters to change.
+"""
+from __future__ import annotations
+
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from ..graph import topics as T
+from ..plant.mujoco_arm import MujocoArm, PlantConfig, PlantError
+from . import base
+
+
+class MujocoArmDriver(base.SuiteNode):
+    def __init__(self):
+        super().__init__('mujoco_arm_driver')
+        self.joints = list(self.cfg['joints'])
+        self.period = 1.0 / self.cfg['rate']
+        self.plant_cfg = PlantConfig.from_settings(self.cfg)
+        try:
+            self.plant = MujocoArm(self.plant_cfg, self.cfg['initial_positions'], self.period,
+                                   seed=self.params.seed)
+        except PlantError as exc:
+            raise base.StartupError(str(exc)) from None
+        self.cmd = [0.0] * len(self.joints)
+        self.steady = base.steady_clock()
+        self.last_cmd_ns = None
+        self.pub = self.create_publisher(JointState, T.TOPIC_JOINT_STATES, base.qos_stream(10))
+        self.create_subscription(Float64MultiArray, T.TOPIC_COMMANDS, self.on_command,
+                                 base.qos_stream(10))
+        self.msg = JointState(name=self.joints)
+        self.create_timer(self.period, self.on_timer, clock=self.steady)
+        self.get_logger().info(
+            f'MuJoCo arm: joints {self.joints}, {self.cfg["rate"]} Hz, gain '
+            f'{self.plant_cfg.actuator_gain} N m s/rad ({self.plant.bandwidth_hz:.1f} Hz '
+            f'stretched), torque limit {self.plant_cfg.torque_limit} N m, latency '
+            f'{self.plant_cfg.command_latency} s')
+
+    def on_command(self, msg):
+        if len(msg.data) != len(self.joints):
+            return self.warn('command length', f'command with {len(msg.data)} values ignored: '
+                             f'expected one per joint {self.joints}')
+        if not base.all_finite(msg.data):
+            return self.warn('command values', 'command with NaN/inf ignored')
+        self.cmd = [float(v) for v in msg.data]
+        self.last_cmd_ns = self.steady.now().nanoseconds
+
+    def on_timer(self):
+        now = self.steady.now().nanoseconds
+        stale = self.last_cmd_ns is None or \
+            now - self.last_cmd_ns > self.cfg['command_timeout'] * 1e9
+        if stale and self.last_cmd_ns is not None:
+            self.warn('stale', f'no command for {self.cfg["command_timeout"]} s: holding zero '
+                      'velocity', 5.0)
+        data = self.plant.data
+        saved = data.qpos.copy(), data.qvel.copy()
+        try:
+            self.plant.step([0.0, 0.0] if stale else self.cmd)
+        except PlantError as exc:
+            data.qpos[:], data.qvel[:] = saved
+            self.cmd, self.last_cmd_ns = [0.0, 0.0], None
+            return self.warn('unstable', f'{exc}: commanding zero velocity', 5.0)
+        q, v, effort = self.plant.measured()
+        self.msg.header.stamp = self.get_clock().now().to_msg()
+        self.msg.position, self.msg.velocity, self.msg.effort = list(q), list(v), list(effort)
+        self.pub.publish(self.msg)
+
+
+def main(args=None) -> int:
+    return base.run('mujoco_arm_driver', MujocoArmDriver, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,77 @@
+"""The ros2_control files agree with each other, the URDF and the controller node. They cannot
+run here (ros2_control is not on PyPI): what is checked is that they parse, name the same joints
+and interfaces, and that the launch file points at files the package installs."""
+import ast
+import os
+import xml.etree.ElementTree as ET
+
+import yaml
+
+from arm_selforg.graph.parameters import CONTROLLER_SETTINGS, MUJOCO_DRIVER_SETTINGS
+from arm_selforg.graph.topics import TOPIC_COMMANDS
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def urdf():
+    return ET.parse(os.path.join(REPO, 'urdf', 'arm.urdf')).getroot()
+
+
+def controllers():
+    with open(os.path.join(REPO, 'config', 'ros2_controllers.yaml'), encoding='utf-8') as fh:
+        return yaml.safe_load(fh)
+
+
+def test_the_ros2_control_block_has_velocity_commands_on_the_urdfs_joints():
+    root = urdf()
+    movable = [j.get('name') for j in root.findall('joint') if j.get('type') != 'fixed']
+    (block,) = root.findall('ros2_control')
+    assert block.get('type') == 'system'
+    assert block.find('hardware/plugin').text == 'mock_components/GenericSystem'
+    joints = block.findall('joint')
+    assert [j.get('name') for j in joints] == movable == ['shoulder_joint', 'elbow_joint']
+    for j in joints:
+        assert [c.get('name') for c in j.findall('command_interface')] == ['velocity']
+        assert {s.get('name') for s in j.findall('state_interface')} == {'position', 'velocity'}
+
+
+def test_the_controllers_drive_those_interfaces_in_the_controllers_order():
+    c = controllers()
+    manager = c['controller_manager']['ros__parameters']
+    assert manager['joint_state_broadcaster']['type'] == \
+        'joint_state_broadcaster/JointStateBroadcaster'
+    assert manager['forward_velocity_controller']['type'] == \
+        'forward_command_controller/ForwardCommandController'
+    fwd = c['forward_velocity_controller']['ros__parameters']
+    assert fwd['interface_name'] == 'velocity'
+    assert fwd['joints'] == CONTROLLER_SETTINGS['joints'].default          # command order
+    assert fwd['joints'] == MUJOCO_DRIVER_SETTINGS['joints'].default
+    # the controller publishes where a forward_command_controller named so subscribes
+    assert TOPIC_COMMANDS == 'forward_velocity_controller/commands'
+    assert manager['update_rate'] > 0
+
+
+def test_the_launch_file_starts_the_manager_spawners_and_suite_with_installed_files():
+    path = os.path.join(REPO, 'launch', 'ros2_control.launch.py')
+    with open(path, encoding='utf-8') as fh:
+        tree = ast.parse(fh.read(), path)
+    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)
+             and getattr(n.func, 'id', '') == 'Node']
+    execs = {next(k.value.value for k in c.keywords if k.arg == 'executable') for c in calls}
+    assert execs == {'ros2_control_node', 'spawner', 'robot_state_publisher', 'controller',
+                     'targets', 'metrics'}
+    spawned = {a.value for c in calls for k in c.keywords if k.arg == 'arguments'
+               for a in k.value.elts}
+    assert spawned == set(controllers()['controller_manager']['ros__parameters']) - \
+        {'update_rate'}
+    strings = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
+               and isinstance(n.value, str)}
+    for name in ('ros2_controllers.yaml', 'arm.urdf', 'external.yaml', 'ed.yaml'):
+        assert name in strings
+    with open(os.path.join(REPO, 'setup.py'), encoding='utf-8') as fh:
+        setup = fh.read()
+    assert "glob('config/*.yaml')" in setup and "glob('urdf/*.urdf')" in setup
+    assert "glob('launch/*.launch.py')" in setup
+    with open(os.path.join(REPO, 'config', 'external.yaml'), encoding='utf-8') as fh:
+        overlay = yaml.safe_load(fh)['/**']['ros__parameters']
+    assert overlay['arm_interface'] == 'external'
