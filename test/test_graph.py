@@ -147,8 +147,14 @@ def test_inputs_are_checked_with_a_reason_naming_the_field():
 
 def test_suite_rules_are_checked_before_start():
     params = preset('ED')
-    with pytest.raises(ValueError, match="'arm_interface' = 'simulated'"):
-        check_suite(params, {'time_mode': 'lockstep', 'arm_interface': 'external'})
+    for driver in ('none', 'mock'):
+        with pytest.raises(ValueError, match="'arm_driver' = 'mujoco'"):
+            check_suite(params, {'time_mode': 'lockstep', 'arm_interface': 'external',
+                                 'arm_driver': driver})
+    check_suite(params, {'time_mode': 'lockstep', 'arm_interface': 'external',
+                         'arm_driver': 'mujoco'})
+    with pytest.raises(ValueError, match="needs 'arm_interface' = 'external'"):
+        check_suite(params, {'arm_driver': 'mujoco'})
     with pytest.raises(ValueError, match="'publish_clock' = true"):
         check_suite(params, {'time_mode': 'lockstep', 'publish_clock': False})
     with pytest.raises(ValueError, match='exactly two names'):

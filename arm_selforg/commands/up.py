@@ -76,6 +76,8 @@ def _resolve(args) -> tuple[dict, str, str]:
     res = command_line(args.config, None, args.set, extra=ALL_SETTINGS)
     for note in res.notes:
         print(f'arm_selforg up: note: {note}', file=sys.stderr)
+    if args.mock_driver:
+        res.extra['arm_driver'] = 'mock'
     check_suite(res.params, res.extra)
     sources = ' + '.join(args.config or ['the presets'])
     text = as_parameter_file({**res.params.public(), **res.extra}, f'# arm_selforg up: {sources}')

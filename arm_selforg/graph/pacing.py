@@ -4,7 +4,8 @@ Real time: each node paces itself on the steady clock (sim time must not pace th
 produces it): the steps due are those with step * dt <= wall time * real_time_factor since an
 anchor. After a stall (more steps due than ``max_burst`` timer periods hold) a node takes one
 step and re-anchors, counting the steps it skipped, instead of bursting through stale inputs.
-Lockstep: the controller takes step k as soon as the targets stamped k * dt are in.
+Lockstep: the controller takes step k as soon as the targets stamped k * dt are in (and, for
+an external arm in lockstep, the joint_states stamped k * dt: :class:`LockstepArm`).
 """
 from __future__ import annotations
 
@@ -69,6 +70,26 @@ class LockstepQueue:
             vx, vy = np.zeros_like(tx), np.zeros_like(ty)
         self.prev = (step, tx, ty)
         return tx, ty, vx, vy
+
+
+class LockstepArm:
+    """External arm in lockstep: the measured joint angles (rad) by step, from joint_states
+    stamped step * dt (a lockstep driver publishes them after each command)."""
+
+    def __init__(self):
+        self.buf: dict[int, tuple[float, float]] = {}
+
+    def put(self, step: int, alpha: float, beta: float, current: int) -> bool:
+        if step < current:
+            return False
+        self.buf[step] = (alpha, beta)
+        return True
+
+    def ready(self, step: int) -> bool:
+        return step in self.buf
+
+    def take(self, step: int) -> tuple[float, float]:
+        return self.buf.pop(step)
 
 
 class LatestTargets:

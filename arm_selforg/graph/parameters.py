@@ -112,6 +112,7 @@ PLANT_SETTINGS: dict[str, Spec] = {s.name: s for s in [
 plant's (simulate --set plant=mujoco)."""
 
 MUJOCO_DRIVER_SETTINGS: dict[str, Spec] = {
+    'time_mode': _TIME_MODE,
     **{k: DRIVER_SETTINGS[k] for k in ('joints', 'rate', 'initial_positions')},
     'command_timeout': _s('command_timeout', 's', 'hold zero velocity when no command came '
                           'for this long, as a safe driver does (0: hold the last command)',
@@ -177,9 +178,12 @@ def check_suite(params, settings: dict) -> None:
     """Rules across nodes (ParameterError): run by ``up`` before start, by each node."""
     mode = settings.get('time_mode', 'realtime')
     interface = settings.get('arm_interface', 'simulated')
-    if mode == 'lockstep' and interface == 'external':
-        raise ParameterError("parameter 'time_mode' = 'lockstep' needs 'arm_interface' = "
-                             "'simulated' (a driver runs in real time)")
+    if mode == 'lockstep' and interface == 'external' and \
+            settings.get('arm_driver', 'none') != 'mujoco':
+        raise ParameterError("parameter 'time_mode' = 'lockstep' with 'arm_interface' = "
+                             "'external' needs a driver that steps on each command: "
+                             "'arm_driver' = 'mujoco' (a real arm and mock_arm_driver run in "
+                             "real time)")
     if mode == 'lockstep' and not settings.get('publish_clock', True):
         raise ParameterError("parameter 'time_mode' = 'lockstep' needs 'publish_clock' = true "
                              '(the controller owns /clock)')

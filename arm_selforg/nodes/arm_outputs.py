@@ -30,8 +30,8 @@ class ArmOutputs:
         pub = node.create_publisher
         self.send = node.publish_waiting if lossless else (lambda p, m: p.publish(m))
         self.pub_js = None if external else pub(JointState, T.TOPIC_JOINT_STATES, stream)
-        self.pub_cmd = pub(Float64MultiArray, T.TOPIC_COMMANDS, base.qos_stream(10)) \
-            if external else None
+        self.pub_cmd = pub(Float64MultiArray, T.TOPIC_COMMANDS,
+                           stream if lossless else base.qos_stream(10)) if external else None
         self.pub_hand = pub(PointStamped, T.TOPIC_HAND, stream)
         self.pub_int = pub(Float64MultiArray, T.TOPIC_INTERNALS, stream)
         self.js = JointState(name=list(joints))
@@ -52,7 +52,7 @@ class ArmOutputs:
             self.js.velocity = velocities
             self.send(self.pub_js, self.js)
         if self.pub_cmd is not None:
-            self.pub_cmd.publish(Float64MultiArray(data=array('d', velocities)))
+            self.send(self.pub_cmd, Float64MultiArray(data=array('d', velocities)))
         self.hand_msg.header.stamp = stamp
         self.hand_msg.point.x, self.hand_msg.point.y = hand
         self.send(self.pub_hand, self.hand_msg)

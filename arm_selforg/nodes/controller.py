@@ -8,7 +8,9 @@ targets of that step; :class:`~arm_selforg.nodes.arm_outputs.ArmOutputs` publish
 Time (:mod:`arm_selforg.graph.pacing`): ``lockstep`` takes step k as soon as the targets
 stamped k * dt are in (bit-identical runs); ``realtime`` paces the steps on the steady clock.
 External arm: the measured joint angles replace the integrated ones before each step; stale or
-malformed joint_states command zero velocity, with a throttled warning.
+malformed joint_states command zero velocity, with a throttled warning. In lockstep the step
+also waits for the joint_states stamped k * dt (from a driver that steps on each command:
+mujoco_arm_driver in lockstep), so runs through a physical arm are deterministic too.
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ from sensor_msgs.msg import JointState
 from ..core.stepper import Stepper
 from ..graph import topics as T
 from ..graph.inputs import InputError, joint_angles, target_positions
-from ..graph.pacing import LatestTargets, LockstepQueue, MeasuredArm, RealtimePacer
+from ..graph.pacing import LatestTargets, LockstepArm, LockstepQueue, MeasuredArm, RealtimePacer
 from . import base
 from .arm_outputs import ArmOutputs
 
@@ -43,6 +45,7 @@ class Controller(base.SuiteNode):
         self.queue = LockstepQueue(prm.dt)
         self.targets = LatestTargets(prm.n_targets)
         self.measured = MeasuredArm()
+        self.measured_by_step = LockstepArm()
         self.create_subscription(PoseArray, T.TOPIC_TARGETS, self.on_targets,
                                  base.qos_latched(1000))
         # lockstep loses no step: a slow reader (metrics, the recorder) holds the arm back
@@ -53,7 +56,7 @@ class Controller(base.SuiteNode):
             if cfg['publish_clock'] else None
         if self.external:
             self.create_subscription(JointState, T.TOPIC_JOINT_STATES, self.on_joint_states,
-                                     base.qos_stream(10))
+                                     base.qos_lossless() if self.lockstep else base.qos_stream(10))
         self.started = self.finished = False
         self.progress_mark = -1
         if self.lockstep:
@@ -105,6 +108,14 @@ class Controller(base.SuiteNode):
     def on_joint_states(self, msg):
         try:
             a, b = joint_angles(msg.name, msg.position, self.cfg['joints'])
+            if self.lockstep:           # the driver's state at the start of step k
+                step, rest = divmod(base.ns_of(msg.header.stamp), self.dt_ns)
+                if rest:
+                    return self.warn('js stamp', 'joint_states stamp is not a multiple of dt: '
+                                     'ignored')
+                if self.measured_by_step.put(step, a, b, self.arm.step):
+                    self.run_lockstep()
+                return
             self.measured.put(a, b, base.ns_of(msg.header.stamp), self.steady.now().nanoseconds)
         except InputError as exc:
             self.measured.forget()        # zero velocity until a good one arrives
@@ -149,7 +160,10 @@ class Controller(base.SuiteNode):
     def run_lockstep(self):
         if not (self.started and self.lockstep):
             return
-        while self.queue.ready(self.arm.step) and not self._limit_reached():
+        while self.queue.ready(self.arm.step) and not self._limit_reached() and \
+                (not self.external or self.measured_by_step.ready(self.arm.step)):
+            if self.external:
+                self.arm.arm[0], self.arm.arm[1] = self.measured_by_step.take(self.arm.step)
             if not self.do_step(*self.queue.take(self.arm.step)):
                 return
             if self.arm.step % CLOCK_EVERY == 0:

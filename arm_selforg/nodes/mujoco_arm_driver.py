@@ -9,6 +9,12 @@ velocity and effort, like ``joint_state_broadcaster``. No command for ``command_
 malformed one (wrong length, NaN/inf: ignored with a throttled warning): zero velocity, as a
 safe driver holds. A MuJoCo step that goes unstable: zero velocity, the arm reset to the last
 finite state, an error naming the parameters to change.
+
+``time_mode: lockstep`` (with the controller in lockstep): each command advances the arm by one
+model step dt and the joint_states of the next step are published stamped (k + 1) * dt, the
+first (k = 0) until a command comes; nothing runs on the wall clock, so a run through the
+physical arm is deterministic and as fast as the graph (equal to the headless
+``simulate --set plant=mujoco`` run, a test).
 """
 from __future__ import annotations
 
@@ -24,7 +30,8 @@ class MujocoArmDriver(base.SuiteNode):
     def __init__(self):
         super().__init__('mujoco_arm_driver')
         self.joints = list(self.cfg['joints'])
-        self.period = 1.0 / self.cfg['rate']
+        self.lockstep = self.cfg['time_mode'] == 'lockstep'
+        self.period = self.params.dt if self.lockstep else 1.0 / self.cfg['rate']
         self.plant_cfg = PlantConfig.from_settings(self.cfg)
         try:
             self.plant = MujocoArm(self.plant_cfg, self.cfg['initial_positions'], self.period,
@@ -34,11 +41,17 @@ class MujocoArmDriver(base.SuiteNode):
         self.cmd = [0.0] * len(self.joints)
         self.steady = base.steady_clock()
         self.last_cmd_ns = None
-        self.pub = self.create_publisher(JointState, T.TOPIC_JOINT_STATES, base.qos_stream(10))
-        self.create_subscription(Float64MultiArray, T.TOPIC_COMMANDS, self.on_command,
-                                 base.qos_stream(10))
+        qos = base.qos_lossless() if self.lockstep else base.qos_stream(10)
+        self.pub = self.create_publisher(JointState, T.TOPIC_JOINT_STATES, qos)
+        self.create_subscription(Float64MultiArray, T.TOPIC_COMMANDS, self.on_command, qos)
         self.msg = JointState(name=self.joints)
-        self.create_timer(self.period, self.on_timer, clock=self.steady)
+        self.k = 0
+        if self.lockstep:
+            self.dt_ns = base.dt_ns(self.params.dt)
+            self.fill(base.stamp_ns(0))
+            self.create_timer(0.2, self.offer_first, clock=self.steady)
+        else:
+            self.create_timer(self.period, self.on_timer, clock=self.steady)
         self.get_logger().info(
             f'MuJoCo arm: joints {self.joints}, {self.cfg["rate"]} Hz, gain '
             f'{self.plant_cfg.actuator_gain} N m s/rad ({self.plant.bandwidth_hz:.1f} Hz '
@@ -53,6 +66,38 @@ class MujocoArmDriver(base.SuiteNode):
             return self.warn('command values', 'command with NaN/inf ignored')
         self.cmd = [float(v) for v in msg.data]
         self.last_cmd_ns = self.steady.now().nanoseconds
+        if self.lockstep:         # one command, one step: the state of step k + 1 follows
+            self.advance(self.cmd)
+            self.k += 1
+            self.fill(base.stamp_ns(self.k * self.dt_ns))
+            self.publish_waiting(self.pub, self.msg)
+
+    def offer_first(self):
+        """Lockstep: the state of step 0 until the first command (the controller may join
+        late; it ignores repeats)."""
+        if self.k == 0:
+            self.publish_waiting(self.pub, self.msg)
+
+    def fill(self, stamp) -> None:
+        """The joint_states message of the arm's state now (one measurement: one noise
+        draw), stamped ``stamp``."""
+        q, v, effort = self.plant.measured()
+        self.msg.header.stamp = stamp
+        self.msg.position, self.msg.velocity, self.msg.effort = list(q), list(v), list(effort)
+
+    def advance(self, cmd) -> bool:
+        """One period of the arm under ``cmd``; False (zero velocity, the last finite state
+        kept, a warning) when MuJoCo's step went unstable."""
+        data = self.plant.data
+        saved = data.qpos.copy(), data.qvel.copy()
+        try:
+            self.plant.step(cmd)
+        except PlantError as exc:
+            data.qpos[:], data.qvel[:] = saved
+            self.cmd, self.last_cmd_ns = [0.0, 0.0], None
+            self.warn('unstable', f'{exc}: commanding zero velocity', 5.0)
+            return False
+        return True
 
     def on_timer(self):
         now = self.steady.now().nanoseconds
@@ -61,18 +106,9 @@ class MujocoArmDriver(base.SuiteNode):
         if stale and self.last_cmd_ns is not None:
             self.warn('stale', f'no command for {self.cfg["command_timeout"]} s: holding zero '
                       'velocity', 5.0)
-        data = self.plant.data
-        saved = data.qpos.copy(), data.qvel.copy()
-        try:
-            self.plant.step([0.0, 0.0] if stale else self.cmd)
-        except PlantError as exc:
-            data.qpos[:], data.qvel[:] = saved
-            self.cmd, self.last_cmd_ns = [0.0, 0.0], None
-            return self.warn('unstable', f'{exc}: commanding zero velocity', 5.0)
-        q, v, effort = self.plant.measured()
-        self.msg.header.stamp = self.get_clock().now().to_msg()
-        self.msg.position, self.msg.velocity, self.msg.effort = list(q), list(v), list(effort)
-        self.pub.publish(self.msg)
+        if self.advance([0.0, 0.0] if stale else self.cmd):
+            self.fill(self.get_clock().now().to_msg())
+            self.pub.publish(self.msg)
 
 
 def main(args=None) -> int:
