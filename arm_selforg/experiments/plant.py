@@ -37,12 +37,18 @@ def default_plant() -> PlantConfig:
     return PlantConfig.from_settings({k: s.default for k, s in HEADLESS_SETTINGS.items()})
 
 
+def broken(rr, kin: float, key: str) -> bool:
+    """A point is broken when ``key``'s mean is below half of ``kin`` or most of its runs ran
+    away (f past the scheme's stability limit: the numbers are no longer the model's)."""
+    return stat(rr, key)[0] < 0.5 * kin or sum(1 for r in rr if r['runaway']) > len(rr) / 2
+
+
 def breakdown(values, runs, kin: float, key: str, bad: str) -> str:
-    """Where ``key``'s mean falls below half of ``kin``: from the good end of the sweep, the
-    first value that does ('<= v' when small values hurt, '>= v' when large ones do)."""
+    """From the good end of the sweep, the first broken value ('<= v' when small values
+    hurt, '>= v' when large ones do)."""
     pairs = list(zip(values, runs))
     for v, rr in (reversed(pairs) if bad == 'low' else pairs):
-        if stat(rr, key)[0] < 0.5 * kin:
+        if broken(rr, kin, key):
             return f'{"<=" if bad == "low" else ">="} {v:g}'
     return f'none in {values[0]:g}-{values[-1]:g}'
 
@@ -68,7 +74,9 @@ def run(ctx) -> str:
         kin, phy = runs[2 * k], runs[2 * k + 1]
         rows.append([v, pm(*stat(kin, 'p_close')), pm(*stat(phy, 'p_close')),
                      pm(*stat(kin, 'p_new')), pm(*stat(phy, 'p_new')),
-                     str(sum(1 for r in phy if r.get('plant_failure')))])
+                     str(sum(1 for r in phy if r.get('plant_failure'))),
+                     f"{sum(1 for r in kin if r['runaway'])} / "
+                     f"{sum(1 for r in phy if r['runaway'])}"])
         out['variants'][v] = {'kinematic': [stat(kin, q) for q in ('p_close', 'p_new')],
                               'physical': [stat(phy, q) for q in ('p_close', 'p_new')]}
     kin_ed = runs[0]
@@ -94,6 +102,7 @@ def run(ctx) -> str:
         ax.legend(fontsize=7)
         srows.append([f'{name} ({unit})', ' / '.join(f'{p[0]:.2f}' for p in pc),
                       ' / '.join(f'{p[0]:.2f}' for p in pn),
+                      ' / '.join(str(sum(1 for r in x if r['runaway'])) for x in rr),
                       breakdown(values, rr, kc, 'p_close', bad),
                       breakdown(values, rr, kn, 'p_new', bad)])
     fig.suptitle(f'ED on the MuJoCo arm, {len(seeds)} seeds x {steps * 0.01:.0f} s per point; '
@@ -111,12 +120,15 @@ def run(ctx) -> str:
         f'it (median {np.median(speed):.3g} steps/s per core). Files: `plant.png`, '
         '`plant.json`.', '',
         table(['variant', 'P_close kinematic', 'P_close physical', 'P_new kinematic',
-               'P_new physical', 'plant failures'], rows), '',
+               'P_new physical', 'plant failures', 'runaway runs kinematic / physical'],
+              rows), '',
         'ED against one property of the physical arm at a time (the others at their '
-        'defaults); breakdown = the first value where P_close (following) or P_new (switching) '
-        'is below half of the kinematic arm\'s:', '',
-        table(['swept', 'P_close', 'P_new', 'following breaks at', 'switching stops at'],
-              srows), '',
+        'defaults); breakdown = from the good end, the first value where P_close (following) '
+        'or P_new (switching) is below half of the kinematic arm\'s, or where most runs ran '
+        'away (a weak arm cannot follow the model, U stays above E_t and ED\'s f0 falls past '
+        'the scheme\'s stability limit):', '',
+        table(['swept', 'P_close', 'P_new', 'runaway runs', 'following breaks at',
+               'switching stops at'], srows), '',
         'The stiff-actuator limit (gain 1e5-1e6 N m s/rad, no losses) is the kinematic arm: '
         'the joint angles follow the engine\'s within 1e-3 rad over 10 s and converge as '
         '1/gain (`test/test_plant.py`).'])
