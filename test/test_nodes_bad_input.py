@@ -118,14 +118,18 @@ def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
         def stamps():
             return [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
                     for m in probe.messages(TOPIC_TARGETS)]
-        # /clock forward to step 100: the window of step 100 reaches the probe
-        for step in (0, 100):
-            pub_clock.publish(Clock(clock=stamp_ns(step * 10_000_000)))
-        assert wait_for(lambda: 105 * 10_000_000 in stamps(), timeout=30), stamps()[-5:]
-        # then back to step 50: ignored with a warning, nothing published beyond the window
-        pub_clock.publish(Clock(clock=stamp_ns(50 * 10_000_000)))
-        assert wait_for(lambda: 'jumped back' in log_text(targets), timeout=30)
-        assert stamps() == sorted(stamps()) and max(stamps()) == 105 * 10_000_000
+        # /clock 0, then one stray far ahead (issue 11: it froze the node publishing towards
+        # it): ignored with a warning, no burst; then a real step within the window is followed
+        pub_clock.publish(Clock(clock=stamp_ns(0)))
+        assert wait_for(lambda: 5 * 10_000_000 in stamps(), timeout=30), stamps()[-5:]
+        pub_clock.publish(Clock(clock=stamp_ns(100_000 * 10**9)))
+        assert wait_for(lambda: 'beyond the objects published' in log_text(targets), timeout=30)
+        pub_clock.publish(Clock(clock=stamp_ns(5 * 10_000_000)))
+        assert wait_for(lambda: 10 * 10_000_000 in stamps(), timeout=30), stamps()[-5:]
+        # then back to step 2 once: held with a warning, nothing published beyond the window
+        pub_clock.publish(Clock(clock=stamp_ns(2 * 10_000_000)))
+        assert wait_for(lambda: 'went back to step 2' in log_text(targets), timeout=30)
+        assert stamps() == sorted(stamps()) and max(stamps()) == 10 * 10_000_000
         # joint_states of the wrong length, unknown names, NaN: zero velocity, warnings
         bad = [JointState(name=['shoulder_joint', 'elbow_joint'], position=[0.1]),
                JointState(name=['a', 'b'], position=[0.1, 0.2]),
@@ -148,6 +152,19 @@ def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
             pub_js.publish(good)
             return any(list(c.data) != [0.0, 0.0] for c in probe.messages(TOPIC_COMMANDS)[-5:])
         assert wait_for(moving, timeout=20)
+        # one joint_states stamped far in the future (issue 11: every later command was zero
+        # until a restart): held and dropped, the good ones after it keep the arm moving
+        future = JointState(name=['shoulder_joint', 'elbow_joint'], position=[0.3, 1.2])
+        future.header.stamp.sec = 10**6
+        pub_js.publish(future)
+        assert wait_for(lambda: 'jumped by more than 1 s' in log_text(controller), timeout=10)
+        n = len(probe.messages(TOPIC_COMMANDS))
+
+        def moving_after():
+            pub_js.publish(good)
+            return any(list(c.data) != [0.0, 0.0]
+                       for c in probe.messages(TOPIC_COMMANDS)[n + 20:])
+        assert wait_for(moving_after, timeout=20)
         pub_js.publish(bad[1])
         assert wait_for(lambda: list(probe.messages(TOPIC_COMMANDS)[-1].data) == [0.0, 0.0],
                         timeout=10)

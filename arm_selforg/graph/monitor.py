@@ -11,7 +11,11 @@ accepted row with f < f_limit marks the run runaway (``runaway_step``, ``runaway
 below the limit are counted in ``runaway_rows``).
 
 Rows are accepted in step order: a repeated or older step is ignored (``out_of_order``), a jump
-forward is counted in ``missed_steps``; an unreadable row is ``rejected`` with its reason.
+forward is counted in ``missed_steps``; an unreadable row is ``rejected`` with its reason. A row
+whose step goes back, or jumps more than :data:`MAX_JUMP` ahead, is held (:mod:`.sequence`):
+dropped (``out_of_order``, or ``stray_rows`` for a jump ahead) unless the next row continues from
+it and not from the stream before, which starts a new segment (a restarted controller:
+``segments``; the open episode is closed at the boundary).
 """
 from __future__ import annotations
 
@@ -23,6 +27,10 @@ from ..core.equations import is_following
 from ..core.following import N_CLOSE, N_STEPS, FollowingTracker
 from ..core.stability import runaway_step
 from .internals import Decoder, InternalsError, encode, labels
+from .sequence import HELD, SEGMENT, SequenceGuard
+
+MAX_JUMP = 10_000
+"""Steps (100 s at dt = 0.01) a row may jump from the last without being held."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +67,9 @@ class FollowingMonitor:
         self.runaway_rows = 0
         self.runaway_t = math.nan
         self.last_row = None         # the last accepted row (internals.Row)
+        self.guard = SequenceGuard(MAX_JUMP, max_back=0)   # a controller never steps back
+        self.stray_rows = 0
+        self._time_before = 0.0          # sim time of the segments before the current one
         self._finished = False
 
     def update(self, data: Sequence[float], label: str | None = None) -> StepResult | None:
@@ -76,6 +87,20 @@ class FollowingMonitor:
             self.last_reject_reason = (f'internals row with {self.decoder.n} objects, the run '
                                        f'has {self.tracker._counts.shape[1]}')
             return None
+        strays = self.guard.strays
+        verdict = self.guard.check(row.step)
+        if self.guard.strays > strays:   # the row held before this one was not confirmed
+            if self.last_step is not None and self.guard.last_stray <= self.last_step:
+                self.out_of_order += 1
+            else:
+                self.stray_rows += 1
+        if verdict == HELD:
+            return None
+        if verdict == SEGMENT:           # a restart: no gap, no order across the boundary
+            self.tracker.finish()
+            dt = self.dt if math.isfinite(self.dt) else 0.0
+            self._time_before += self.last_t - self.first_t + dt
+            self.first_t, self.last_step = row.t, None
         if self.last_step is not None and row.step <= self.last_step:
             self.out_of_order += 1
             return None
@@ -90,11 +115,12 @@ class FollowingMonitor:
         self.last_row = row
         self.E_t, self.v_tar_max = row.E_t, row.v_tar_max
         follow = bool(is_following(row.U, row.f, row.v_arm, row.E_t, row.v_tar_max))
-        beyond = row.f < row.f_limit             # False for NaN (rows without f_limit)
-        if beyond and not self.runaway_at:
-            self.runaway_t = row.t
+        before = self.runaway_rows               # f < NaN is false: rows without f_limit
         self.runaway_at, self.runaway_rows = runaway_step(
             self.runaway_at, self.runaway_rows, row.step, row.f, row.f_limit)
+        beyond = self.runaway_rows > before
+        if beyond and math.isnan(self.runaway_t):
+            self.runaway_t = row.t
         change = self.tracker.update(follow, row.nearest)
         episode = None
         if change == -1:
@@ -150,13 +176,16 @@ class FollowingMonitor:
             'episodes': tr.n_episodes if tr else 0,
             'first_step': -1 if self.first_step is None else self.first_step,
             'last_step': -1 if self.last_step is None else self.last_step,
-            'sim_time': 0.0 if self.first_t is None else self.last_t - self.first_t + dt,
+            'sim_time': 0.0 if self.first_t is None else
+            self._time_before + self.last_t - self.first_t + dt,
             'missed_steps': self.missed_steps,
             'out_of_order': self.out_of_order,
             'rejected': self.rejected,
             'E_t': self.E_t,
             'v_tar_max': self.v_tar_max,
             'variant_state': list(self.decoder.state_names),
+            'segments': 1 + self.guard.segments,
+            'stray_rows': self.stray_rows,
             'runaway': self.runaway,
             'runaway_step': self.runaway_at - 1,
             'runaway_t': self.runaway_t,

@@ -120,19 +120,23 @@ class LatestTargets:
 
 class MeasuredArm:
     """External arm: the last good joint angles (rad) from the driver and when they came
-    (steady ns); stale after ``timeout`` s, forgotten on a malformed message."""
+    (steady ns); stale after ``timeout`` s, forgotten on a malformed message. A stamp that goes
+    back or jumps more than ``max_jump_s`` ahead is held (:mod:`.sequence`): ignored as a stray
+    unless the next one continues from it (a driver with a new time base)."""
 
-    def __init__(self):
+    def __init__(self, max_jump_s: float = 1.0):
+        from .sequence import SequenceGuard
         self.angles = None          # (alpha, beta, steady ns)
-        self.last_stamp = -1
+        self.guard = SequenceGuard(int(max_jump_s * 1e9), max_back=0)
 
-    def put(self, alpha: float, beta: float, stamp_ns: int, now_ns: int) -> None:
-        from .inputs import InputError
-        if stamp_ns < self.last_stamp:
-            self.angles = None
-            raise InputError('joint_states stamp jumped back', 'joint_states stamp')
-        self.last_stamp = stamp_ns
+    def put(self, alpha: float, beta: float, stamp_ns: int, now_ns: int) -> str:
+        """Take a measurement; returns the guard's verdict ('ok', 'held', 'segment')."""
+        from .sequence import HELD
+        verdict = self.guard.check(stamp_ns)
+        if verdict == HELD:
+            return verdict
         self.angles = (alpha, beta, now_ns)
+        return verdict
 
     def forget(self) -> None:
         self.angles = None

@@ -116,7 +116,12 @@ class Controller(base.SuiteNode):
                 if self.measured_by_step.put(step, a, b, self.arm.step):
                     self.run_lockstep()
                 return
-            self.measured.put(a, b, base.ns_of(msg.header.stamp), self.steady.now().nanoseconds)
+            verdict = self.measured.put(a, b, base.ns_of(msg.header.stamp),
+                                        self.steady.now().nanoseconds)
+            if verdict != 'ok':
+                self.warn('js jump', 'joint_states stamp jumped by more than 1 s: ' + (
+                    'ignored unless the next one continues from it' if verdict == 'held'
+                    else 'the next one did: a new time base, taken'), 5.0)
         except InputError as exc:
             self.measured.forget()        # zero velocity until a good one arrives
             self.warn(exc.key, f'{exc}: ignored')

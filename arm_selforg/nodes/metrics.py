@@ -60,7 +60,17 @@ class Metrics(base.SuiteNode):
 
     def on_internals(self, msg):
         label = msg.layout.dim[0].label if msg.layout.dim else None
+        guard = self.monitor.guard
+        before = (guard.strays, guard.segments)
         res = self.monitor.update(msg.data, label)
+        if guard.strays > before[0]:
+            self.warn('stray', f'internals row with step {guard.last_stray} ignored: a jump of '
+                      f'more than {guard.max_jump} steps that the next row did not confirm')
+        if guard.segments > before[1]:
+            self.get_logger().warning(f'internals steps restarted at {guard.last}: the '
+                                      'controller restarted; a new segment begins')
+            self.publish_event({'event': 'segment', 'step': guard.last,
+                                'segments': 1 + guard.segments})
         if self.monitor.rejected > self._rejected_seen:
             self._rejected_seen = self.monitor.rejected
             reason = self.monitor.last_reject_reason

@@ -20,7 +20,12 @@ from visualization_msgs.msg import Marker, MarkerArray
 from ..core.objects import ObjectStream
 from ..graph import topics as T
 from ..graph.pacing import RealtimePacer
+from ..graph.sequence import HELD, SEGMENT, SequenceGuard
 from . import base
+
+CLOCK_SLACK = 20
+"""Steps beyond lockstep_window a /clock may move between two messages without being held
+(the controller publishes /clock every 10 steps)."""
 
 
 def marker_colour(i: int) -> tuple[float, float, float]:
@@ -49,6 +54,7 @@ class Targets(base.SuiteNode):
             pose.orientation.w = 1.0
         self._marker_every()
         self.clock_step = -1
+        self.clock_guard = SequenceGuard(self.cfg['lockstep_window'] + CLOCK_SLACK, max_back=0)
         if self.lockstep:
             self.publish(base.stamp_ns(0))
             self.create_subscription(Clock, T.TOPIC_CLOCK, self.on_clock, base.qos_stream(100))
@@ -88,9 +94,21 @@ class Targets(base.SuiteNode):
 
     def on_clock(self, msg):
         step = base.ns_of(msg.clock) // self.dt_ns
-        if step < self.clock_step:
-            return self.warn('clock back', f'/clock jumped back to step {step} (was '
-                             f'{self.clock_step}); ignored')
+        if step > self.objects.step + self.cfg['lockstep_window']:
+            # the controller waits for our targets: no controller of ours can be there
+            return self.warn('clock ahead', f'/clock at step {step}, beyond the objects '
+                             f'published (step {self.objects.step}): ignored')
+        verdict = self.clock_guard.check(step)
+        if verdict == HELD:
+            return self.warn('clock back', f'/clock went back to step {step} (was '
+                             f'{self.clock_step}): ignored unless the next /clock confirms a '
+                             'restarted controller')
+        if verdict == SEGMENT and step < self.clock_step:
+            self.get_logger().warning(f'/clock went back to step {step} (was {self.clock_step})'
+                                      ' and stayed: the controller restarted; the objects '
+                                      'start again from step 0')
+            self.objects = ObjectStream(self.params)
+            self.publish(base.stamp_ns(0))
         self.clock_step = step
         while self.objects.step < step + self.cfg['lockstep_window']:
             self.objects.advance()
