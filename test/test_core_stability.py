@@ -131,7 +131,7 @@ def test_p_new_error_is_the_ratio_estimators():
     rows[:, fl.N_STEPS] = np.cumsum(np.full(60, 100_000))
     rows[:, fl.N_EPISODES], rows[:, fl.N_SWITCH] = np.cumsum(e), np.cumsum(s)
     bm = batch_means([rows], dt=0.01)
-    assert bm['p_new'] == pytest.approx(s.sum() / e.sum())
+    assert bm['p_new'] == pytest.approx(s.sum() / (e.sum() - 1))   # pairs: one fewer
     assert bm['p_new_se'] == pytest.approx(math.sqrt(0.16 / e.sum()), rel=0.25)
 
 
@@ -144,14 +144,24 @@ def test_engine_batches_are_cumulative_and_end_at_the_run():
 
 
 def test_poisson_interval_matches_the_chi_square_tables():
-    """Garwood's 95 % interval: k = 0 gives [0, 3.689 / T]; k = 10 gives [4.795, 18.39] / T
-    (chi-square tables; our quantile is within 0.2 %)."""
+    """Garwood's 95 % interval against the chi-square tables (4-5 digits): k = 0 gives
+    [0, 3.6889] / T, k = 2 [0.24221, 7.2247] / T, k = 10 [4.7954, 18.390] / T."""
     r0 = poisson_rate(0, 100.0)
-    assert r0['lo'] == 0.0 and r0['hi'] == pytest.approx(3.689 / 100, rel=2e-3)
+    assert r0['lo'] == 0.0 and r0['hi'] == pytest.approx(3.6889 / 100, rel=1e-4)
+    r2 = poisson_rate(2, 1.0)
+    assert (r2['lo'], r2['hi']) == (pytest.approx(0.24221, rel=1e-4),
+                                    pytest.approx(7.2247, rel=1e-4))
     r10 = poisson_rate(10, 1000.0)
     assert r10['rate'] == 0.01
-    assert r10['lo'] == pytest.approx(4.795e-3, rel=2e-3)
-    assert r10['hi'] == pytest.approx(18.39e-3, rel=2e-3)
+    assert r10['lo'] == pytest.approx(4.7954e-3, rel=1e-4)
+    assert r10['hi'] == pytest.approx(18.390e-3, rel=1e-4)
+
+
+def test_range_quantile_is_the_studentized_range_for_known_sigma():
+    """95 % range of k standard normals (tables: k = 2: 2.77, k = 8: 4.29), seeded MC."""
+    from arm_selforg.core.uncertainty import range_quantile
+    assert range_quantile(2) == pytest.approx(2.77, abs=0.02)
+    assert range_quantile(8) == pytest.approx(4.29, abs=0.02)
 
 
 def test_seed_spread():

@@ -82,12 +82,15 @@ def test_latency_delays_the_motion_and_noise_is_seeded():
 
 
 def test_a_step_that_leaves_non_finite_numbers_is_a_plant_error():
-    """The check after every period (the state is forced non-finite here: MuJoCo's implicit
-    velocity actuators do not blow up within the allowed ranges)."""
-    arm = MujocoArm(DEFAULT, [0.0, 0.0], 0.01)
-    arm.data.qvel[:] = [np.inf, 0.0]
-    with pytest.raises(PlantError, match='non-finite'):
-        arm.step([0.0, 0.0])
+    """The check after every period, every time (MuJoCo resets a bad state to the home pose
+    and counts a warning; the state is forced non-finite here, twice)."""
+    arm = MujocoArm(DEFAULT, [0.3, 0.2], 0.01)
+    for _ in range(2):
+        arm.data.qvel[:] = [np.inf, 0.0]
+        with pytest.raises(PlantError, match='non-finite'):
+            arm.step([0.0, 0.0])
+    arm.data.qpos[:], arm.data.qvel[:] = [0.3, 0.2], [0.0, 0.0]
+    arm.step([0.0, 0.0])                           # a good step after them is fine
 
 
 def test_simulate_runs_the_physical_arm_and_checks_its_parameters(tmp_path):

@@ -218,7 +218,7 @@ def run_many(params_list: list[Params], steps: int, *, chunk: int = 100_000, pro
     by side in threads, one per core; larger ones one after another on all cores.
     ``progress``: an object with ``update(arm_steps)`` (e.g. tqdm). ``batches`` > 0: each
     result's ``batch_stats`` holds its stats row at the end of each of that many equal batches
-    (the last ones one step longer when they do not divide ``steps``), for batch means."""
+    (lengths differing by at most one step), for batch means."""
     import threading
     from concurrent.futures import ThreadPoolExecutor
 

@@ -38,7 +38,7 @@ from .layout import loader, storer
 from .mathfn import flush_subnormals_on, restore
 from .objects import DRAWS_PER_SEGMENT, advance_objects
 from .params import INTEGRATORS, kernel_fields
-from .stability import RK4_INTERVAL, f_limit, runaway_step
+from .stability import STABILITY_INTERVAL, f_limit, runaway_step
 
 BLOCK = 8
 """Arms per block: two AVX2 vectors of float64 (one AVX-512 vector)."""
@@ -46,6 +46,8 @@ N_MAX = 64
 """Most objects per arm (params: n_targets <= 64)."""
 INTEGRATOR_CODE = {name: code for code, name in enumerate(INTEGRATORS)}
 EULER, RK4 = INTEGRATOR_CODE['euler'], INTEGRATOR_CODE['rk4']
+INTERVAL = tuple(STABILITY_INTERVAL[name] for name in INTEGRATORS)
+"""The stability interval of each integrator, by its code (.stability)."""
 SCRATCH_ROWS = 7
 """Per-object scratch rows of :func:`build`'s reference step: T^2, g, prefix, dx, dy, and the
 objects' RK4 stage positions x, y."""
@@ -131,7 +133,7 @@ def build(variant) -> Kernels:
     @equation
     def limit(p, method):
         """f_limit (1/s) of the arm's parameters and scheme (:mod:`.stability`)."""
-        return f_limit(p.kappa_v, p.s_v, p.dt, 2.0 if method == EULER else RK4_INTERVAL)
+        return f_limit(p.kappa_v, p.s_v, p.dt, INTERVAL[method])
 
     @equation
     def hist_bin(R, p, nb):

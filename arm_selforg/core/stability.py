@@ -2,19 +2,20 @@
 
 Near a resting velocity Eq. (5) reads dv/dt = f T(v) - dU/dangle with T(v) = kappa_v
 tanh(v / s_v), so the velocity's own rate is lambda = f kappa_v / s_v (1/s). A negative f
-damps. An explicit scheme of step dt keeps that mode stable only while -lambda dt stays inside
+damps. An explicit scheme of step dt keeps that mode stable only while lambda dt stays inside
 its stability interval on the negative real axis, [-c, 0]: c = 2 for Euler, c = 2.7853 for
 classical RK4. Hence the limit
 
     f_limit = -c s_v / (kappa_v dt)        (1/s; at Euler dt = 0.01 with Table 1's kappa_v
                                             and s_v: ED -71.4, TP -139.5, AT -100)
 
-Past it (f < f_limit) every step flips the sign of the velocity with a growing amplitude until
-T saturates: the arm jitters in place instead of resting, which no choice of the physics
-produces and which an exact integration would not show. A run is *runaway* from the first step
-whose f is below f_limit (the step and its time are reported; the steps spent below are
-counted). TP's f has no bound of its own (Eq. (7)) and runs away at the paper's scheme
-(issue 9, ``arm_selforg experiments --only trap``); the criterion is the same for every variant.
+Past it (f < f_limit) the velocity grows until T saturates -- with Euler flipping sign every
+step, with RK4 (amplification above +1) without: the arm jitters or runs instead of resting,
+which no choice of the physics produces and which an exact integration would not show. A run
+is *runaway* from the first step whose f is below f_limit (the step and its time are reported;
+the steps spent below are counted). TP's f has no bound of its own (Eq. (7)) and runs away at
+the paper's scheme (``arm_selforg experiments --only trap``); ED runs away too at the edges of
+the sweeps. The criterion is the same for every variant.
 """
 from __future__ import annotations
 

@@ -5,7 +5,8 @@ when a batch is much longer than the correlation time of the following phase (a 
 plus an exploration, about 20 s for the presets), the batch values are nearly independent and
 
 * P_close's standard error is sd(batch P_close) / sqrt(B);
-* P_new = switches / episode pairs is a ratio: with batch counts s_b, e_b and the pooled
+* P_new = switches / episode pairs is a ratio: with batch counts s_b (switches) and e_b
+  (episode pairs: episodes, less one in each run's first batch with episodes) and the pooled
   P = sum s / sum e, its standard error is sqrt(B / (B - 1) sum (s_b - P e_b)^2) / sum e
   (the delta method).
 
@@ -13,13 +14,13 @@ Batches of all runs (independent seeds) are pooled, so one figure combines the s
 seed spread and its standard error sd / sqrt(runs) are an independent check of the same error.
 :data:`MIN_BATCH_S` is the shortest batch we accept; shorter ones give NaN.
 
-Rare events: :func:`poisson_rate` -- k events over an exposure T, rate k / T with the exact
-(Garwood) 95 % interval, for the runaway hazard.
+Flatness: :func:`range_quantile` -- how far k means of a parameter sweep spread when nothing
+depends on the parameter. Rare events: :func:`poisson_rate` -- k events over an exposure T,
+rate k / T with the exact (Garwood) 95 % interval, for the runaway hazard.
 """
 from __future__ import annotations
 
 import math
-from statistics import NormalDist
 
 import numpy as np
 
@@ -40,7 +41,14 @@ def batch_means(batch_stats_list, dt: float) -> dict:
     """Pooled P_close and P_new with batch-means standard errors over the batches of every run
     (each item: a run's ``batch_stats``); NaN errors when a batch is shorter than
     :data:`MIN_BATCH_S` or fewer than 2 batches have steps."""
-    inc = np.vstack([batch_increments(b) for b in batch_stats_list])
+    runs = []
+    for b in batch_stats_list:
+        one = batch_increments(b)
+        first = np.nonzero(one[:, fl.N_EPISODES] > 0)[0]
+        if len(first):               # a run's first episode has no pair
+            one[first[0], fl.N_EPISODES] -= 1
+        runs.append(one)
+    inc = np.vstack(runs)
     inc = inc[inc[:, fl.N_STEPS] > 0]
     steps, close = inc[:, fl.N_STEPS].astype(float), inc[:, fl.N_CLOSE].astype(float)
     sw, ep = inc[:, fl.N_SWITCH].astype(float), inc[:, fl.N_EPISODES].astype(float)
@@ -71,14 +79,28 @@ def seed_spread(values) -> dict:
             'n': n}
 
 
-def _chi2_quantile(p: float, k: float) -> float:
-    """The p-quantile of the chi-square distribution with k degrees of freedom: exact for
-    k = 2, else Wilson-Hilferty (relative error below 1e-3 for k >= 2)."""
-    if k == 2:
-        return -2.0 * math.log1p(-p)
-    z = NormalDist().inv_cdf(p)
-    h = 2.0 / (9.0 * k)
-    return k * (1.0 - h + z * math.sqrt(h)) ** 3
+def _chi2_cdf_even(x: float, k: int) -> float:
+    """The chi-square CDF with an even number k of degrees of freedom, exactly:
+    1 - exp(-x/2) sum_{i < k/2} (x/2)^i / i! (the Poisson tail)."""
+    term = total = math.exp(-x / 2)
+    for i in range(1, k // 2):
+        term *= (x / 2) / i
+        total += term
+    return 1.0 - total
+
+
+def _chi2_quantile(p: float, k: int) -> float:
+    """The p-quantile of the chi-square distribution with even k degrees of freedom (Garwood's
+    interval needs only 2k and 2k + 2), by bisection on the exact CDF (to 1e-12 relative)."""
+    if k % 2 or k < 2:
+        raise ValueError(f'degrees of freedom {k}: an even number >= 2 is needed')
+    lo, hi = 0.0, max(10.0, 4.0 * k)
+    while _chi2_cdf_even(hi, k) < p:
+        hi *= 2
+    while hi - lo > 1e-12 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _chi2_cdf_even(mid, k) < p else (lo, mid)
+    return 0.5 * (lo + hi)
 
 
 def poisson_rate(k: int, exposure: float, level: float = 0.95) -> dict:
@@ -89,3 +111,11 @@ def poisson_rate(k: int, exposure: float, level: float = 0.95) -> dict:
     hi = _chi2_quantile(1 - a / 2, 2 * k + 2) / (2 * exposure)
     return {'events': int(k), 'exposure': float(exposure), 'rate': k / exposure,
             'lo': float(lo), 'hi': float(hi), 'level': level}
+
+
+def range_quantile(k: int, level: float = 0.95, draws: int = 200_000, seed: int = 0) -> float:
+    """The ``level`` quantile of the range (max - min) of k independent standard normals, by
+    seeded Monte Carlo (k = 8: 4.29 at 95 %, the studentized range with infinite degrees of
+    freedom): k means that do not depend on a parameter spread this much, in standard errors."""
+    z = np.random.default_rng(seed).standard_normal((draws, k))
+    return float(np.quantile(z.max(axis=1) - z.min(axis=1), level))

@@ -80,7 +80,7 @@ def run(ctx) -> str:
                                                   'trace_rows': -(-steps // every),
                                                   'trace_f32': True}))
             comp_where.append((v, method, dt))
-    comp_rows, both = [], {}
+    comp_rows, both, slow = [], {}, {}
     for (v, method, dt), rr, (prm, *_r) in zip(comp_where,
                                                run_points(ctx, comp_points, 'convergence eq9'),
                                                comp_points):
@@ -89,6 +89,7 @@ def run(ctx) -> str:
         b = tr[:, col['f']] < 0
         c = tr[:, col['v_arm']] < prm.v_tar_max
         both[(v, method, dt)] = float((a & b).mean())
+        slow[(v, method, dt)] = float(c.mean())
         comp_rows.append([v, label(method, dt), f'{a.mean():.3f}', f'{b.mean():.3f}',
                           f'{c.mean():.3f}', f'{(a & b).mean():.3f}', f'{(a & b & c).mean():.3f}',
                           f'{np.median(tr[a & b, col["v_arm"]]) if (a & b).any() else 0:.3f}'])
@@ -163,15 +164,23 @@ def run(ctx) -> str:
     for v in VARIANTS:
         x0, x1 = both[(v, 'euler', 0.01)], both[(v, 'euler', 0.001)]
         same = abs(x1 - x0) <= 0.1 * x0
+        s0, s1 = slow[(v, 'euler', 0.01)], slow[(v, 'euler', 0.001)]
         clause.append(f'{v}: U < E_t and f < 0 hold {x0:.3f} -> {x1:.3f} of the time (Euler '
                       f'0.01 -> 0.001; RK4 {both[(v, "rk4", 0.01)]:.3f}), '
-                      + ('about as often' if same else 'not as often'))
+                      + ('about as often' if same else 'not as often') +
+                      f'; |v_arm| < v_tar_max {s0:.3f} -> {s1:.3f} (RK4 '
+                      f'{slow[(v, "rk4", 0.01)]:.3f}): the accurately integrated arm is '
+                      + ('faster' if s1 < s0 else 'slower') + ' than v_tar_max more often')
     verdict = []
 
     def gap(key, a, b):
-        """'x -> y (difference d, s.e. e)' between settings a and b (seed s.e.)."""
-        (ma, sa), (mb, sb) = stat(by[(v, *a)], key), stat(by[(v, *b)], key)
-        err = np.hypot(sa, sb) / np.sqrt(len(seeds))
+        """'x -> y (difference d ± s.e.)' between settings a and b; the runs are paired by
+        seed (the same objects), so the s.e. is that of the per-seed differences."""
+        ma, mb = stat(by[(v, *a)], key)[0], stat(by[(v, *b)], key)[0]
+        ra = {r['seed']: r[key] for r in by[(v, *a)]}
+        d = np.array([r[key] - ra[r['seed']] for r in by[(v, *b)] if r['seed'] in ra], float)
+        d = d[np.isfinite(d)]
+        err = float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float('nan')
         agree = abs(ma - mb) <= 2 * err
         return (f'{ma:.3f} -> {mb:.3f} ({label(*a)} -> {label(*b)}: {mb - ma:+.3f} ± '
                 f'{err:.3f}, {"agree" if agree else "differ"})'), agree
@@ -185,8 +194,9 @@ def run(ctx) -> str:
             rk_ok = rk_ok and ok3
             parts.append(f'{name} {e1}; {e2}; {r1}; Euler 0.0005 vs RK4 0.005: {x}')
         verdict.append(f'- {v}: ' + '. '.join(parts) + '. ' +
-                       ('RK4 agrees with itself at half the step within 2 s.e.: the converged '
-                        'value is the RK4 one.' if rk_ok else
+                       (f'RK4 agrees with itself at half the step within 2 paired s.e. '
+                        f'({len(seeds)} seeds: smaller differences are not resolved), so the '
+                        'RK4 value is our best estimate of the converged one.' if rk_ok else
                         'RK4 at half the step differs: not converged even there.'))
     ctx.write_json('convergence.json', {'settings': SETTINGS, 'seeds': seeds,
                                         'outliers': [{'variant': v, 'integrator': m, 'dt': d,
@@ -221,11 +231,10 @@ def run(ctx) -> str:
         'arm at rest far from every object (U about U_m) it falls at up to (U_m - E_t) / '
         f'tau_f = {fall_rate():.1f} 1/s per second, and past f_limit the explicit scheme '
         'makes the arm jitter and f keeps falling.',
-        '', 'Reading the clause table: ' + '; '.join(clause) + '. What moves for every variant '
-        'is |v_arm| < v_tar_max: near its object the accurately integrated arm moves faster '
-        'than v_tar_max more often, so Eq. (9)\'s P_close falls; explicit Euler at dt = 0.01 '
-        'damps that motion numerically. The paper\'s ED and AT numbers are therefore numbers '
-        'of the scheme Euler dt = 0.01 (which we reproduce), not of the continuous model.'])
+        '', 'Reading the clause table: ' + '; '.join(clause) + '. Where the arm is faster more '
+        'often Eq. (9)\'s P_close falls: explicit Euler at dt = 0.01 damps that motion '
+        'numerically. The paper\'s ED and AT numbers are therefore numbers of the scheme Euler '
+        'dt = 0.01 (which we reproduce), not of the continuous model.'])
 
 
 def fall_rate(params=None) -> float:

@@ -229,6 +229,6 @@ def run(ctx) -> str:
         'above (' + (', '.join(k for k, p in periods.items() if p['period_crossings']) or
                      'none') + '); ' + (', '.join(k for k, p in periods.items()
                                                   if not p['period_crossings']) or 'none') +
-        ' shows no period up to 10 crossings: there the motion near the object is not one '
+        f' shows no period up to {K_MAX} crossings: there the motion near the object is not one '
         'closed cycle (quasi-periodic or chaotic; issue 10\'s Lyapunov study would tell). Eq. '
         '(9) does not apply here (v_tar_max = 0), as the paper notes.'])

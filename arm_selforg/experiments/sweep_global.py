@@ -63,14 +63,17 @@ def run(ctx) -> str:
 
 
 def flat_claim(sweep, data, seeds) -> str:
-    """The paper's "without affecting" tested: the largest change of P_close and P_new over
-    the sweep against 3 standard errors of a point's mean (seed s.d. / sqrt(seeds))."""
+    """The paper's "without affecting" tested: the range of the point means against the 95 %
+    range of as many means with no effect (:func:`~arm_selforg.core.uncertainty.
+    range_quantile` standard errors; s.e. = the largest seed s.d. / sqrt(seeds))."""
+    from ..core.uncertainty import range_quantile
+    q = range_quantile(len(data))
     parts = []
     for j, name in ((1, 'P_close'), (2, 'P_new')):
         means = [d[j][0] for d in data]
         se = max(d[j][1] for d in data) / len(seeds) ** 0.5
         change = max(means) - min(means)
-        verdict = 'affected' if change > 3 * se else 'not affected'
+        verdict = 'affected' if change > q * se else 'not affected'
         parts.append(f'{name} {min(means):.2f}-{max(means):.2f} ({verdict}: range {change:.2f} '
-                     f'vs 3 s.e. = {3 * se:.3f})')
+                     f'vs {q:.2f} s.e. = {q * se:.3f})')
     return f'{sweep.key} {sweep.values[0]:g}-{sweep.values[-1]:g}: ' + ', '.join(parts)

@@ -62,7 +62,8 @@ def run(ctx) -> str:
         if len(clean) < len(rr):
             cp, cn = stat(clean, 'p_close'), stat(clean, 'p_new')
             trapped.append(f'{v} without its {len(rr) - len(clean)} runaway runs: P_close '
-                           f'{pm(*cp)}, P_new {pm(*cn)}')
+                           f'{pm(*cp)} ({"higher" if cp[0] > pc[0] else "lower"} than with '
+                           f'them), P_new {pm(*cn)}')
         for r in rr:
             csv.append([v, r['seed'], steps, r['p_close'], r['p_new'], r['episodes'],
                         r['residence_mean_s']])
@@ -99,7 +100,7 @@ def run(ctx) -> str:
           'Distance to the paper: ' + '; '.join(gaps) + '.', '',
           'More than 2 standard errors outside the paper\'s rounding interval (its value '
           f'± {PAPER_ROUNDING}): ' + (', '.join(beyond) if beyond else 'none') + '.' +
-          (' Runaway runs (`trap` section) pull the mean down: ' + '; '.join(trapped) + '.'
+          (' Runaway runs (`trap` section): ' + '; '.join(trapped) + '.'
            if trapped else ''), '',
           'Why they differ where they do: the paper gives two decimals and no error bars, so '
           'only a gap beyond its rounding and our standard errors (above) is a disagreement. '

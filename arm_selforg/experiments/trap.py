@@ -108,8 +108,9 @@ def run(ctx) -> str:
         'above E_t and TP\'s f keeps falling. The trap is nearly absorbing: of '
         f'{sum(s["trapped"] for s in out.values())} trapped runs, '
         f'{sum(s["came_back"] for s in out.values())} spent some time back above the limit '
-        'after their entry (the hazard counts first entries only). With a '
-        'nonzero hazard every TP run is trapped eventually, so TP has no nonzero long-time '
-        'P_close: the paper\'s 0.69 (and ours in `table`) is a quasi-stationary value, the '
-        'P_close of the untrapped time. Every run of every experiment is checked: the report\'s '
-        'header counts the runaway runs per experiment.'])
+        'after their entry (the hazard counts first entries only). With a nonzero hazard and '
+        'few returns the share of trapped runs grows with the run length, and so does the '
+        'share of trapped time in a long run: TP\'s long-run P_close falls towards that of the '
+        'trapped state, and the paper\'s 0.69 (and ours in `table`) is a quasi-stationary '
+        'value, the P_close of the untrapped time. Every run of every experiment is checked: '
+        'the report\'s header counts the runaway runs per experiment.'])

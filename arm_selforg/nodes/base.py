@@ -88,7 +88,9 @@ class SuiteNode(Node):
             self.cfg = gp.derive_settings(self.params, {
                 k: resolved.extra[k] if resolved.extra.get(k) is not None else s.default
                 for k, s in self._table.items()})
-            gp.check_suite(self.params, self.cfg)
+            # the suite's rules see every setting the files give (e.g. up's arm_driver)
+            gp.check_suite(self.params, {**{k: v for k, v in resolved.extra.items()
+                                            if v is not None}, **self.cfg})
         except ParameterError as exc:
             raise StartupError(str(exc)) from None
         for note in resolved.notes:

@@ -16,7 +16,7 @@ import numpy as np
 from ..core.following import FollowingTracker
 from ..core.objects import ObjectStream
 from ..core.params import Params
-from ..core.stability import limit_of
+from ..core.stability import limit_of, runaway_step
 from ..graph.topics import (angles_from_joint_positions, joint_positions_from_angles,
                             joint_velocities_from_rates)
 from .mujoco_arm import MujocoArm, PlantConfig, PlantError
@@ -35,7 +35,6 @@ def run_plant(params: Params, cfg: PlantConfig, steps: int, capacity: int = 0,
     tracker = FollowingTracker(params.n_targets, capacity=max(capacity, 1))
     f_lim = limit_of(params)
     runaway_at, beyond, failure = 0, 0, ''
-    zero = np.zeros(params.n_targets)
     angles = np.zeros((steps if keep_angles else 0, 2))
     t0 = time.perf_counter()
     k = 0
@@ -45,18 +44,17 @@ def run_plant(params: Params, cfg: PlantConfig, steps: int, capacity: int = 0,
         if keep_angles:
             angles[k] = arm.arm[0], arm.arm[1]
         rates = arm.joint_speeds()
-        obs = arm.advance(objects.tx, objects.ty, zero, zero)
+        obs = arm.advance(objects.tx, objects.ty, objects.vx, objects.vy)   # RK4 uses them
         if obs is None:
             failure = f'step {k}: the model gave non-finite numbers'
             break
         tracker.update(obs.following, obs.nearest)
-        if obs.f < f_lim:
-            runaway_at = runaway_at or k + 1
-            beyond += 1
+        runaway_at, beyond = runaway_step(runaway_at, beyond, k, obs.f, f_lim)
         try:
             plant.step(joint_velocities_from_rates(*rates))
         except PlantError as exc:
             failure = str(exc)
+            k += 1                  # this step was taken and counted
             break
         objects.advance()
     else:

@@ -145,19 +145,25 @@ class MujocoArm:
         ``command_latency``. PlantError when the state turns non-finite."""
         self._queue.append(np.asarray(command, float))
         self.data.ctrl[:] = self._queue.popleft()
-        before = self._bad_state_warnings()
+        self._clear_bad_state_warnings()
         self._mj.mj_step(self.model, self.data, nstep=self.substeps)
         self.time += self.substeps * self.model.opt.timestep
         # MuJoCo resets an unstable state to the home pose and counts a warning: catch both
-        if self._bad_state_warnings() > before or not (
+        if self._bad_state_warnings() > 0 or not (
                 np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
             raise PlantError(f'MuJoCo step at t = {self.time:.3f} s gave non-finite numbers '
                              '(lower actuator_gain or physics_timestep)')
 
-    def _bad_state_warnings(self) -> int:
+    def _bad_kinds(self):
         w = self._mj.mjtWarning
-        return sum(int(self.data.warning[int(k)].number)
-                   for k in (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC))
+        return [int(k) for k in (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC)]
+
+    def _clear_bad_state_warnings(self) -> None:
+        for k in self._bad_kinds():
+            self.data.warning[k].number = 0
+
+    def _bad_state_warnings(self) -> int:
+        return sum(int(self.data.warning[k].number) for k in self._bad_kinds())
 
     def measured(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint positions (rad, with sensor noise), velocities (rad/s), efforts (N m)."""
@@ -175,7 +181,9 @@ class MujocoArm:
     def bandwidth_hz(self) -> float:
         """Velocity-loop bandwidth gain / (2 pi I) of the shoulder with the arm stretched
         (I about the shoulder from the model), Hz."""
-        self._mj.mj_forward(self.model, self.data)
+        data = self._mj.MjData(self.model)          # a copy at the stretched pose
+        data.qpos[:] = [self.data.qpos[0], 0.0]
+        self._mj.mj_forward(self.model, data)
         M = np.zeros((2, 2))
-        self._mj.mj_fullM(self.model, self.data, M)      # MuJoCo >= 4 signature
+        self._mj.mj_fullM(self.model, data, M)      # MuJoCo >= 4 signature
         return self.cfg.actuator_gain / (2 * math.pi * M[0, 0])

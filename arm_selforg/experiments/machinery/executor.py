@@ -46,12 +46,26 @@ def code_version() -> str:
     return _CODE_VERSION
 
 
+def plant_version() -> str:
+    """Hash of what a ``plant`` task depends on beyond the core: arm_selforg/plant, the joint
+    conventions (graph/topics.py), the URDF and the MuJoCo version."""
+    import mujoco
+
+    from ...core.jit import source_hash
+    from ...plant.mujoco_arm import default_urdf
+    pkg = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    files = [os.path.join(pkg, 'plant', f) for f in sorted(os.listdir(os.path.join(pkg, 'plant')))
+             if f.endswith('.py')] + [os.path.join(pkg, 'graph', 'topics.py'), default_urdf()]
+    return source_hash(files) + '-' + mujoco.__version__
+
+
 def task_key(task: dict) -> str:
     """Cache key of a task (includes the code version)."""
     from ...core.variants import load
-    blob = json.dumps({'task': task, 'code': code_version(),
-                       'variant': load(task['params']['variant']).key},
-                      sort_keys=True, default=float)
+    key = {'task': task, 'code': code_version(), 'variant': load(task['params']['variant']).key}
+    if task.get('options', {}).get('plant'):
+        key['plant'] = plant_version()
+    blob = json.dumps(key, sort_keys=True, default=float)
     return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
 
