@@ -202,11 +202,15 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
 
 
 def _stop(procs: list) -> None:
-    """SIGINT, then SIGTERM, then SIGKILL, each after a grace period; reaps every process."""
+    """SIGINT, then SIGTERM, then SIGKILL, each after a grace period; reaps every process and
+    says which needed more than SIGINT (its shared memory may be left behind then)."""
     for sig, wait in ((signal.SIGINT, GRACE_S), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
         alive = [p for p in procs if p.poll() is None]
         if not alive:
             return
+        if sig != signal.SIGINT:
+            print(f'arm_selforg up: {", ".join(" ".join(p.args[2:3]) for p in alive)} did not '
+                  f'stop in time: {signal.Signals(sig).name}', file=sys.stderr)
         for p in alive:
             try:
                 os.killpg(p.pid, sig)
