@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import sys
 
 from .core.params import ParameterError
@@ -30,8 +31,26 @@ class UserError(Exception):
     """A problem with the user's input, reported as one line."""
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose errors are one line and exit status 2 (the usage only with --help)."""
+
+    def error(self, message):
+        self.exit(2, f'{self.prog}: error: {message} (--help for usage)\n')
+
+
+def finite(text: str) -> float:
+    """An argparse type: a float that is neither NaN nor infinite."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f'{text!r} is not a finite number')
+    return value
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog='arm_selforg',
         description='Self-organized target switching of a simulated robot arm '
                     '(Koglin, Sandor, Gros).')

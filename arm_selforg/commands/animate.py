@@ -14,6 +14,7 @@ import sys
 from dataclasses import dataclass, field
 
 import numpy as np
+from ..cli import finite
 
 HELP = 'render a GIF/MP4 of the arm, the objects, the hand trail and f, U (from a run or a bag)'
 
@@ -36,14 +37,14 @@ def add_arguments(p) -> None:
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                    help='override a parameter (with --config), e.g. --set n_targets=8')
     p.add_argument('--out', required=True, help='output file, .gif or .mp4')
-    p.add_argument('--start', type=float, default=0.0, help='first simulated second shown')
-    p.add_argument('--duration', type=float, default=60.0,
+    p.add_argument('--start', type=finite, default=0.0, help='first simulated second shown')
+    p.add_argument('--duration', type=finite, default=60.0,
                    help='simulated seconds shown (default 60)')
-    p.add_argument('--speed', type=float, default=4.0,
+    p.add_argument('--speed', type=finite, default=4.0,
                    help='simulated seconds per video second (default 4)')
     p.add_argument('--fps', type=int, default=20, help='frames per second (default 20)')
-    p.add_argument('--trail', type=float, default=8.0, help='hand trail length in s (default 8)')
-    p.add_argument('--window', type=float, default=40.0,
+    p.add_argument('--trail', type=finite, default=8.0, help='hand trail length in s (default 8)')
+    p.add_argument('--window', type=finite, default=40.0,
                    help='seconds of f and U shown beside the arm (default 40)')
     p.add_argument('--frame', metavar='PNG', help='also write the middle frame as a PNG')
     p.add_argument('--dpi', type=int, default=80, help='resolution (default 80 dpi)')

@@ -1,15 +1,17 @@
 """``arm_selforg play``: replay a bag into the graph with its original timing."""
 from __future__ import annotations
 
+from ..cli import finite
+
 HELP = 'replay a bag (original timing, --rate, --loop, --start-offset, /clock, recorded QoS)'
 
 
 def add_arguments(p) -> None:
     p.add_argument('bag', help='bag directory (or a single .mcap file)')
     p.add_argument('topics', nargs='*', metavar='TOPIC', help='play only these topics')
-    p.add_argument('-r', '--rate', type=float, default=1.0, help='speed factor (default 1)')
+    p.add_argument('-r', '--rate', type=finite, default=1.0, help='speed factor (default 1)')
     p.add_argument('-l', '--loop', action='store_true', help='play again and again')
-    p.add_argument('--start-offset', type=float, default=0.0, metavar='S',
+    p.add_argument('--start-offset', type=finite, default=0.0, metavar='S',
                    help='start S seconds into the bag')
     p.add_argument('-e', '--regex', default='', metavar='REGEX',
                    help='play topics whose full name matches REGEX')
@@ -17,12 +19,12 @@ def add_arguments(p) -> None:
                    help='leave out topics whose full name matches REGEX')
     p.add_argument('--no-clock', action='store_true',
                    help='do not publish /clock (a recorded /clock is then replayed as is)')
-    p.add_argument('--clock-rate', type=float, default=100.0, metavar='HZ',
+    p.add_argument('--clock-rate', type=finite, default=100.0, metavar='HZ',
                    help='/clock publishing rate (default 100)')
     p.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
                    help='start once every topic has N subscribers (at most --wait-timeout s)')
-    p.add_argument('--wait-timeout', type=float, default=10.0, metavar='S')
-    p.add_argument('--delay', type=float, default=0.0, metavar='S',
+    p.add_argument('--wait-timeout', type=finite, default=10.0, metavar='S')
+    p.add_argument('--delay', type=finite, default=0.0, metavar='S',
                    help='sleep S seconds before playing, after any wait for subscribers')
 
 
@@ -37,9 +39,15 @@ def run(args) -> int:
     if not args.clock_rate > 0:
         raise UserError(f'--clock-rate {args.clock_rate}: must be > 0')
     try:
-        BagReader(args.bag)          # bad input: one clear line before ROS starts
+        reader = BagReader(args.bag)     # bad input: one clear line before ROS starts
     except BagError as exc:
         raise UserError(str(exc)) from None
+    md = reader.metadata or {}
+    if md.get('message_count') and 'duration' in md:
+        length = int(md['duration']['nanoseconds']) * 1e-9
+        if args.start_offset > length:
+            raise UserError(f'--start-offset {args.start_offset}: beyond the end of the bag '
+                            f'({length:.1f} s long)')
     return main(['arm_selforg-play'], bag=args.bag, rate=float(args.rate), loop=args.loop,
                 start_offset=float(args.start_offset), topics=list(args.topics) or [''],
                 regex=args.regex, exclude=args.exclude, clock=not args.no_clock,

@@ -1,6 +1,8 @@
 """``arm_selforg record``: record a running graph into a rosbag2-compatible bag."""
 from __future__ import annotations
 
+from ..cli import finite
+
 HELP = 'record topics of a running graph into a bag (default: the suite\'s topics)'
 
 
@@ -18,13 +20,13 @@ def add_arguments(p) -> None:
                    help='chunk compression (default none)')
     p.add_argument('--chunk-size', type=int, default=768 * 1024, metavar='BYTES',
                    help='chunk size before compression (default 786432)')
-    p.add_argument('--chunk-interval', type=float, default=1.0, metavar='S',
+    p.add_argument('--chunk-interval', type=finite, default=1.0, metavar='S',
                    help='close a chunk at least this often: the most a crash loses (default 1)')
     p.add_argument('--max-bag-size', type=int, default=0, metavar='BYTES',
                    help='split into a new file at this size (0: never)')
-    p.add_argument('--max-bag-duration', type=float, default=0.0, metavar='S',
+    p.add_argument('--max-bag-duration', type=finite, default=0.0, metavar='S',
                    help='split into a new file after this much recorded time (0: never)')
-    p.add_argument('--duration', type=float, default=0.0, metavar='S',
+    p.add_argument('--duration', type=finite, default=0.0, metavar='S',
                    help='stop after S seconds (default: until Ctrl-C / SIGTERM)')
     p.add_argument('--params-file', default='', metavar='YAML',
                    help='parameter file of the run, stored in the bag for analyze')

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from ..cli import finite
 
 HELP = ('run the paper\'s experiments (figures, sweeps, table, convergence, distinguishable '
         'targets) and write DIR/REPORT.md')
@@ -25,7 +26,7 @@ def add_arguments(p) -> None:
                    help='local worker processes (default: all cores)')
     p.add_argument('--cache', metavar='DIR', help='task cache folder (default OUT/cache)')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
-    p.add_argument('--scale', type=float, default=1.0, help=argparse.SUPPRESS)
+    p.add_argument('--scale', type=finite, default=1.0, help=argparse.SUPPRESS)
 
 
 def run(args) -> int:

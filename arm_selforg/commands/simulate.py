@@ -5,6 +5,7 @@ import json
 import os
 import sys
 import time
+from ..cli import finite
 
 HELP = 'run the model headless (no ROS) and print P_close, P_new and the episode count'
 
@@ -23,7 +24,7 @@ def add_arguments(p) -> None:
     p.add_argument('--seed', type=int, help='seed of the first run (default: the file\'s)')
     p.add_argument('--integrator', help='override the integrator (checked like the YAML: '
                    'the error names the allowed values)')
-    p.add_argument('--dt', type=float, help='override the time step (s)')
+    p.add_argument('--dt', type=finite, help='override the time step (s)')
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                    help='override any parameter, e.g. --set U_m=20.0 (repeatable)')
     p.add_argument('--json', metavar='FILE', help='write the results as JSON')
@@ -46,6 +47,17 @@ def resolve_args(args, extra=None):
     for note in res.notes:
         print(f'note: {note}', file=sys.stderr)
     return res
+
+
+def check_memory(runs: int, per_run: int) -> None:
+    """Refuse, in one line, a run that cannot fit in this machine's memory."""
+    from ..cli import UserError
+    need = runs * per_run
+    total = os.sysconf('SC_PAGE_SIZE') * os.sysconf('SC_PHYS_PAGES')
+    if need > 0.8 * total:
+        raise UserError(f'--runs {runs}: needs about {need / 2**30:.3g} GiB '
+                        f'({per_run / 1024:.0f} KiB per run), this machine has '
+                        f'{total / 2**30:.3g} GiB: run fewer at a time')
 
 
 def plant_results(params, plist, steps, extra):
@@ -74,7 +86,7 @@ def plant_results(params, plist, steps, extra):
 
 def run(args) -> int:
     from ..cli import UserError
-    from ..core.engine import run_many
+    from ..core.engine import bytes_per_arm, run_many
     if args.steps < 1:
         raise UserError(f'--steps {args.steps}: allowed 1 or more')
     if args.runs < 1:
@@ -84,6 +96,7 @@ def run(args) -> int:
                         f'{os.path.dirname(os.path.abspath(args.json))} does not exist')
     res = resolve_args(args)
     params = res.params
+    check_memory(args.runs, bytes_per_arm(params.n_targets, 0, batches=BATCHES))
     plist = [params.replace(seed=params.seed + i) for i in range(args.runs)]
     if (res.extra.get('plant') or 'kinematic') == 'mujoco':
         rows, cfg, wall = plant_results(params, plist, args.steps, res.extra)

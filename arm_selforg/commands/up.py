@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from ..cli import finite
 
 HELP = 'start targets, controller and metrics as ROS 2 processes, run, print the metrics'
 
@@ -41,7 +42,7 @@ def add_arguments(p) -> None:
                    help='ROS 2 parameter YAML (default: config/model.yaml and the preset of its '
                         'variant, ED); repeat to overlay, e.g. --config config/tp.yaml '
                         '--config config/external.yaml')
-    p.add_argument('--duration', type=float, metavar='S',
+    p.add_argument('--duration', type=finite, metavar='S',
                    help='stop S seconds (wall time) after the first step (default: run until '
                         'Ctrl-C)')
     p.add_argument('--mock-driver', action='store_true',

@@ -204,6 +204,14 @@ class Ensemble:
         return out
 
 
+def bytes_per_arm(n_targets: int, episode_capacity: int = 10_000, hist_bins: int = 0,
+                  trace_rows: int = 0, trace_width: int = 0, batches: int = 0) -> int:
+    """Memory (bytes) an :class:`Ensemble` and its result hold per arm, for refusing runs that
+    cannot fit: the random buffer, the episode list, histogram, trace and the small rows."""
+    return 8 * (RAND_BLOCK + 3 * episode_capacity + hist_bins + trace_rows * trace_width +
+                (batches + 2) * fl.N_STATS + 8 * n_targets + 64)
+
+
 def run(params: Params, steps: int, **options) -> RunResult:
     """One arm for ``steps`` steps (an ensemble of one); options as for :class:`Ensemble`."""
     ens = Ensemble([params], **options)

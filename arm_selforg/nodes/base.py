@@ -245,6 +245,19 @@ def ros_executor(kind: str | None = None):
     return EventsExecutor()
 
 
+def answer_help(name: str, doc: str | None, argv: list[str]) -> bool:
+    """``-h``/``--help`` before any ``--ros-args``: print the node's usage and docstring and
+    return True (the caller then starts nothing)."""
+    own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
+    if '-h' not in own and '--help' not in own:
+        return False
+    print(f'usage: {name} [--ros-args [--params-file FILE] [-p NAME:=VALUE] ...]\n\n'
+          f'{(doc or "").strip()}\n\nParameters (units, ranges, sources): ros2 param describe '
+          f'/{name} NAME, or the Spec rows in arm_selforg/graph/parameters.py and '
+          'arm_selforg/core/params.py.')
+    return True
+
+
 def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
         executor_kind: str | None = None, user_errors: tuple = ()) -> int:
     """Init, build the node, spin until Ctrl-C/SIGTERM/shutdown, clean up in the order that
@@ -252,9 +265,12 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
     error (StartupError, ParameterError or one of ``user_errors``, printed as one line)."""
     # rclpy's handler shuts the context down and then chains to the Python handler; a no-op
     # there keeps a late KeyboardInterrupt from cutting the cleanup (summary, shm segments).
+    argv = sys.argv if args is None else args
+    if answer_help(name, sys.modules[factory.__module__].__doc__, argv):
+        return 0
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: None)
-    rclpy.init(args=sys.argv if args is None else args)
+    rclpy.init(args=argv)
     node = executor = None
     status = 0
     try:

@@ -163,7 +163,11 @@ def main(args: list[str] | None = None, **overrides) -> int:
     from rclpy.exceptions import ParameterException
 
     from ..bag import BagError
-    rclpy.init(args=sys.argv if args is None else args)
+    from .base import answer_help
+    argv = sys.argv if args is None else args
+    if not overrides and answer_help('player', __doc__, argv):
+        return 0
+    rclpy.init(args=argv)
     node = None
     status = 0
     try:
