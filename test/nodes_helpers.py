@@ -47,6 +47,8 @@ def stop(*procs, timeout: float = 15.0) -> list[int]:
         try:
             p.wait(max(0.1, end - time.monotonic()))
         except subprocess.TimeoutExpired:
+            os.kill(p.pid, signal.SIGUSR1)     # the node prints its stacks into its log
+            time.sleep(0.5)
             os.killpg(p.pid, signal.SIGKILL)
             p.wait()
     return [p.returncode for p in procs]

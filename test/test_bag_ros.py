@@ -137,3 +137,11 @@ def test_replay_into_metrics_reproduces_the_analysis(ros_env, tmp_path):
     assert (live['p_new'] is None and offline['p_new'] != offline['p_new']) or \
         live['p_new'] == offline['p_new']
     assert live['steps'] == 1500 and live['episodes'] > 2
+
+
+def test_the_recorder_records_every_suite_topic_by_default():
+    """Each topic of graph/topics.py (metrics/* included: issue 11) is in the default set."""
+    from arm_selforg.graph import topics
+    from arm_selforg.nodes.recorder import SUITE_TOPICS
+    published = {v for k, v in vars(topics).items() if k.startswith('TOPIC_')}
+    assert published == set(SUITE_TOPICS)

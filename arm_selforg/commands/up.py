@@ -211,7 +211,14 @@ def _stop(procs: list) -> None:
             return
         if sig != signal.SIGINT:
             print(f'arm_selforg up: {", ".join(" ".join(p.args[2:3]) for p in alive)} did not '
-                  f'stop in time: {signal.Signals(sig).name}', file=sys.stderr)
+                  f'stop in time: {signal.Signals(sig).name} (their stacks: SIGUSR1, in '
+                  'their output)', file=sys.stderr)
+            for p in alive:
+                try:
+                    os.kill(p.pid, signal.SIGUSR1)
+                except ProcessLookupError:
+                    pass
+            time.sleep(0.2)
         for p in alive:
             try:
                 os.killpg(p.pid, sig)

@@ -12,6 +12,7 @@ running.
 """
 from __future__ import annotations
 
+import faulthandler
 import math
 import os
 import signal
@@ -270,6 +271,8 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
         return 0
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: None)
+    # SIGUSR1 prints every thread's stack (``up`` sends it to a node that does not stop)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=argv)
     node = executor = None
     status = 0

@@ -25,7 +25,9 @@ from ..bag.rosqos import message_class, profile_from_rclpy, request_for_offers
 from ..graph import topics as T
 
 SUITE_TOPICS = [T.TOPIC_TARGETS, T.TOPIC_TARGET_MARKERS, T.TOPIC_JOINT_STATES, T.TOPIC_HAND,
-                T.TOPIC_INTERNALS, T.TOPIC_COMMANDS, T.TOPIC_CLOCK]
+                T.TOPIC_INTERNALS, T.TOPIC_COMMANDS, T.TOPIC_CLOCK, T.TOPIC_P_CLOSE,
+                T.TOPIC_P_NEW, T.TOPIC_PHASE, T.TOPIC_TARGET, T.TOPIC_EPISODES, T.TOPIC_RUNAWAY]
+"""What the recorder records by default: every topic the suite publishes."""
 INTERNAL_TOPICS = ('/rosout', '/parameter_events')
 
 
