@@ -136,12 +136,19 @@ def test_lockstep_through_the_mujoco_arm_is_the_headless_plant_run(ros_env, tmp_
     probe = Probe(ros_env)
     probe.subscribe(JointState, TOPIC_JOINT_STATES)
     probe.subscribe(Float64MultiArray, TOPIC_INTERNALS)   # the controller waits for us
-    procs = [start_node('mujoco_arm_driver', ros_env, tmp_path, extra_files=files),
-             start_node('metrics', ros_env, tmp_path, extra_files=files,
-                        params={'use_sim_time': 'true'}),
-             start_node('targets', ros_env, tmp_path, extra_files=files,
-                        params={'use_sim_time': 'true'}),
-             start_node('controller', ros_env, tmp_path, extra_files=files)]
+    procs = [start_node('mujoco_arm_driver', ros_env, tmp_path, extra_files=files)]
+    # the probe must hear the driver (it offers step 0 until the first command) before the
+    # graph steps: discovery can lag on a busy machine
+    if not wait_for(lambda: probe.messages(TOPIC_JOINT_STATES), timeout=60):
+        log = log_text(procs[0])[-1500:]
+        stop(*procs)
+        probe.close()
+        pytest.fail(f'the driver was not heard: {log}')
+    procs += [start_node('metrics', ros_env, tmp_path, extra_files=files,
+                         params={'use_sim_time': 'true'}),
+              start_node('targets', ros_env, tmp_path, extra_files=files,
+                         params={'use_sim_time': 'true'}),
+              start_node('controller', ros_env, tmp_path, extra_files=files)]
 
     def by_step():
         out = {}

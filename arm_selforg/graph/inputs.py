@@ -46,3 +46,15 @@ def joint_angles(names, positions, joints) -> tuple[float, float]:
     if not all(math.isfinite(v) for v in q):
         raise InputError('joint_states with NaN/inf positions', 'joint values')
     return angles_from_joint_positions(q[0], q[1])
+
+
+def joint_command(data, joints) -> list[float]:
+    """The joint velocities (rad/s) of a forward_command_controller command, one per joint of
+    ``joints`` in that order (what the arm drivers accept)."""
+    if len(data) != len(joints):
+        raise InputError(f'command with {len(data)} values ignored: expected one per joint '
+                         f'{list(joints)}', 'command length')
+    values = [float(v) for v in data]
+    if not all(math.isfinite(v) for v in values):
+        raise InputError('command with NaN/inf ignored', 'command values')
+    return values

@@ -18,7 +18,7 @@ import os
 import signal
 import sys
 import time
-from typing import Any, Callable, Iterable
+from typing import Any, Callable
 
 import rclpy
 from builtin_interfaces.msg import Time
@@ -229,10 +229,6 @@ def ns_of(stamp) -> int:
 def dt_ns(dt: float) -> int:
     """The step in integer nanoseconds: sim time of step k is exactly k * dt_ns(dt)."""
     return int(round(dt * 1e9))
-
-
-def all_finite(values: Iterable[float]) -> bool:
-    return all(math.isfinite(v) for v in values)
 
 
 # --- main -------------------------------------------------------------------------------------

@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from ..graph import topics as T
+from ..graph.inputs import InputError, joint_command
 from ..plant.mujoco_arm import MujocoArm, PlantConfig, PlantError
 from . import base
 
@@ -59,12 +60,10 @@ class MujocoArmDriver(base.SuiteNode):
             f'{self.plant_cfg.command_latency} s')
 
     def on_command(self, msg):
-        if len(msg.data) != len(self.joints):
-            return self.warn('command length', f'command with {len(msg.data)} values ignored: '
-                             f'expected one per joint {self.joints}')
-        if not base.all_finite(msg.data):
-            return self.warn('command values', 'command with NaN/inf ignored')
-        self.cmd = [float(v) for v in msg.data]
+        try:
+            self.cmd = joint_command(msg.data, self.joints)
+        except InputError as exc:
+            return self.warn(exc.key, str(exc))
         self.last_cmd_ns = self.steady.now().nanoseconds
         if self.lockstep:         # one command, one step: the state of step k + 1 follows
             self.advance(self.cmd)
