@@ -121,3 +121,36 @@ def test_up_bad_configuration_is_one_line_before_start(tmp_path):
                           f'{CONFIG}/ed.yaml', '--set', 'time_mode=warp'],
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 2 and 'time_mode' in res.stderr
+
+
+def test_the_watchdog_calls_a_run_stuck_once_no_step_arrives_for_its_limit():
+    from arm_selforg.commands.up import Watchdog
+    dog = Watchdog(limit=5.0)
+    assert dog.stuck(100.0) == ''              # nothing before the first step
+    dog.update(10, 0.0)
+    dog.update(20, 4.0)
+    assert dog.stuck(8.9) == ''                # 4.9 s since the count last grew
+    dog.update(20, 9.0)                        # the same count again is no progress
+    assert 'no new step reached metrics for 5.0 s' in dog.stuck(9.0)
+    assert 'last step count 20' in dog.stuck(9.0)
+    done = Watchdog(limit=5.0, max_steps=20)   # stepping stopped on purpose at max_steps
+    done.update(20, 0.0)
+    assert done.finished() and done.stuck(60.0) == ''
+    assert Watchdog(limit=0.0).stuck(1e9) == ''   # 0: off
+
+
+@pytest.mark.ros
+def test_up_exits_non_zero_naming_the_reason_when_a_node_makes_no_progress(ros_env):
+    proc = start_up(ros_env, '--config', f'{CONFIG}/ed.yaml', '--duration', '120',
+                    '--watchdog', '3')
+    children, segments = watch(proc)
+    controller = [c for c in children if 'arm_selforg.nodes.controller' in ' '.join(c.cmdline())]
+    assert controller, children
+    controller[0].suspend()                    # SIGSTOP: alive, but makes no progress
+    out, _ = proc.communicate(timeout=90)
+    err = err_text(proc)
+    assert proc.returncode == 1, err[-3000:]
+    assert re.search(r'no new step reached metrics for 3\.\d s \(--watchdog 3; last step count '
+                     r'\d+\); controller stopped \(SIGSTOP\); stopping', err), err[-3000:]
+    assert 'metrics (ED): steps' in out        # the summary of what ran is still printed
+    assert_clean(children, segments)

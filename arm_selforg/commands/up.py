@@ -27,14 +27,52 @@ PRODUCERS = ('controller', 'mock_arm_driver', 'mujoco_arm_driver', 'targets')
 GRACE_S = 10.0
 STARTUP_TIMEOUT_S = 120.0
 """--duration counts from the first step the metrics node saw (start-up takes seconds)."""
+WATCHDOG_S = 15.0
+"""Default --watchdog: the longest time without a new step at metrics before the run is
+called stuck (docs/CHOICES.md, "up's watchdog")."""
 
 
-def _running(summary_file: str) -> bool:
+def _steps(summary_file: str) -> int:
+    """The steps the metrics node has seen (its summary file, rewritten each second)."""
     try:
         with open(summary_file, encoding='utf-8') as fh:
-            return json.load(fh).get('steps', 0) > 0
-    except (OSError, ValueError):
-        return False
+            return int(json.load(fh).get('steps', 0))
+    except (OSError, ValueError, TypeError):
+        return 0
+
+
+def _state(proc) -> str:
+    """A node process's scheduler state as ps shows it ('' when unknown), e.g. 'T' stopped."""
+    try:
+        with open(f'/proc/{proc.pid}/stat', encoding='utf-8') as fh:
+            return fh.read().rsplit(')', 1)[1].split()[0]
+    except (OSError, IndexError):
+        return ''
+
+
+class Watchdog:
+    """Progress of the run: the steps metrics saw, and when that count last grew (s,
+    monotonic). ``stuck(now)`` is the reason once it has not grown for ``limit`` s."""
+
+    def __init__(self, limit: float, max_steps: int = 0):
+        self.limit, self.max_steps = limit, max_steps
+        self.steps, self.since = 0, None
+
+    def update(self, steps: int, now: float) -> None:
+        if self.since is None or steps > self.steps:
+            self.steps, self.since = max(steps, self.steps), now
+
+    def finished(self) -> bool:
+        """The controller stopped stepping on purpose: max_steps rows (steps 0 .. max_steps - 1)
+        reached metrics."""
+        return 0 < self.max_steps <= self.steps
+
+    def stuck(self, now: float) -> str:
+        if not self.limit or self.since is None or self.finished() or \
+                now - self.since < self.limit:
+            return ''
+        return (f'no new step reached metrics for {now - self.since:.1f} s (--watchdog '
+                f'{self.limit:g}; last step count {self.steps})')
 
 
 def add_arguments(p) -> None:
@@ -54,6 +92,9 @@ def add_arguments(p) -> None:
     p.add_argument('--record', metavar='DIR', help='record the run into this bag directory '
                    '(default: runs/<timestamp>/)')
     p.add_argument('--no-record', action='store_true', help='do not record the run')
+    p.add_argument('--watchdog', type=finite, metavar='S', default=WATCHDOG_S,
+                   help='stop with exit status 1 when no new step reached metrics for S '
+                        f'seconds after the first one (default {WATCHDOG_S:g}; 0: off)')
 
 
 def _pdeathsig():
@@ -74,6 +115,8 @@ def _resolve(args) -> tuple[dict, str, str]:
     from ..graph.parameters import ALL_SETTINGS, check_suite
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise UserError(f'--duration {args.duration}: allowed a positive number of seconds')
+    if not 0 <= args.watchdog <= 1e6:
+        raise UserError(f'--watchdog {args.watchdog}: allowed [0, 1e6] seconds (0: off)')
     res = command_line(args.config, None, args.set, extra=ALL_SETTINGS)
     for note in res.notes:
         print(f'arm_selforg up: note: {note}', file=sys.stderr)
@@ -152,8 +195,22 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
         deadline = None
         started = None
         launched = time.monotonic()
+        dog = Watchdog(args.watchdog, int(settings.get('max_steps') or 0))
         while stop['signal'] is None:
-            if started is None and _running(summary_file):
+            now = time.monotonic()
+            steps = _steps(summary_file)
+            if steps > 0:
+                dog.update(steps, now)
+            reason = dog.stuck(now)
+            if reason:
+                states = {n: _state(p) for n, p in procs.items()}
+                stopped = [n for n, st in states.items() if st == 'T']
+                print(f'arm_selforg up: {reason}' + (
+                    f'; {", ".join(stopped)} stopped (SIGSTOP)' if stopped else '') +
+                    '; stopping', file=sys.stderr, flush=True)
+                status = 1
+                break
+            if started is None and steps > 0:
                 started = time.monotonic()
                 print(f'arm_selforg up: stepping after {started - launched:.1f} s of start-up',
                       file=sys.stderr, flush=True)
@@ -204,7 +261,14 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
 
 def _stop(procs: list) -> None:
     """SIGINT, then SIGTERM, then SIGKILL, each after a grace period; reaps every process and
-    says which needed more than SIGINT (its shared memory may be left behind then)."""
+    says which needed more than SIGINT (its shared memory may be left behind then). SIGCONT
+    first: a stopped process would hold SIGINT pending."""
+    for p in procs:
+        if p.poll() is None:
+            try:
+                os.killpg(p.pid, signal.SIGCONT)
+            except ProcessLookupError:
+                pass
     for sig, wait in ((signal.SIGINT, GRACE_S), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
         alive = [p for p in procs if p.poll() is None]
         if not alive:
