@@ -176,3 +176,44 @@ def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
         codes = stop(controller, targets)
         probe.close()
     assert codes == [0, 0]
+
+
+def test_a_restarted_controller_is_a_new_segment_that_metrics_counts(ros_env, tmp_path):
+    """Issue 11: after a controller restart metrics dropped every row silently; now the steps
+    starting again from 0 are a new segment: warned, announced on metrics/episodes, counted."""
+    import json
+    from std_msgs.msg import String
+    from arm_selforg.graph.topics import TOPIC_EPISODES
+    from arm_selforg.nodes.base import qos_latched
+    probe = Probe(ros_env)
+    probe.subscribe(String, TOPIC_EPISODES, qos_latched(100))
+    summary = tmp_path / 'metrics.json'
+    first, second = tmp_path / 'first', tmp_path / 'second'
+    first.mkdir()
+    second.mkdir()
+
+    def steps():
+        try:
+            return json.loads(summary.read_text())['steps']
+        except (OSError, ValueError):
+            return 0
+    metrics = start_node('metrics', ros_env, tmp_path, params={'summary_file': str(summary)})
+    targets = start_node('targets', ros_env, tmp_path)
+    controller = start_node('controller', ros_env, first)
+    try:
+        assert wait_for(lambda: steps() >= 200, timeout=90), log_text(metrics)[-2000:]
+        assert stop(controller) == [0]
+        before = steps()
+        controller = start_node('controller', ros_env, second)
+        assert wait_for(lambda: 'a new segment begins' in log_text(metrics), timeout=90), \
+            log_text(metrics)[-2000:]
+        assert wait_for(lambda: steps() >= before + 200, timeout=60)   # its rows count
+        events = [json.loads(m.data) for m in probe.messages(TOPIC_EPISODES)]
+        assert {'event': 'segment', 'segments': 2} in [
+            {k: e[k] for k in ('event', 'segments') if k in e} for e in events], events
+        assert json.loads(summary.read_text())['segments'] == 2
+    finally:
+        codes = stop(controller, targets, metrics)
+        probe.close()
+    assert codes == [0, 0, 0]
+    assert 'segments 2 (the controller restarted)' in log_text(metrics)   # its summary line

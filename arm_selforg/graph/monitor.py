@@ -221,5 +221,8 @@ def format_summary(s: dict) -> str:
             f'P_close {num(s["p_close"])}, P_new {num(s["p_new"])}, '
             f'episodes {s["episodes"]}, missed steps {s["missed_steps"]}, '
             f'rejected messages {s["rejected"] + s["out_of_order"]}' +
+            (f', segments {s["segments"]} (the controller restarted)'
+             if s.get('segments', 1) > 1 else '') +
+            (f', stray rows {s["stray_rows"]}' if s.get('stray_rows') else '') +
             (f', RUNAWAY from t = {s["runaway_t"]:.2f} s (f below the scheme\'s stability '
              'limit, docs/CHOICES.md)' if s.get('runaway') else ''))
