@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Run the whole test suite (sets up .venv first if needed). Extra arguments go to pytest.
+# Run the test suite (sets up .venv first if needed). Extra arguments go to pytest, e.g.
+# test/test_graph.py -q for one file (without a path: every file under test/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -10,4 +11,4 @@ if [ ! -d .venv/npm/node_modules ] || [ test/js/package.json -nt .venv/npm/packa
   (cd .venv/npm && npm install --silent --no-audit --no-fund)
 fi
 export ROS_HOME="$(mktemp -d)/ros"; export ROS_LOG_DIR="$ROS_HOME/log"; mkdir -p "$ROS_LOG_DIR"
-exec .venv/bin/python -m pytest test "$@"
+exec .venv/bin/python -m pytest "$@"   # setup.cfg: testpaths = test

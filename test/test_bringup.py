@@ -109,6 +109,15 @@ def test_up_stops_on_signal_cleanly(ros_env, sig):
     assert proc.returncode == 0, err[-3000:]
     assert re.search(r'metrics \(TP\): steps [1-9]\d*', out), out + err[-2000:]
     assert_clean(children, segments)
+    assert not quiet_stop_violations(err), err[-3000:]
+
+
+NOT_QUIET = ('Traceback', 'FATAL', 'context is invalid', 'RCLError', 'did not stop in time')
+
+
+def quiet_stop_violations(text: str) -> list[str]:
+    """Lines of a node's output that a normal Ctrl-C must not produce."""
+    return [line for line in text.splitlines() if any(w in line for w in NOT_QUIET)]
 
 
 def test_up_bad_configuration_is_one_line_before_start(tmp_path):
@@ -154,3 +163,35 @@ def test_up_exits_non_zero_naming_the_reason_when_a_node_makes_no_progress(ros_e
                      r'\d+\); controller stopped \(SIGSTOP\); stopping', err), err[-3000:]
     assert 'metrics (ED): steps' in out        # the summary of what ran is still printed
     assert_clean(children, segments)
+
+
+@pytest.mark.ros
+def test_ctrl_c_stops_every_node_without_a_traceback(ros_env, tmp_path):
+    """Issue 11: a normal Ctrl-C gave intermittent 'publisher's context is invalid' tracebacks
+    (a timer publishing as the context went down). Each node stopped mid-run three times:
+    controller, targets, metrics (up, three times), mock_arm_driver and the external controller
+    (up --mock-driver), the recorder (stopped by up at the end of --duration, the same
+    SIGINT), and the player of that bag."""
+    for i in range(3):
+        extra = ['--mock-driver', '--config', f'{CONFIG}/external.yaml'] if i == 1 else []
+        proc = start_up(ros_env, '--config', f'{CONFIG}/ed.yaml', *extra)
+        watch(proc)
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)
+        err = err_text(proc)
+        assert proc.returncode == 0 and not quiet_stop_violations(err), err[-3000:]
+    # the player, stopped while it publishes
+    rec = subprocess.run([sys.executable, '-m', 'arm_selforg', 'up', '--record',
+                          str(tmp_path / 'played'), '--duration', '3'], env=ros_env,
+                         capture_output=True, text=True, timeout=240)
+    assert rec.returncode == 0 and not quiet_stop_violations(rec.stderr), rec.stderr[-3000:]
+    play = subprocess.Popen([sys.executable, '-m', 'arm_selforg', 'play', str(tmp_path / 'played'),
+                             '--rate', '0.2'], env=ros_env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    import time
+    time.sleep(8.0)
+    assert play.poll() is None, play.communicate()[0][-3000:]
+    play.send_signal(signal.SIGINT)
+    out, _ = play.communicate(timeout=60)
+    # 130: playback interrupted before the end (128 + SIGINT, as a shell reports it)
+    assert play.returncode == 130 and not quiet_stop_violations(out), out[-3000:]

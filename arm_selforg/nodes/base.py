@@ -13,6 +13,7 @@ running.
 from __future__ import annotations
 
 import faulthandler
+import functools
 import math
 import os
 import signal
@@ -71,7 +72,32 @@ def descriptor(spec: Spec, read_only: bool) -> ParameterDescriptor:
     return d
 
 
-class SuiteNode(Node):
+class QuietNode(Node):
+    """A node whose timer and subscription callbacks end quietly when Ctrl-C/SIGTERM shut the
+    context down under them: the executor would log the publisher's 'context is invalid' error
+    with a traceback as FATAL. While the context is fine, an exception is raised as ever."""
+
+    def _quiet(self, callback):
+        context = self.context
+
+        @functools.wraps(callback)      # rclpy reads the signature (message info or not)
+        def guarded(*args):
+            try:
+                return callback(*args)
+            except Exception:
+                if context.ok():
+                    raise
+        return guarded
+
+    def create_timer(self, timer_period_sec, callback, *args, **kwargs):
+        return super().create_timer(timer_period_sec, self._quiet(callback), *args, **kwargs)
+
+    def create_subscription(self, msg_type, topic, callback, *args, **kwargs):
+        return super().create_subscription(msg_type, topic, self._quiet(callback), *args,
+                                           **kwargs)
+
+
+class SuiteNode(QuietNode):
     """A node whose parameters come from the Spec tables (see the module docstring).
 
     ``self.params``: the resolved model :class:`~arm_selforg.core.params.Params`;

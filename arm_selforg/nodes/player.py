@@ -13,8 +13,8 @@ import re
 import sys
 import time
 
-from rclpy.node import Node
 
+from .base import QuietNode
 from ..bag import BagReader
 from ..bag.rosqos import message_class, offer_from_bag
 
@@ -43,7 +43,7 @@ def select_topics(names, include=(), exclude: str = '', regex: str = '') -> list
     return out
 
 
-class Player(Node):
+class Player(QuietNode):
     def __init__(self, **overrides):
         from rclpy.parameter import Parameter
         super().__init__('player', parameter_overrides=[

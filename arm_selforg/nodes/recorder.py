@@ -18,8 +18,8 @@ import re
 import sys
 import time
 
-from rclpy.node import Node
 
+from .base import QuietNode
 from ..bag import BagWriter, UnknownMessageType
 from ..bag.rosqos import message_class, profile_from_rclpy, request_for_offers
 from ..graph import topics as T
@@ -57,7 +57,7 @@ class Selection:
         return self.everything and name not in INTERNAL_TOPICS
 
 
-class Recorder(Node):
+class Recorder(QuietNode):
     def __init__(self, **overrides):
         from rclpy.parameter import Parameter
         super().__init__('recorder', parameter_overrides=[
