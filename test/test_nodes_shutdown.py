@@ -41,3 +41,29 @@ def test_a_callback_cut_by_shutdown_ends_quietly(ros_env, kind):
         return
     assert res.returncode == 0, out
     assert 'Traceback' not in out and 'FATAL' not in out and 'context is invalid' not in out, out
+
+
+@pytest.mark.parametrize('node', ['controller', 'metrics'])
+def test_a_node_stopped_while_it_starts_exits_quietly(ros_env, node):
+    """SIGINT during the imports, around rclpy.init and while the node is built (a signal
+    before rclpy's handler was lost: the node ran on): each time a prompt exit 0 and no
+    traceback. up stops the siblings of a node that failed at start this way."""
+    import os
+    import signal
+    import time
+    config = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                          'config', 'ed.yaml')
+    for delay in (0.3, 0.8, 1.5, 3.0):
+        proc = subprocess.Popen([sys.executable, '-m', f'arm_selforg.nodes.{node}',
+                                 '--ros-args', '--params-file', config], env=ros_env,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            pytest.fail(f'{node} signalled {delay} s after exec did not stop: '
+                        f'{proc.communicate()[0][-2000:]}')
+        assert proc.returncode == 0, (delay, out[-2000:])
+        assert 'Traceback' not in out and 'FATAL' not in out, (delay, out[-2000:])

@@ -6,3 +6,30 @@
 arm), ``recorder`` and ``player`` (bags). Shared plumbing (parameters declared from the Spec
 tables, descriptors, QoS, clocks, ``main``) is in :mod:`arm_selforg.nodes.base`.
 """
+import os as _os
+import signal as _signal
+import sys as _sys
+
+EXECUTABLES = ('recorder', 'player', 'targets', 'controller', 'metrics', 'mock_arm_driver',
+               'mujoco_arm_driver')
+"""The node programs (setup.py's console scripts of the same names)."""
+
+
+def _exit_quietly(_signum, _frame):
+    raise SystemExit(0)
+
+
+def _starting_a_node_program() -> bool:
+    """True while ``python -m arm_selforg.nodes.<name>`` (argv[0] is '-m' until runpy found
+    the module) or a console script ``<name>`` is importing."""
+    first = _sys.argv[0] if _sys.argv else ''
+    return first == '-m' or _os.path.basename(first) in EXECUTABLES
+
+
+if _starting_a_node_program() and \
+        _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:
+    # Ctrl-C/SIGTERM while the node's imports run (seconds on a loaded machine, e.g. when up
+    # stops the siblings of a node that failed at start): exit 0 without a traceback, as the
+    # node does once base.run took over the signals.
+    for _sig in (_signal.SIGINT, _signal.SIGTERM):
+        _signal.signal(_sig, _exit_quietly)

@@ -286,24 +286,32 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
     """Init, build the node, spin until Ctrl-C/SIGTERM/shutdown, clean up in the order that
     leaves no shared-memory segments behind. Returns the exit status: 0, or 2 for a start-up
     error (StartupError, ParameterError or one of ``user_errors``, printed as one line)."""
-    # rclpy's handler shuts the context down and then chains to the Python handler; a no-op
-    # there keeps a late KeyboardInterrupt from cutting the cleanup (summary, shm segments).
     argv = sys.argv if args is None else args
     if answer_help(name, sys.modules[factory.__module__].__doc__, argv):
         return 0
+    # rclpy's handler shuts the context down and then chains to the Python handler; ours only
+    # records the signal, so no late KeyboardInterrupt cuts the cleanup (summary, shm
+    # segments), and a signal that comes before rclpy.init installs rclpy's handler is not
+    # lost (the node would run on: a hang on a loaded machine).
+    pending = []
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: None)
+        signal.signal(sig, lambda signum, _frame: pending.append(signum))
     # SIGUSR1 prints every thread's stack (``up`` sends it to a node that does not stop)
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=argv)
     node = executor = None
     status = 0
     try:
+        if pending:
+            rclpy.try_shutdown()
+            return 0
         node = factory()
         executor = ros_executor(executor_kind)
         executor.add_node(node)
         # spin_once in a loop: EventsExecutor.spin() does not return on SIGINT/SIGTERM here
         context = node.context
+        if pending:
+            context.try_shutdown()
         while context.ok():
             try:
                 executor.spin_once(timeout_sec=0.1)
@@ -316,6 +324,10 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
     except (StartupError, ParameterError, ParameterException, *user_errors) as exc:
         print(f'{name}: error: {exc}', file=sys.stderr, flush=True)   # e.g. 1 for a double
         status = 2
+    except Exception:
+        if rclpy.ok() and not pending:
+            raise
+        # Ctrl-C/SIGTERM while the node was being built: the context went down under it
     finally:
         if node is not None:
             try:
