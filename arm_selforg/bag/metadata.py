@@ -54,15 +54,50 @@ def load_qos(text: str) -> list[dict]:
     return value
 
 
+FIRST_SEEN_KEY = 'arm_selforg.first_seen_ns'
+START_KEY = 'arm_selforg.recording_start_ns'
+"""Channel metadata keys (besides rosbag2's two): when the recorder first saw the topic and
+when the recording started (ns since the epoch). In the channel record, so they reach the disk
+with the topic's first chunk and survive a crash; readers ignore keys they do not know."""
+
+
 @dataclass
 class TopicInfo:
-    """What a bag says about one topic; ``qos`` is the channel's offered_qos_profiles string."""
+    """What a bag says about one topic; ``qos`` is the channel's offered_qos_profiles string;
+    ``first_seen_ns`` / ``recording_start_ns`` (0: not recorded) tell a late discovery."""
 
     name: str
     type: str
     qos: str = ''
     type_hash: str = ''
     message_count: int = 0
+    first_seen_ns: int = 0
+    recording_start_ns: int = 0
+
+    def channel_metadata(self) -> dict:
+        """The MCAP channel record's metadata (rosbag2's keys, then ours when known)."""
+        out = {'offered_qos_profiles': self.qos, 'topic_type_hash': self.type_hash}
+        if self.first_seen_ns:
+            out[FIRST_SEEN_KEY] = str(int(self.first_seen_ns))
+            out[START_KEY] = str(int(self.recording_start_ns))
+        return out
+
+    @classmethod
+    def from_channel(cls, topic: str, msg_type: str, metadata: dict) -> 'TopicInfo':
+        def ns(key):
+            try:
+                return max(0, int(metadata.get(key, 0)))
+            except (TypeError, ValueError):
+                return 0
+        return cls(topic, msg_type, metadata.get('offered_qos_profiles', ''),
+                   metadata.get('topic_type_hash', ''), 0, ns(FIRST_SEEN_KEY), ns(START_KEY))
+
+    @property
+    def seen_after_s(self) -> float | None:
+        """Seconds from the start of the recording to the topic's discovery (None: unknown)."""
+        if not self.first_seen_ns or not self.recording_start_ns:
+            return None
+        return (self.first_seen_ns - self.recording_start_ns) * 1e-9
 
     def entry(self) -> dict:
         return {'topic_metadata': {'name': self.name, 'type': self.type,
@@ -114,6 +149,16 @@ class BagInfo:
 
     def serialized(self) -> str:
         return yaml.safe_dump(self.body(), sort_keys=False)
+
+
+def first_seen_lines(topics) -> list[str]:
+    """'first seen after the recording started: /a 0.01 s, /b 2.90 s' for the topics (of
+    :class:`TopicInfo`) that say so; [] if none does."""
+    seen = sorted((t.seen_after_s, t.name) for t in topics if t.seen_after_s is not None)
+    if not seen:
+        return []
+    return ['first seen after the recording started: ' +
+            ', '.join(f'{name} {s:.2f} s' for s, name in seen)]
 
 
 def write_metadata_yaml(directory: str, info: BagInfo) -> str:

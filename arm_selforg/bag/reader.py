@@ -1,8 +1,9 @@
 """Read bags written by :mod:`arm_selforg.bag.writer` (or by rosbag2's MCAP plugin).
 
-Robust by design: a chunk whose CRC or compression is broken is reported in
-:attr:`BagReader.problems` and skipped, the chunks around it are still read; a file cut by a
-crash (no summary, truncated tail) is scanned record by record up to its last complete chunk.
+Robust by design (:mod:`arm_selforg.bag.scan`): a chunk whose CRC or compression is broken is
+reported in :attr:`BagReader.problems` and skipped, the chunks around it are still read; a file
+cut by a crash (no summary, truncated tail) or whose summary fails its CRC is scanned record by
+record, resynchronising after a damaged record.
 Every error that stops reading is a :class:`BagError` whose message says what and where.
 """
 from __future__ import annotations
@@ -10,24 +11,11 @@ from __future__ import annotations
 import glob
 import os
 import re
-import struct
 from dataclasses import dataclass
 from typing import Iterator
 
-from mcap.exceptions import McapError
-from mcap.reader import SeekingReader
-from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
-
 from .metadata import TopicInfo, read_metadata_yaml
-
-MAGIC = b'\x89MCAP0\r\n'
-_STREAM_ERRORS = (McapError, EOFError, struct.error, ValueError, OSError, MemoryError,
-                  UnicodeDecodeError, KeyError, IndexError)
-
-
-class BagError(ValueError):
-    """A path that is not a readable bag: the message says what is wrong and where."""
+from .scan import BagError, McapScan, check_magic
 
 
 @dataclass(frozen=True)
@@ -43,149 +31,6 @@ class BagMessage:
 def file_index(path: str) -> int:
     m = re.search(r'_(\d+)\.mcap$', path)
     return int(m.group(1)) if m else 0
-
-
-def check_magic(path: str) -> None:
-    try:
-        with open(path, 'rb') as fh:
-            head = fh.read(8)
-    except OSError as exc:
-        raise BagError(f'{path}: cannot read: {exc.strerror}') from None
-    if head != MAGIC:
-        what = 'empty' if not head else 'not an MCAP file (bad magic bytes)'
-        raise BagError(f'{path}: {what}')
-
-
-class McapScan:
-    """Schemas, channels and chunk-by-chunk messages of one .mcap file."""
-
-    def __init__(self, path: str):
-        check_magic(path)
-        self.path = path
-        self.problems: list[str] = []
-        self.schemas: dict[int, Schema] = {}
-        self.channels: dict[int, Channel] = {}
-        self.metadata: list[Metadata] = []
-        self.summary = None
-        self.complete = False         # footer and summary present
-        self.compression = ''
-        self.chunks_ok = 0
-        self.chunks_bad = 0
-        self.truncated = False
-        try:
-            with open(path, 'rb') as fh:
-                summary = SeekingReader(fh, validate_crcs=False).get_summary()
-            if summary is not None and summary.chunk_indexes is not None:
-                self.summary = summary
-                self.schemas.update(summary.schemas)
-                self.channels.update(summary.channels)
-                self.complete = True
-        except _STREAM_ERRORS:
-            self.summary = None
-
-    def _problem(self, text: str) -> None:
-        self.problems.append(f'{self.path}: {text}')
-
-    def _chunk_records(self, chunk: Chunk, offset: int) -> list:
-        try:
-            records = breakup_chunk(chunk, validate_crc=True)
-        except _STREAM_ERRORS + (Exception,) as exc:   # zstd/lz4 raise their own types
-            self.chunks_bad += 1
-            self._problem(f'corrupt chunk at byte {offset} ({type(exc).__name__}: '
-                          f'{str(exc)[:80]}); its messages are skipped')
-            return []
-        self.chunks_ok += 1
-        self.compression = chunk.compression or self.compression
-        return records
-
-    def _indexed(self) -> Iterator[Message]:
-        size = os.path.getsize(self.path)
-        with open(self.path, 'rb') as fh:
-            for index in sorted(self.summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
-                off = index.chunk_start_offset
-                if off + index.chunk_length > size:
-                    self.chunks_bad += 1
-                    self._problem(f'chunk at byte {off} lies beyond the end of the file')
-                    continue
-                fh.seek(off)
-                try:
-                    record = next(StreamReader(fh, skip_magic=True, emit_chunks=True).records)
-                except _STREAM_ERRORS as exc:
-                    self.chunks_bad += 1
-                    self._problem(f'unreadable chunk at byte {off} ({type(exc).__name__})')
-                    continue
-                if not isinstance(record, Chunk):
-                    self.chunks_bad += 1
-                    self._problem(f'expected a chunk at byte {off}, found '
-                                  f'{type(record).__name__}')
-                    continue
-                for rec in self._chunk_records(record, off):
-                    if isinstance(rec, Message):
-                        yield rec
-            # metadata records live outside chunks
-            for mi in (self.summary.metadata_indexes or []):
-                fh.seek(mi.offset)
-                try:
-                    rec = next(StreamReader(fh, skip_magic=True).records)
-                except _STREAM_ERRORS:
-                    self._problem(f'unreadable metadata record at byte {mi.offset}')
-                    continue
-                if isinstance(rec, Metadata):
-                    self.metadata.append(rec)
-
-    def _linear(self) -> Iterator[Message]:
-        with open(self.path, 'rb') as fh:
-            reader = StreamReader(fh, emit_chunks=True)
-            records = reader.records
-            while True:
-                offset = fh.tell()
-                try:
-                    record = next(records)
-                except StopIteration:
-                    return
-                except _STREAM_ERRORS as exc:
-                    self.truncated = True
-                    self._problem(f'file ends in an incomplete record at byte {offset} '
-                                  f'({type(exc).__name__}): the recording was cut there; read '
-                                  f'{self.chunks_ok} complete chunks before it')
-                    return
-                if isinstance(record, Chunk):
-                    for rec in self._chunk_records(record, offset):
-                        if isinstance(rec, Schema):
-                            self.schemas[rec.id] = rec
-                        elif isinstance(rec, Channel):
-                            self.channels[rec.id] = rec
-                        elif isinstance(rec, Message):
-                            yield rec
-                elif isinstance(record, Schema):
-                    self.schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    self.channels[record.id] = record
-                elif isinstance(record, Message):
-                    yield record
-                elif isinstance(record, Metadata):
-                    self.metadata.append(record)
-                elif isinstance(record, Footer):
-                    return
-
-    def messages(self, linear: bool = False) -> Iterator[Message]:
-        """Raw MCAP messages in file order (indexed when the summary is there, unless
-        ``linear``: then every record is scanned from the start, as after a crash)."""
-        self.problems.clear()
-        self.metadata.clear()
-        self.chunks_ok = self.chunks_bad = 0
-        self.truncated = False
-        if self.complete and not linear:
-            yield from self._indexed()
-        else:
-            yield from self._linear()
-
-    def topic_of(self, channel_id: int) -> tuple[str, str] | None:
-        ch = self.channels.get(channel_id)
-        if ch is None:
-            return None
-        schema = self.schemas.get(ch.schema_id)
-        return ch.topic, (schema.name if schema else '')
 
 
 class BagReader:
@@ -238,18 +83,16 @@ class BagReader:
         return all(s.complete for s in self.scans)
 
     def topics(self) -> dict[str, TopicInfo]:
-        """Topic name -> TopicInfo with the counts of the summaries/metadata (not a scan)."""
+        """Topic name -> TopicInfo with the counts of the summaries (a file without a summary
+        it can trust is read through once to count), then the topics only metadata.yaml
+        names."""
         out: dict[str, TopicInfo] = {}
         for scan in self.scans:
-            counts = {}
-            if scan.summary is not None and scan.summary.statistics is not None:
-                counts = scan.summary.statistics.channel_message_counts
+            counts = scan.channel_counts()
             for cid, ch in scan.channels.items():
                 schema = scan.schemas.get(ch.schema_id)
-                t = out.setdefault(ch.topic, TopicInfo(
-                    ch.topic, schema.name if schema else '',
-                    ch.metadata.get('offered_qos_profiles', ''),
-                    ch.metadata.get('topic_type_hash', '')))
+                t = out.setdefault(ch.topic, TopicInfo.from_channel(
+                    ch.topic, schema.name if schema else '', ch.metadata))
                 t.message_count += int(counts.get(cid, 0))
         if self.metadata:
             for entry in self.metadata.get('topics_with_message_count') or []:
@@ -314,4 +157,4 @@ def open_bag(path: str) -> BagReader:
     return BagReader(path)
 
 
-__all__ = ['BagError', 'BagMessage', 'BagReader', 'McapScan', 'open_bag']
+__all__ = ['BagError', 'BagMessage', 'BagReader', 'McapScan', 'check_magic', 'open_bag']

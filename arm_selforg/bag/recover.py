@@ -1,22 +1,32 @@
-"""Rebuild a bag cut by a crash: summary and index of every .mcap file, and metadata.yaml.
+"""Rebuild a damaged bag: summary and index of every .mcap file, and metadata.yaml.
 
-Each file is scanned record by record (CRC-checked); complete chunks are kept, a corrupt chunk
-is dropped (reported), the scan stops at the first incomplete record (the crash point). A
-file that needs no repair is left as it is; a damaged one is rewritten through the ``mcap``
-writer (same compression) and the original kept beside it as ``<file>.orig`` unless
-``backup=False``. Channels whose definition was lost with a corrupt chunk are restored from
-the provisional metadata.yaml the writer keeps (its topic order is the channel id order).
+Each file is read record by record (:mod:`arm_selforg.bag.scan`: CRCs checked, a damaged
+record skipped by resynchronising on the next valid one), so a corrupt byte costs at most the
+chunk it is in; the message index records are checked against their chunks and the summary
+against its CRC and the data. A file that passes every check is left as it is; any other is
+rewritten through the ``mcap`` writer (same compression) and the original kept beside it as
+``<file>.orig`` unless ``backup=False``. The report says what was lost: which byte ranges,
+and how many messages per topic where the summary's statistics or the message index tell.
+Channels whose definition was lost with a corrupt chunk are restored from the provisional
+metadata.yaml the writer keeps (its topic order is the channel id order).
+
+All rewritten files and metadata.yaml are written beside the originals first; only when every
+write succeeded do they replace them, so a full disk leaves the bag as it was (and no
+``*.recovering`` file) and raises one :class:`BagError`.
 """
 from __future__ import annotations
 
+import contextlib
 import glob
+import json
 import os
 from dataclasses import dataclass, field
 
 from . import msgdefs
-from .metadata import (BagInfo, FileInfo, TopicInfo, dump_qos, read_metadata_yaml,
-                       write_metadata_yaml)
+from .metadata import (BagInfo, FileInfo, TopicInfo, dump_qos, first_seen_lines,
+                       read_metadata_yaml, write_metadata_yaml)
 from .reader import BagError, McapScan, check_magic, file_index
+from .scan import Damage
 from .writer import McapFile
 
 
@@ -30,6 +40,48 @@ class FileReport:
     rewritten: bool = False
     dropped: bool = False
     problems: list[str] = field(default_factory=list)
+    damage: list[Damage] = field(default_factory=list)
+    why: list[str] = field(default_factory=list)          # why the file had to be rebuilt
+    lost: dict[str, int] = field(default_factory=dict)    # topic -> messages lost (known)
+    lost_exact: bool = False        # from the summary's statistics: every loss counted
+    channel_topics: dict[int, str] = field(default_factory=dict)
+    tmp: str = ''                   # the rebuilt file, until it replaces the original
+
+    def lines(self) -> list[str]:
+        if self.dropped:
+            return [f'{self.path}: no readable data, left out of the bag']
+        state = 'rebuilt' if self.rewritten else 'intact'
+        bad = f', {self.chunks_bad} corrupt chunks dropped' if self.chunks_bad else ''
+        cut = ', cut by a crash' if self.truncated else ''
+        out = [f'{self.path}: {state}, {self.messages} messages in {self.chunks_ok} chunks'
+               f'{bad}{cut}']
+        for reason in self.why:
+            out.append(f'  {reason}')
+        for d in self.damage:
+            if d.repaired:
+                out.append(f'  repaired (no message lost): {d.what}')
+                continue
+            where = f'bytes {d.start}-{d.end}'
+            if d.cut:
+                out.append(f'  {where}: {d.what}: the recording ends there (cut by a crash)')
+                continue
+            if d.lost is None:
+                what = 'messages lost there: not known (no index)'
+            elif d.lost:
+                what = 'lost ' + ', '.join(f'{self.channel_topics.get(c, f"channel {c}")} {n}'
+                                           for c, n in sorted(d.lost.items()))
+            else:
+                what = 'it held no message index (nothing counted lost)'
+            out.append(f'  {where}: {d.what}: {what}')
+        if self.lost:
+            total = sum(self.lost.values())
+            how = ' (the summary\'s statistics)' if self.lost_exact else \
+                ' (from the message index after each damaged chunk)'
+            out.append(f'  lost {total} messages{how}: ' +
+                       ', '.join(f'{t} {n}' for t, n in sorted(self.lost.items())))
+        elif self.rewritten and self.lost_exact:
+            out.append('  no message lost (checked against the summary\'s statistics)')
+        return out
 
 
 @dataclass
@@ -38,6 +90,7 @@ class RecoverReport:
     metadata_path: str = ''
     files: list[FileReport] = field(default_factory=list)
     topics: dict[str, int] = field(default_factory=dict)
+    first_seen: list[str] = field(default_factory=list)
 
     @property
     def messages(self) -> int:
@@ -46,21 +99,15 @@ class RecoverReport:
     def lines(self) -> list[str]:
         out = []
         for f in self.files:
-            if f.dropped:
-                out.append(f'{f.path}: no readable data, left out of the bag')
-                continue
-            state = 'rebuilt' if f.rewritten else 'intact'
-            cut = ', cut by a crash' if f.truncated else ''
-            bad = f', {f.chunks_bad} corrupt chunks dropped' if f.chunks_bad else ''
-            out.append(f'{f.path}: {state}, {f.messages} messages in {f.chunks_ok} chunks'
-                       f'{bad}{cut}')
+            out.extend(f.lines())
         for name, n in sorted(self.topics.items()):
             out.append(f'  {name}: {n}')
+        out.extend(self.first_seen)
         out.append(f'wrote {self.metadata_path} ({self.messages} messages)')
         return out
 
 
-def _provisional_topics(directory: str) -> tuple[list[dict], dict]:
+def _provisional(directory: str) -> tuple[list[dict], dict]:
     path = os.path.join(directory, 'metadata.yaml')
     try:
         body = read_metadata_yaml(path)
@@ -79,8 +126,23 @@ def _definition(scan: McapScan, channel) -> msgdefs.MessageDefinition:
                                      channel.metadata.get('topic_type_hash', ''))
 
 
-def _recover_file(path: str, fallback: list[dict], info: BagInfo, topics: dict,
-                  backup: bool) -> FileReport:
+def _fallback_topic(tm: dict, custom: dict) -> tuple[TopicInfo, msgdefs.MessageDefinition]:
+    d = msgdefs.lookup(tm['type'])
+    t = TopicInfo(tm['name'], d.name, dump_qos(tm.get('offered_qos_profiles') or []),
+                  tm.get('type_description_hash', '') or d.type_hash)
+    try:
+        seen = json.loads(custom.get('arm_selforg.first_seen', '{}')).get(t.name) or {}
+        t.first_seen_ns = int(seen.get('first_seen_ns', 0))
+        t.recording_start_ns = int(seen.get('recording_start_ns', 0))
+    except (ValueError, TypeError, AttributeError):
+        pass
+    return t, d
+
+
+def _recover_file(path: str, fallback: list[dict], custom: dict, info: BagInfo,
+                  topics: dict) -> FileReport:
+    """Scan and check one file; a damaged one is rebuilt into ``rep.tmp`` (not yet in
+    place). OSError from writing propagates (the caller cleans up)."""
     rep = FileReport(path)
     try:
         check_magic(path)
@@ -89,8 +151,8 @@ def _recover_file(path: str, fallback: list[dict], info: BagInfo, topics: dict,
         rep.problems.append(str(exc))
         return rep
     scan = McapScan(path)
-    # channel id -> (TopicInfo, definition): from the file, else from the provisional list
-    resolved: dict[int, tuple[TopicInfo, msgdefs.MessageDefinition]] = {}
+    # channel id -> (TopicInfo, definition, encoding): from the file, else the provisional list
+    resolved: dict[int, tuple] = {}
 
     def resolve(cid: int):
         if cid in resolved:
@@ -99,61 +161,111 @@ def _recover_file(path: str, fallback: list[dict], info: BagInfo, topics: dict,
         try:
             if ch is not None:
                 d = _definition(scan, ch)
-                t = TopicInfo(ch.topic, d.name, ch.metadata.get('offered_qos_profiles', ''),
-                              ch.metadata.get('topic_type_hash', ''))
+                t = TopicInfo.from_channel(ch.topic, d.name, ch.metadata)
+                enc = ch.message_encoding
             elif 0 < cid <= len(fallback):
-                tm = fallback[cid - 1]
-                d = msgdefs.lookup(tm['type'])
-                t = TopicInfo(tm['name'], d.name, dump_qos(tm.get('offered_qos_profiles') or []),
-                              tm.get('type_description_hash', '') or d.type_hash)
+                t, d = _fallback_topic(fallback[cid - 1], custom)
+                enc = 'cdr'
             else:
                 return None
         except (msgdefs.UnknownMessageType, KeyError, TypeError):
             return None
-        resolved[cid] = (t, d)
+        resolved[cid] = (t, d, enc)
         return resolved[cid]
 
     messages = []
-    lost = 0
+    no_definition = 0
     for m in scan.messages(linear=True):
         if resolve(m.channel_id) is None:
-            lost += 1
+            no_definition += 1
             continue
         messages.append(m)
+    scan.check_indexes()
     rep.chunks_ok, rep.chunks_bad, rep.truncated = scan.chunks_ok, scan.chunks_bad, scan.truncated
     rep.problems.extend(scan.problems)
-    if lost:
-        rep.problems.append(f'{path}: {lost} messages on channels with no definition dropped')
+    rep.damage = list(scan.damage)
+    for cid in set(scan.channels) | {c for d in rep.damage for c in (d.lost or {})}:
+        ch = scan.channels.get(cid)
+        if ch is not None:
+            rep.channel_topics[cid] = ch.topic
+        elif resolve(cid) is not None:
+            rep.channel_topics[cid] = resolved[cid][0].name
+    if no_definition:
+        rep.why.append(f'{no_definition} messages on channels with no definition dropped')
+    if scan.summary_problem:
+        rep.why.append(f'{scan.summary_problem}: summary rebuilt from the data')
+    elif not scan.complete:
+        rep.why.append('no summary (the file was not closed): summary and index rebuilt')
+    rep.why.extend(f'{t}: summary rebuilt' for t in scan.channel_mismatch)
+    kept: dict[int, int] = {}
+    for m in messages:
+        kept[m.channel_id] = kept.get(m.channel_id, 0) + 1
+    stats = scan.summary.statistics if scan.summary is not None else None
+    if stats is not None:
+        rep.lost_exact = True
+        for cid, n in stats.channel_message_counts.items():
+            if n > kept.get(cid, 0):
+                name = rep.channel_topics.get(cid, f'channel {cid}')
+                rep.lost[name] = rep.lost.get(name, 0) + n - kept.get(cid, 0)
+        if sum(stats.channel_message_counts.values()) != stats.message_count:
+            rep.why.append('the summary\'s statistics do not add up: rebuilt')
+    else:
+        for d in rep.damage:
+            for cid, n in (d.lost or {}).items():
+                name = rep.channel_topics.get(cid, f'channel {cid}')
+                rep.lost[name] = rep.lost.get(name, 0) + n
     fi = FileInfo(os.path.basename(path))
     for m in messages:
         t = resolved[m.channel_id][0]
-        topics.setdefault(t.name, TopicInfo(t.name, t.type, t.qos, t.type_hash))
-        topics[t.name].message_count += 1
+        known = topics.setdefault(t.name, TopicInfo(t.name, t.type, t.qos, t.type_hash, 0,
+                                                    t.first_seen_ns, t.recording_start_ns))
+        known.message_count += 1
         if fi.message_count == 0:
             fi.start_ns = fi.end_ns = m.log_time
         fi.start_ns, fi.end_ns = min(fi.start_ns, m.log_time), max(fi.end_ns, m.log_time)
         fi.message_count += 1
     rep.messages = fi.message_count
     info.files.append(fi)
-    damaged = not scan.complete or scan.chunks_bad or lost or scan.truncated
-    if damaged:
-        tmp = path + '.recovering'
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        out = McapFile(tmp, scan.compression or 'none', fsync=True)
+    if not (rep.why or rep.damage or rep.lost):
+        return rep
+    rep.tmp = path + '.recovering'
+    if os.path.exists(rep.tmp):
+        os.unlink(rep.tmp)
+    out = McapFile(rep.tmp, scan.compression or 'none', fsync=True)
+    try:
         for cid in sorted({m.channel_id for m in messages}):
-            t, d = resolved[cid]
-            out.add_channel(t, d)
+            t, d, enc = resolved[cid]
+            out.add_channel(t, d, enc)
+        for rec in scan.metadata:
+            if rec.name != 'rosbag2':
+                out.add_metadata(rec.name, rec.metadata)
         for m in messages:
             out.write(resolved[m.channel_id][0].name, m.data, m.log_time, m.publish_time,
                       m.sequence)
         info.topics = list(topics.values())
         out.close(info.serialized())
-        if backup:
-            os.replace(path, path + '.orig')
-        os.replace(tmp, path)
-        rep.rewritten = True
+    except BaseException:
+        out.abandon()
+        raise
+    rep.rewritten = True
     return rep
+
+
+def _discard(reports: list[FileReport]) -> None:
+    for rep in reports:
+        if rep.tmp:
+            with contextlib.suppress(OSError):
+                os.unlink(rep.tmp)
+            rep.tmp = ''
+
+
+def _commit(reports: list[FileReport], backup: bool) -> None:
+    for rep in reports:
+        if rep.tmp:
+            if backup:
+                os.replace(rep.path, rep.path + '.orig')
+            os.replace(rep.tmp, rep.path)
+            rep.tmp = ''
 
 
 def recover(path: str, backup: bool = True) -> RecoverReport:
@@ -163,23 +275,36 @@ def recover(path: str, backup: bool = True) -> RecoverReport:
     report = RecoverReport(os.path.abspath(path))
     info = BagInfo()
     topics: dict[str, TopicInfo] = {}
-    if os.path.isfile(path):
-        report.files.append(_recover_file(path, [], info, topics, backup))
-        if report.files[0].dropped:
-            raise BagError(report.files[0].problems[0])
-        report.topics = {t.name: t.message_count for t in topics.values()}
-        report.metadata_path = '(single file: no metadata.yaml)'
-        return report
-    fallback, custom = _provisional_topics(path)
-    files = sorted((f for f in glob.glob(os.path.join(glob.escape(path), '*.mcap'))),
-                   key=file_index)
-    if not files:
-        raise BagError(f'{path}: no .mcap files to recover')
+    single = os.path.isfile(path)
+    if single:
+        files, fallback, custom = [path], [], {}
+    else:
+        fallback, custom = _provisional(path)
+        files = sorted(glob.glob(os.path.join(glob.escape(path), '*.mcap')), key=file_index)
+        if not files:
+            raise BagError(f'{path}: no .mcap files to recover')
     info.custom_data = custom
-    for f in files:
-        rep = _recover_file(f, fallback, info, topics, backup)
-        report.files.append(rep)
-    info.topics = list(topics.values())
+    try:
+        for f in files:
+            report.files.append(_recover_file(f, fallback, custom, info, topics))
+        if all(r.dropped for r in report.files):
+            raise BagError(report.files[0].problems[0] if single else
+                           f'{path}: no .mcap file here is readable '
+                           f'({report.files[0].problems[0]})')
+        info.topics = list(topics.values())
+        if single:
+            report.metadata_path = '(single file: no metadata.yaml)'
+        else:
+            report.metadata_path = write_metadata_yaml(path, info)
+    except OSError as exc:
+        _discard(report.files)
+        where = exc.filename or path
+        raise BagError(f'{where}: cannot write the repaired bag: {exc.strerror or exc}; '
+                       f'nothing was changed') from None
+    except BaseException:
+        _discard(report.files)
+        raise
+    _commit(report.files, backup)
     report.topics = {t.name: t.message_count for t in topics.values()}
-    report.metadata_path = write_metadata_yaml(path, info)
+    report.first_seen = first_seen_lines(topics.values())
     return report

@@ -10,10 +10,17 @@ Crash safety: a chunk is closed (and the file flushed and fsync'ed) at least eve
 ``chunk_interval`` seconds, so after SIGKILL or power loss everything up to the last complete
 chunk is on disk; ``metadata.yaml`` is written at the start and whenever a topic or a file is
 added (message counts 0 until the bag is closed), so :func:`arm_selforg.bag.recover.recover` knows
-the files and topics.
+the files and topics. Each topic's channel record carries when it was first seen and when the
+recording started (``metadata.FIRST_SEEN_KEY``), so a late discovery shows after a crash too.
+
+Disk full (or any write error): the call raises :class:`BagWriteError` with one line, the bag
+stops taking messages and is left like a bag cut by a crash (complete chunks readable,
+``recover`` rebuilds it); :meth:`BagWriter.close` then finishes what it can without raising.
 """
 from __future__ import annotations
 
+import contextlib
+import json
 import os
 import threading
 import time
@@ -55,7 +62,8 @@ class McapFile:
         self.last_flush = time.monotonic()
         self.closed = False
 
-    def add_channel(self, topic: TopicInfo, definition: msgdefs.MessageDefinition) -> None:
+    def add_channel(self, topic: TopicInfo, definition: msgdefs.MessageDefinition,
+                    message_encoding: str = 'cdr') -> None:
         if topic.name in self.channels:
             return
         sid = self._schemas.get(definition.name)
@@ -64,8 +72,11 @@ class McapFile:
                                                definition.text.encode('utf-8'))
             self._schemas[definition.name] = sid
         self.channels[topic.name] = self._writer.register_channel(
-            topic.name, 'cdr', sid,
-            {'offered_qos_profiles': topic.qos, 'topic_type_hash': topic.type_hash})
+            topic.name, message_encoding, sid, topic.channel_metadata())
+
+    def add_metadata(self, name: str, data: dict) -> None:
+        """An MCAP metadata record (written at once, outside the chunks)."""
+        self._writer.add_metadata(name, data)
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int,
               sequence: int = 0) -> None:
@@ -89,6 +100,16 @@ class McapFile:
             os.fsync(self._fh.fileno())
         self.pending = 0
         self.last_flush = time.monotonic()
+
+    def abandon(self) -> None:
+        """Close the file without a summary (after a write error: the writer's state is not
+        to be trusted); it reads like a file cut by a crash."""
+        if not self.closed:
+            self.closed = True
+            try:
+                self._fh.close()
+            except OSError:
+                pass
 
     def close(self, serialized_metadata: str) -> None:
         if self.closed:
@@ -131,13 +152,31 @@ class BagWriter:
         self.max_file_size = int(max_file_size)
         self.max_duration_ns = int(max_duration * 1e9)
         self.fsync = fsync
+        self.started_ns = time.time_ns()
+        self.failed = ''                  # the write error that stopped the bag
         self.info = BagInfo(custom_data=dict(custom_data or {}))
         self.topics: dict[str, TopicInfo] = {}
         self._definitions: dict[str, msgdefs.MessageDefinition] = {}
         self._lock = threading.RLock()
         self._file: McapFile | None = None
         self.closed = False
-        self._open_file()
+        with self._guard():
+            self._open_file()
+
+    @contextlib.contextmanager
+    def _guard(self):
+        """Turn a write error (ENOSPC, EFBIG, EIO ...) into one BagWriteError; the bag stops."""
+        if self.failed:
+            raise BagWriteError(self.failed)
+        try:
+            yield
+        except OSError as exc:
+            self.failed = (f'{self.path}: cannot write: {exc.strerror or exc}: the bag stopped '
+                           f'taking messages (complete chunks are kept; arm_selforg recover '
+                           f'{self.path} rebuilds its index)')
+            if self._file is not None:
+                self._file.abandon()
+            raise BagWriteError(self.failed) from None
 
     # -- files ---------------------------------------------------------------------------
     def _open_file(self) -> None:
@@ -164,8 +203,9 @@ class BagWriter:
     # -- API -----------------------------------------------------------------------------
     def add_topic(self, name: str, msg_type: str, qos_profiles: list[dict] | None = None, *,
                   definition: msgdefs.MessageDefinition | None = None,
-                  qos: str | None = None) -> TopicInfo:
-        """Declare a topic; its schema is looked up unless ``definition`` is given.
+                  qos: str | None = None, first_seen_ns: int | None = None) -> TopicInfo:
+        """Declare a topic; its schema is looked up unless ``definition`` is given;
+        ``first_seen_ns`` (ns since the epoch) when the topic was discovered, stored with it.
 
         Raises :class:`msgdefs.UnknownMessageType` when the type is not installed.
         """
@@ -179,11 +219,18 @@ class BagWriter:
             topic = TopicInfo(name, msgdefs.canonical(msg_type),
                               qos if qos is not None else dump_qos(qos_profiles or []),
                               definition.type_hash)
-            self.topics[name] = topic
-            self._definitions[name] = definition
-            self.info.topics.append(topic)
-            self._file.add_channel(topic, definition)
-            write_metadata_yaml(self.path, self.info)
+            if first_seen_ns:
+                topic.first_seen_ns, topic.recording_start_ns = first_seen_ns, self.started_ns
+                seen = json.loads(self.info.custom_data.get('arm_selforg.first_seen', '{}'))
+                seen[name] = {'first_seen_ns': first_seen_ns,
+                              'recording_start_ns': self.started_ns}
+                self.info.custom_data['arm_selforg.first_seen'] = json.dumps(seen)
+            with self._guard():
+                self.topics[name] = topic
+                self._definitions[name] = definition
+                self.info.topics.append(topic)
+                self._file.add_channel(topic, definition)
+                write_metadata_yaml(self.path, self.info)
             return topic
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None,
@@ -198,30 +245,33 @@ class BagWriter:
                 info = self.topics.get(topic)
             if info is None:
                 raise BagWriteError(f'topic {topic!r} was not added to {self.path}')
-            if self._split_due(log_time):
-                self.split()
-            self._file.write(topic, bytes(data), int(log_time),
-                             int(log_time if publish_time is None else publish_time),
-                             int(sequence) & 0xFFFFFFFF)
-            info.message_count += 1
-            if time.monotonic() - self._file.last_flush >= self.chunk_interval:
-                self._file.flush()
+            with self._guard():
+                if self._split_due(log_time):
+                    self.split()
+                self._file.write(topic, bytes(data), int(log_time),
+                                 int(log_time if publish_time is None else publish_time),
+                                 int(sequence) & 0xFFFFFFFF)
+                info.message_count += 1
+                if time.monotonic() - self._file.last_flush >= self.chunk_interval:
+                    self._file.flush()
 
     def flush(self) -> None:
         """Close the open chunk (call periodically so quiet bags reach the disk too)."""
         with self._lock:
             if not self.closed and self._file.pending:
-                self._file.flush()
+                with self._guard():
+                    self._file.flush()
 
     def flush_if_due(self) -> None:
         with self._lock:
             if (not self.closed and self._file.pending
                     and time.monotonic() - self._file.last_flush >= self.chunk_interval):
-                self._file.flush()
+                with self._guard():
+                    self._file.flush()
 
     def split(self) -> None:
         """Finish the current file and continue in the next one."""
-        with self._lock:
+        with self._lock, self._guard():
             self._close_file()
             self._open_file()
 
@@ -230,13 +280,23 @@ class BagWriter:
         return sum(f.message_count for f in self.info.files)
 
     def close(self) -> str:
-        """Finish the last file and write the final metadata.yaml; returns its path."""
+        """Finish the last file and write the final metadata.yaml; returns its path. After a
+        write error: no summary is written (the file stays as a crash leaves it), the
+        metadata.yaml only if there is room, and nothing is raised again (``failed`` says
+        why)."""
         with self._lock:
+            path = os.path.join(self.path, 'metadata.yaml')
             if self.closed:
-                return os.path.join(self.path, 'metadata.yaml')
+                return path
             self.closed = True
-            self._close_file()
-            return write_metadata_yaml(self.path, self.info)
+            if not self.failed:
+                with self._guard():          # a write error here raises, once
+                    self._close_file()
+                    return write_metadata_yaml(self.path, self.info)
+            self._file.abandon()
+            with contextlib.suppress(OSError):
+                write_metadata_yaml(self.path, self.info)
+            return path
 
     def __enter__(self) -> 'BagWriter':
         return self
