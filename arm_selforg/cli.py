@@ -21,6 +21,7 @@ COMMANDS = {
     'record': 'arm_selforg.commands.record',
     'play': 'arm_selforg.commands.play',
     'recover': 'arm_selforg.commands.recover_bag',
+    'info': 'arm_selforg.commands.info',
     'analyze': 'arm_selforg.commands.analyze',
     'experiments': 'arm_selforg.commands.run_experiments',
     'animate': 'arm_selforg.commands.animate',

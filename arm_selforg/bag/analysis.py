@@ -72,6 +72,8 @@ def analyze(reader: BagReader, *, keep_series: bool = True) -> dict:
     summary['undecodable'] = undecodable
     summary['reject_reason'] = mon.last_reject_reason
     summary['problems'] = list(reader.problems)
+    summary['first_seen_s'] = {t.name: t.seen_after_s for t in reader.topics().values()
+                               if t.seen_after_s is not None}
     summary['bag'] = reader.path
     if keep_series:
         summary['_series'] = {'rows': rows, 'following': np.array(follow, bool),

@@ -46,11 +46,13 @@ class FileReport:
     lost_exact: bool = False        # from the summary's statistics: every loss counted
     channel_topics: dict[int, str] = field(default_factory=dict)
     tmp: str = ''                   # the rebuilt file, until it replaces the original
+    damaged: bool = False           # needs rebuilding (rewritten says whether it was)
 
     def lines(self) -> list[str]:
         if self.dropped:
             return [f'{self.path}: no readable data, left out of the bag']
-        state = 'rebuilt' if self.rewritten else 'intact'
+        state = ('rebuilt' if self.rewritten else
+                 'damaged (arm_selforg recover rebuilds it)' if self.damaged else 'intact')
         bad = f', {self.chunks_bad} corrupt chunks dropped' if self.chunks_bad else ''
         cut = ', cut by a crash' if self.truncated else ''
         out = [f'{self.path}: {state}, {self.messages} messages in {self.chunks_ok} chunks'
@@ -100,10 +102,12 @@ class RecoverReport:
         out = []
         for f in self.files:
             out.extend(f.lines())
-        for name, n in sorted(self.topics.items()):
-            out.append(f'  {name}: {n}')
+        if self.metadata_path:          # not after a check that wrote nothing
+            for name, n in sorted(self.topics.items()):
+                out.append(f'  {name}: {n}')
         out.extend(self.first_seen)
-        out.append(f'wrote {self.metadata_path} ({self.messages} messages)')
+        if self.metadata_path:
+            out.append(f'wrote {self.metadata_path} ({self.messages} messages)')
         return out
 
 
@@ -140,7 +144,7 @@ def _fallback_topic(tm: dict, custom: dict) -> tuple[TopicInfo, msgdefs.MessageD
 
 
 def _recover_file(path: str, fallback: list[dict], custom: dict, info: BagInfo,
-                  topics: dict) -> FileReport:
+                  topics: dict, write: bool = True) -> FileReport:
     """Scan and check one file; a damaged one is rebuilt into ``rep.tmp`` (not yet in
     place). OSError from writing propagates (the caller cleans up)."""
     rep = FileReport(path)
@@ -226,13 +230,15 @@ def _recover_file(path: str, fallback: list[dict], custom: dict, info: BagInfo,
         fi.message_count += 1
     rep.messages = fi.message_count
     info.files.append(fi)
-    if not (rep.why or rep.damage or rep.lost):
+    rep.damaged = bool(rep.why or rep.damage or rep.lost)
+    if not rep.damaged or not write:
         return rep
     rep.tmp = path + '.recovering'
     if os.path.exists(rep.tmp):
         os.unlink(rep.tmp)
-    out = McapFile(rep.tmp, scan.compression or 'none', fsync=True)
+    out = None
     try:
+        out = McapFile(rep.tmp, scan.compression or 'none', fsync=True)
         for cid in sorted({m.channel_id for m in messages}):
             t, d, enc = resolved[cid]
             out.add_channel(t, d, enc)
@@ -245,7 +251,10 @@ def _recover_file(path: str, fallback: list[dict], custom: dict, info: BagInfo,
         info.topics = list(topics.values())
         out.close(info.serialized())
     except BaseException:
-        out.abandon()
+        if out is not None:
+            out.abandon()
+        with contextlib.suppress(OSError):
+            os.unlink(rep.tmp)
         raise
     rep.rewritten = True
     return rep
@@ -268,8 +277,9 @@ def _commit(reports: list[FileReport], backup: bool) -> None:
             rep.tmp = ''
 
 
-def recover(path: str, backup: bool = True) -> RecoverReport:
-    """Repair the bag at ``path`` (directory, or a single .mcap file) in place."""
+def recover(path: str, backup: bool = True, check_only: bool = False) -> RecoverReport:
+    """Repair the bag at ``path`` (directory, or a single .mcap file) in place; with
+    ``check_only`` only report what is damaged, writing nothing."""
     if not os.path.exists(path):
         raise BagError(f'{path}: no such file or directory')
     report = RecoverReport(os.path.abspath(path))
@@ -286,7 +296,8 @@ def recover(path: str, backup: bool = True) -> RecoverReport:
     info.custom_data = custom
     try:
         for f in files:
-            report.files.append(_recover_file(f, fallback, custom, info, topics))
+            report.files.append(_recover_file(f, fallback, custom, info, topics,
+                                              write=not check_only))
         if all(r.dropped for r in report.files):
             raise BagError(report.files[0].problems[0] if single else
                            f'{path}: no .mcap file here is readable '
@@ -294,6 +305,8 @@ def recover(path: str, backup: bool = True) -> RecoverReport:
         info.topics = list(topics.values())
         if single:
             report.metadata_path = '(single file: no metadata.yaml)'
+        elif check_only:
+            report.metadata_path = ''
         else:
             report.metadata_path = write_metadata_yaml(path, info)
     except OSError as exc:

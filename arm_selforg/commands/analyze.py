@@ -16,6 +16,7 @@ def run(args) -> int:
     import sys
 
     from ..bag.analysis import analyze, json_summary, plot, stored_variant
+    from ..bag.metadata import first_seen_lines
     from ..bag.reader import BagError, BagReader
     from ..cli import UserError
     try:
@@ -36,6 +37,8 @@ def run(args) -> int:
     print(f'steps {summary["steps"]}  P_close {num(summary["p_close"])}  '
           f'P_new {num(summary["p_new"])}  episodes {summary["episodes"]}  '
           f'missed steps {summary["missed_steps"]}')
+    for line in first_seen_lines(reader.topics().values()):
+        print(line)
     try:
         if args.plots:
             for p in plot(summary, args.plots):

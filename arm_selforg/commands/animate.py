@@ -123,13 +123,24 @@ def movie_from_bag(args) -> Movie:
               'config/model.yaml is drawn', file=sys.stderr)
         stored = resolve([])
     params, joint_names = stored.params, stored.extra.get('joints') or list(JOINT_NAMES)
-    names = {t.lstrip('/') for t in (TOPIC_JOINT_STATES, TOPIC_TARGETS, TOPIC_INTERNALS)}
+    wanted = {TOPIC_JOINT_STATES: 'sensor_msgs/msg/JointState',
+              TOPIC_TARGETS: 'geometry_msgs/msg/PoseArray',
+              TOPIC_INTERNALS: 'std_msgs/msg/Float64MultiArray'}
+    for name, info in bag.topics().items():
+        want = wanted.get(name.lstrip('/'))
+        if want is not None and info.type != want:
+            raise UserError(f'{args.bag}: topic {name} has type {info.type or "(unknown)"}, '
+                            f'expected {want}: not a bag of this suite')
+    names = {t.lstrip('/') for t in wanted}
     joints, targets, internals = [], [], []
     decoder = Decoder()
     for m in bag.messages():
         topic = m.topic.lstrip('/')
         if topic not in names:
             continue
+        if m.type != wanted[topic]:
+            raise UserError(f'{args.bag}: topic {m.topic} has type {m.type or "(unknown)"}, '
+                            f'expected {wanted[topic]}: not a bag of this suite')
         try:
             msg = deserialize(m.data, m.type)
         except DecodeError as exc:

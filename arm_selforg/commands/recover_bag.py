@@ -1,7 +1,8 @@
 """``arm_selforg recover``: rebuild summary, index and metadata.yaml of a crashed bag."""
 from __future__ import annotations
 
-HELP = 'repair a bag cut by a crash (rebuilds each file\'s summary and metadata.yaml)'
+HELP = ('repair a bag cut by a crash or damaged (rebuilds each file\'s summary, index and '
+        'metadata.yaml; says what was lost)')
 
 
 def add_arguments(p) -> None:
@@ -18,8 +19,5 @@ def run(args) -> int:
         report = recover(args.bag, backup=not args.no_backup)
     except BagError as exc:
         raise UserError(str(exc)) from None
-    for f in report.files:
-        for line in f.problems:
-            print(f'warning: {line}')
     print('\n'.join(report.lines()))
     return 0

@@ -4,7 +4,10 @@ Exact CDR bytes (``raw=True``); log_time = the middleware's receive time, publis
 publisher's source timestamp. Counts per topic: received (callbacks), written (in the bag),
 lost upstream (gaps in each publisher's sequence numbers), published before the
 subscription matched (a publisher's first sequence number - 1); printed at the end and stored in
-the bag's ``custom_data['arm_selforg.recorder']``. SIGINT/SIGTERM finalise the bag.
+the bag's ``custom_data['arm_selforg.recorder']``. SIGINT/SIGTERM finalise the bag. When a
+topic is first seen is stored with its channel (bag.metadata.FIRST_SEEN_KEY), so a late
+discovery shows after SIGKILL too. A write error (disk full): the recorder stops, prints the
+summary and the error, and exits 1; the bag is left as a crash leaves it (``recover`` fixes it).
 
 Parameters: output, topics, all, include, exclude, compression, chunk_size, chunk_interval,
 max_bag_size, max_bag_duration, duration, qos_depth (0, the default: keep all, so a lockstep
@@ -20,7 +23,8 @@ import time
 
 from rclpy.node import Node
 
-from ..bag import BagWriter, UnknownMessageType
+from ..bag import BagWriteError, BagWriter, UnknownMessageType
+from ..bag.metadata import first_seen_lines
 from ..bag.rosqos import message_class, profile_from_rclpy, request_for_offers
 from ..graph import topics as T
 
@@ -94,6 +98,7 @@ class Recorder(Node):
         self._last_seq: dict = {}
         self._skipped: set = set()
         self._done = False
+        self.failed = ''              # the write error that stopped the recording
         self._t_end = time.monotonic() + p['duration'] if p['duration'] > 0 else None
         self.get_logger().info(f'recording into {self.bag.path}')
         self._discover()
@@ -113,11 +118,15 @@ class Recorder(Node):
             msg_type = types[0]
             try:
                 cls = message_class(msg_type)
-                self.bag.add_topic(name, msg_type, [profile_from_rclpy(q) for q in offers])
+                self.bag.add_topic(name, msg_type, [profile_from_rclpy(q) for q in offers],
+                                   first_seen_ns=time.time_ns())
             except (LookupError, UnknownMessageType) as exc:
                 self._skipped.add(name)
                 self.get_logger().error(f'not recording {name}: {exc}')
                 continue
+            except BagWriteError as exc:
+                self._fail(exc)
+                return
             self.stats[name] = {'received': 0, 'written': 0, 'lost_upstream': 0,
                                 'before_subscribed': 0, 'write_errors': 0}
             qos = request_for_offers(offers, int(self.cfg['qos_depth']))
@@ -129,7 +138,11 @@ class Recorder(Node):
         if self._done:
             return
         self._discover()
-        self.bag.flush_if_due()
+        try:
+            self.bag.flush_if_due()
+        except BagWriteError as exc:
+            self._fail(exc)
+            return
         if self._t_end is not None and time.monotonic() >= self._t_end:
             self._done = True
             self.get_logger().info('duration reached: stopping')
@@ -158,11 +171,21 @@ class Recorder(Node):
             try:
                 write(name, data, log_time, info.get('source_timestamp') or log_time, seq)
                 stats['written'] += 1
+            except BagWriteError as exc:   # disk full: stop, counted and reported
+                stats['write_errors'] += 1
+                self._fail(exc)
             except Exception as exc:   # counted and reported, never silent
                 stats['write_errors'] += 1
                 if stats['write_errors'] == 1:
                     self.get_logger().error(f'{name}: write failed: {exc}')
         return callback
+
+    def _fail(self, exc: Exception) -> None:
+        """A write error: stop recording (the summary is printed at shutdown)."""
+        if not self.failed:
+            self.failed = str(exc)
+            self._done = True
+            self.context.try_shutdown()
 
     # -- end --------------------------------------------------------------------
     def summary_lines(self) -> list[str]:
@@ -176,6 +199,7 @@ class Recorder(Node):
         missing = sorted(n for n in self.select.names if n not in self.stats)
         if missing:
             out.append('  never published (not recorded): ' + ', '.join(missing))
+        out.extend('  ' + line for line in first_seen_lines(self.bag.topics.values()))
         return out
 
     def on_shutdown(self) -> None:
@@ -183,8 +207,13 @@ class Recorder(Node):
         for sub in list(self._subs.values()):
             self.destroy_subscription(sub)
         self.bag.info.custom_data['arm_selforg.recorder'] = json.dumps(self.stats)
-        self.bag.close()
+        try:
+            self.bag.close()
+        except BagWriteError as exc:       # the disk filled up while finishing
+            self.failed = self.failed or str(exc)
         print('\n'.join(self.summary_lines()), flush=True)
+        if self.failed:
+            print(f'recorder: error: {self.failed}', file=sys.stderr, flush=True)
 
 
 def main(args: list[str] | None = None, **overrides) -> int:
@@ -192,10 +221,15 @@ def main(args: list[str] | None = None, **overrides) -> int:
 
     Spins a SingleThreadedExecutor: the EventsExecutor of the rclpy wheels here delivers
     nothing to subscriptions created after add_node, which is how topics are discovered."""
-    from ..bag import BagWriteError
     from .base import run
-    return run('recorder', lambda: Recorder(**overrides), args, executor_kind='single',
-               user_errors=(BagWriteError, ValueError, OSError))
+    made = []
+
+    def factory():
+        made.append(Recorder(**overrides))
+        return made[-1]
+    status = run('recorder', factory, args, executor_kind='single',
+                 user_errors=(BagWriteError, ValueError, OSError))
+    return status or (1 if made and made[-1].failed else 0)
 
 
 if __name__ == '__main__':
