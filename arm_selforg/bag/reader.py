@@ -52,6 +52,8 @@ class BagReader:
                 if not mcaps:
                     raise BagError(f'{path}: not a bag directory (no metadata.yaml and no '
                                    f'.mcap file)')
+                for f in mcaps:         # a folder of files that only look like a bag
+                    check_magic(f)
                 if strict_metadata:
                     raise BagError(f'{meta}: missing (the recording was not finalised?); '
                                    f'run: arm_selforg recover {path}')

@@ -292,7 +292,7 @@ def recover(path: str, backup: bool = True, check_only: bool = False) -> Recover
         fallback, custom = _provisional(path)
         files = sorted(glob.glob(os.path.join(glob.escape(path), '*.mcap')), key=file_index)
         if not files:
-            raise BagError(f'{path}: no .mcap files to recover')
+            raise BagError(f'{path}: not a bag directory (no .mcap file to recover)')
     info.custom_data = custom
     try:
         for f in files:

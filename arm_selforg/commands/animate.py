@@ -117,20 +117,25 @@ def movie_from_bag(args) -> Movie:
         bag = open_bag(args.bag)
     except BagError as exc:
         raise UserError(str(exc)) from None
+    wanted = {TOPIC_JOINT_STATES: 'sensor_msgs/msg/JointState',
+              TOPIC_TARGETS: 'geometry_msgs/msg/PoseArray',
+              TOPIC_INTERNALS: 'std_msgs/msg/Float64MultiArray'}
+    topics = {name.lstrip('/'): info for name, info in bag.topics().items()}
+    for name, info in topics.items():
+        want = wanted.get(name)
+        if want is not None and info.type != want:
+            raise UserError(f'{args.bag}: topic /{name} has type {info.type or "(unknown)"}, '
+                            f'expected {want}: not a bag of this suite')
+    missing = [f'/{t}' for t in (TOPIC_JOINT_STATES, TOPIC_TARGETS) if t not in topics]
+    if missing:
+        raise UserError(f'{args.bag}: no {" and no ".join(missing)} topic: nothing to draw '
+                        f'(topics: {", ".join(sorted(bag.topics())) or "none"})')
     stored = stored_configuration(bag.custom_data().get('arm_selforg.params') or '')
     if stored is None:
         print(f'note: {args.bag} has no readable stored parameters: the arm of '
               'config/model.yaml is drawn', file=sys.stderr)
         stored = resolve([])
     params, joint_names = stored.params, stored.extra.get('joints') or list(JOINT_NAMES)
-    wanted = {TOPIC_JOINT_STATES: 'sensor_msgs/msg/JointState',
-              TOPIC_TARGETS: 'geometry_msgs/msg/PoseArray',
-              TOPIC_INTERNALS: 'std_msgs/msg/Float64MultiArray'}
-    for name, info in bag.topics().items():
-        want = wanted.get(name.lstrip('/'))
-        if want is not None and info.type != want:
-            raise UserError(f'{args.bag}: topic {name} has type {info.type or "(unknown)"}, '
-                            f'expected {want}: not a bag of this suite')
     names = {t.lstrip('/') for t in wanted}
     joints, targets, internals = [], [], []
     decoder = Decoder()
