@@ -2,9 +2,12 @@
 replay into the metrics node reproduces the analysis exactly."""
 import json
 import os
+import re
+import resource
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 from rosbags.rosbag2 import Reader as RosbagsReader
@@ -77,11 +80,15 @@ def test_recorder_loses_nothing_at_100hz_plus_1khz(ros_env, tmp_path):
 
 
 def test_kill_9_mid_recording_then_recover(ros_env, tmp_path):
+    """Also: when each topic was first seen survives the kill (the publisher starts late)."""
     bag = tmp_path / 'crash'
     rec = spawn(ros_env, '-m', 'arm_selforg', 'record', '--output', str(bag),
                 '--include', '/load/.*', '--compression', 'lz4', '--chunk-interval', '0.3')
-    pub = spawn(ros_env, LOAD, '--duration', '8', '--load-rate', '1000')
     mcap = bag / 'crash_0.mcap'
+    assert wait_for(lambda: mcap.exists(), timeout=60)          # the recording has started
+    time.sleep(1.5)
+    launched = time.time_ns()
+    pub = spawn(ros_env, LOAD, '--duration', '8', '--load-rate', '1000')
     assert wait_for(lambda: mcap.exists() and mcap.stat().st_size > 200_000, timeout=60)
     rec.send_signal(signal.SIGKILL)
     rec.communicate(timeout=30)
@@ -100,6 +107,45 @@ def test_kill_9_mid_recording_then_recover(ros_env, tmp_path):
     n_after = sum(1 for _ in after.messages())
     assert n_after == n_before == after.metadata['message_count']
     assert sum(counts_by_rosbags(bag).values()) == n_after
+    seen = after.topics()['/load/joint_states']
+    # seen after its publisher was launched, and that was >= 1.5 s after the recording began
+    assert seen.first_seen_ns >= launched and seen.seen_after_s >= 1.5, seen
+    assert f'/load/joint_states {seen.seen_after_s:.2f} s' in res.stdout
+    assert 'first seen after the recording started' in res.stdout
+
+
+def test_disk_full_recorder_prints_its_summary(ros_env, tmp_path):
+    """RLIMIT_FSIZE makes writes past 600 kB fail with EFBIG, as on a full disk: the recorder
+    stops with its counts and one error line, exit 1; recover rebuilds what reached the disk."""
+    bag = tmp_path / 'full'
+    limit = 600_000
+
+    def small_disk():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    rec = spawn(ros_env, '-m', 'arm_selforg', 'record', '--output', str(bag),
+                '--include', '/load/.*', '--chunk-interval', '0.2', preexec_fn=small_disk)
+    pub = spawn(ros_env, LOAD, '--duration', '30', '--load-rate', '1000')
+    rout, rerr = finish(rec, 90)
+    pub.kill()
+    pub.communicate(timeout=30)
+    assert rec.returncode == 1, (rout, rerr[-2000:])
+    assert re.search(r'/load/joint_states: received \d+, written \d+, lost upstream 0, '
+                     r'write errors \d+', rout), rout
+    assert re.search(r'write errors [1-9]', rout), rout          # the write that failed
+    errors = [ln for ln in rerr.splitlines() if ln.startswith('recorder: error:')]
+    assert len(errors) == 1 and 'File too large' in errors[0], rerr[-2000:]
+    mcap = bag / 'full_0.mcap'
+    assert 0 < mcap.stat().st_size <= limit
+    before = BagReader(str(bag))
+    assert not before.complete
+    n_before = sum(1 for _ in before.messages())
+    assert n_before > 1000
+    res = subprocess.run([sys.executable, '-m', 'arm_selforg', 'recover', str(bag)],
+                         env=ros_env, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and 'rebuilt' in res.stdout, res.stderr
+    after = BagReader(str(bag))
+    assert after.complete and sum(1 for _ in after.messages()) == n_before
 
 
 def test_replay_into_metrics_reproduces_the_analysis(ros_env, tmp_path):
