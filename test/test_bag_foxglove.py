@@ -14,6 +14,7 @@ import yaml
 from arm_selforg.graph.internals import labels
 from arm_selforg.graph import topics as T
 from arm_selforg.bag import BagWriter, qos_profile
+from arm_selforg.bag.metadata import FIRST_SEEN_KEY, START_KEY
 
 from bag_helpers import TS, cdr, joint_state_msg
 
@@ -82,6 +83,8 @@ def test_foxglove_reads_a_recorded_run_of_the_suite(ros_env, tmp_path):
         assert yaml.safe_load(ch['metadata']['offered_qos_profiles']) == \
             meta['topic_metadata']['offered_qos_profiles']
         assert seen['counts'][name] == meta['message_count'] > 0
+        # when the recorder first saw the topic: extra channel metadata Foxglove accepts
+        assert int(ch['metadata'][FIRST_SEEN_KEY]) >= int(ch['metadata'][START_KEY]) > 0
     js = seen['decoded']['/' + T.TOPIC_JOINT_STATES]
     assert js['name'] == list(T.JOINT_NAMES) and len(js['position']) == 2
     assert len(seen['decoded']['/' + T.TOPIC_TARGETS]['poses']) == 3

@@ -383,6 +383,13 @@ class McapScan:
                 except ERRORS + (Exception,):
                     continue
             return False
+        if mm[q] == Opcode.MESSAGE_INDEX:       # cheap shape check before parsing
+            if q + 15 > len(mm):
+                return False
+            length, = struct.unpack_from('<Q', mm, q + 1)
+            entries, = struct.unpack_from('<I', mm, q + 11)
+            if length < 6 or entries != length - 6 or entries % 16:
+                return False
         try:
             rec, end = _record(mm, q)
         except BadRecord:
