@@ -120,7 +120,10 @@ def test_chunk_payload_byte(zstd_bag, plain_bag, tmp_path, which):
     assert n == 2 * N_ROWS - sum(want.values())
     start = victim.chunk_start_offset
     end = start + victim.chunk_length
-    assert f'bytes {start}-{end}: corrupt chunk' in text
+    first = chunks[0].message_start_time
+    span = (f'{(victim.message_start_time - first) * 1e-9:.2f}-'
+            f'{(victim.message_end_time - first) * 1e-9:.2f} s')
+    assert f'bytes {start}-{end} (log time {span}): corrupt chunk' in text
     if which == 'none':
         assert 'corrupt chunk (CRC mismatch)' in text
     for topic, k in want.items():

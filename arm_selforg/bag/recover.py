@@ -46,6 +46,7 @@ class FileReport:
     lost_exact: bool = False        # from the summary's statistics: every loss counted
     channel_topics: dict[int, str] = field(default_factory=dict)
     tmp: str = ''                   # the rebuilt file, until it replaces the original
+    start_ns: int = 0               # first kept log time (times in the report are from it)
     damaged: bool = False           # needs rebuilding (rewritten says whether it was)
 
     def lines(self) -> list[str]:
@@ -64,6 +65,9 @@ class FileReport:
                 out.append(f'  repaired (no message lost): {d.what}')
                 continue
             where = f'bytes {d.start}-{d.end}'
+            if d.times and self.start_ns:
+                a, b = ((t - self.start_ns) * 1e-9 for t in d.times)
+                where += f' (log time {a:.2f}-{b:.2f} s)'
             if d.cut:
                 out.append(f'  {where}: {d.what}: the recording ends there (cut by a crash)')
                 continue
@@ -229,6 +233,7 @@ def _recover_file(path: str, fallback: list[dict], custom: dict, info: BagInfo,
         fi.start_ns, fi.end_ns = min(fi.start_ns, m.log_time), max(fi.end_ns, m.log_time)
         fi.message_count += 1
     rep.messages = fi.message_count
+    rep.start_ns = fi.start_ns
     info.files.append(fi)
     rep.damaged = bool(rep.why or rep.damage or rep.lost)
     if not rep.damaged or not write:

@@ -66,6 +66,7 @@ class Damage:
     lost: dict[int, int] | None = None     # channel id -> messages lost; None: not known
     cut: bool = False                      # the file ends here: cut by a crash
     repaired: bool = False                 # nothing lost (an index, summary or length field)
+    times: tuple[int, int] | None = None   # log times (ns) of the lost chunk, if its header says
 
 
 @dataclass
@@ -145,6 +146,14 @@ def _chunk_at(mm, pos: int) -> list[tuple[Chunk, int, str]]:
                       uncompressed_crc=_crc, uncompressed_size=usize)
         out.append((chunk, end, wrong))
     return out
+
+
+def _chunk_times(mm, pos: int) -> tuple[int, int] | None:
+    """(message_start_time, message_end_time) of a chunk header at pos, if there is one."""
+    if pos + 9 + 16 > len(mm) or mm[pos] != Opcode.CHUNK:
+        return None
+    start_t, end_t = struct.unpack_from('<QQ', mm, pos + 9)
+    return (start_t, end_t) if 0 < start_t <= end_t else None
 
 
 def chunk_contents(chunk: Chunk) -> list[tuple[int, object]]:
@@ -434,7 +443,7 @@ class McapScan:
                                       f'({reason}): the recording was cut there; read '
                                       f'{self.chunks_ok} complete chunks before it')
                         last = Damage(pos, size, f'incomplete record ({reason})', lost=None,
-                                      cut=True)
+                                      cut=True, times=_chunk_times(mm, pos))
                         self.damage.append(last)
                         return
                     last = Damage(pos, q, f'unreadable bytes ({reason})', lost=None)
@@ -507,7 +516,7 @@ class McapScan:
             end = self._resync(mm, pos + 1)
             if end is None:
                 end = len(mm)
-        d = Damage(pos, end, f'corrupt chunk ({why})', lost={})
+        d = Damage(pos, end, f'corrupt chunk ({why})', lost={}, times=_chunk_times(mm, pos))
         self.damage.append(d)
         self._problem(f'corrupt chunk at byte {pos} ({why}); its messages are skipped')
         if end == len(mm):
