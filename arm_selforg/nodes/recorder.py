@@ -200,6 +200,9 @@ class Recorder(Node):
         if missing:
             out.append('  never published (not recorded): ' + ', '.join(missing))
         out.extend('  ' + line for line in first_seen_lines(self.bag.topics.values()))
+        if self.failed:
+            out.append('  (written = handed to the bag; the chunk open when the write failed '
+                       f'is not on disk: arm_selforg recover {self.bag.path} counts what is)')
         return out
 
     def on_shutdown(self) -> None:
