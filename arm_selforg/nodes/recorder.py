@@ -23,9 +23,10 @@ import time
 
 from rclpy.node import Node
 
-from ..bag import BagWriteError, BagWriter, UnknownMessageType
-from ..bag.metadata import first_seen_lines
+from ..bag import BagWriter, UnknownMessageType
 from ..bag.rosqos import message_class, profile_from_rclpy, request_for_offers
+from ..bag.metadata import first_seen_lines
+from ..bag.writer import BagWriteError
 from ..graph import topics as T
 
 SUITE_TOPICS = [T.TOPIC_TARGETS, T.TOPIC_TARGET_MARKERS, T.TOPIC_JOINT_STATES, T.TOPIC_HAND,
