@@ -281,3 +281,21 @@ def test_writer_on_a_full_disk(tmp_path, monkeypatch):
     assert sum(1 for _ in r.messages()) == 200   # every flushed chunk, nothing after
     text = '\n'.join(recover(str(bag)).lines())
     assert 'rebuilt, 200 messages' in text
+
+
+def test_summary_statistics_without_crc(zstd_bag, tmp_path):
+    """Statistics that disagree with the data (a writer without summary CRC): flagged and
+    rebuilt, never reported as messages lost."""
+    def edit(data):
+        data[-12:-8] = b'\0\0\0\0'                           # no summary CRC
+        summary_start, = struct.unpack_from('<Q', data, len(data) - 8 - 20)
+        total = data.index(struct.pack('<Q', 2 * N_ROWS), summary_start)
+        data[total:total + 8] = struct.pack('<Q', 2 * N_ROWS + 1)
+        one = data.index(b'\x01\x00' + struct.pack('<Q', N_ROWS), total)
+        data[one + 2:one + 10] = struct.pack('<Q', N_ROWS + 1)
+        return data
+    bag = damaged_copy(zstd_bag, tmp_path, edit)
+    text, n = recovered(bag)
+    assert n == 2 * N_ROWS
+    assert f"statistics count {2 * N_ROWS + 1} messages, the data holds {2 * N_ROWS}" in text
+    assert lost_line(text) == 0

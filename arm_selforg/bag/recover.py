@@ -209,14 +209,27 @@ def _recover_file(path: str, fallback: list[dict], custom: dict, info: BagInfo,
     for m in messages:
         kept[m.channel_id] = kept.get(m.channel_id, 0) + 1
     stats = scan.summary.statistics if scan.summary is not None else None
+    lossy = [d for d in rep.damage if not d.repaired] or no_definition
+    if stats is not None and sum(stats.channel_message_counts.values()) != \
+            stats.message_count:
+        rep.why.append('the summary\'s statistics do not add up: summary rebuilt')
+        stats = None
+    elif stats is not None and not lossy and stats.channel_message_counts != kept:
+        rep.why.append(f'the summary\'s statistics count {stats.message_count} messages, the '
+                       f'data holds {len(messages)}: summary rebuilt')
+        stats = None
+    if scan.summary is not None:
+        indexed = {ci.chunk_start_offset for ci in scan.summary.chunk_indexes}
+        found = {c.start for c in scan.chunks}
+        if not lossy and indexed != found:
+            rep.why.append('the summary\'s chunk index does not match the chunks in the data: '
+                           'summary rebuilt')
     if stats is not None:
         rep.lost_exact = True
         for cid, n in stats.channel_message_counts.items():
             if n > kept.get(cid, 0):
                 name = rep.channel_topics.get(cid, f'channel {cid}')
                 rep.lost[name] = rep.lost.get(name, 0) + n - kept.get(cid, 0)
-        if sum(stats.channel_message_counts.values()) != stats.message_count:
-            rep.why.append('the summary\'s statistics do not add up: rebuilt')
     else:
         for d in rep.damage:
             for cid, n in (d.lost or {}).items():
