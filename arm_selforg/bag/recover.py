@@ -77,7 +77,7 @@ class FileReport:
                 what = 'lost ' + ', '.join(f'{self.channel_topics.get(c, f"channel {c}")} {n}'
                                            for c, n in sorted(d.lost.items()))
             else:
-                what = 'it held no message index (nothing counted lost)'
+                what = 'no message index follows it (messages in it, if any, not counted here)'
             out.append(f'  {where}: {d.what}: {what}')
         if self.lost:
             total = sum(self.lost.values())

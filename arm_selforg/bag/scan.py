@@ -278,7 +278,7 @@ class McapScan:
                 for chunk, _, _ in _chunk_at(mm, off):
                     try:
                         contents = chunk_contents(chunk)
-                    except ERRORS + (Exception,):
+                    except Exception:    # zstd, lz4 and mcap raise their own types
                         continue
                     for _, rec in contents:
                         if isinstance(rec, Channel):
@@ -336,11 +336,11 @@ class McapScan:
                                   f'messages are skipped')
                     continue
                 contents = None
-                for chunk, _end, _agrees in ways:
+                for chunk, _, _ in ways:
                     try:
                         contents = chunk_contents(chunk)
                         break
-                    except ERRORS + (Exception,) as exc:   # zstd/lz4 raise their own types
+                    except Exception as exc:    # zstd, lz4 and mcap raise their own types
                         why = _bad_chunk_reason(exc)
                 if contents is None:
                     self.chunks_bad += 1
@@ -385,11 +385,11 @@ class McapScan:
         """A record that parses starts at q and is followed by another record start (or the
         end of the file after a footer)."""
         if mm[q] == Opcode.CHUNK:
-            for chunk, end, _ in _chunk_at(mm, q):
+            for chunk, _, _ in _chunk_at(mm, q):
                 try:
                     chunk_contents(chunk)
                     return True
-                except ERRORS + (Exception,):
+                except Exception:    # zstd, lz4 and mcap raise their own types
                     continue
             return False
         if mm[q] == Opcode.MESSAGE_INDEX:       # cheap shape check before parsing
@@ -446,7 +446,8 @@ class McapScan:
                                       cut=True, times=_chunk_times(mm, pos))
                         self.damage.append(last)
                         return
-                    last = Damage(pos, q, f'unreadable bytes ({reason})', lost=None)
+                    last = Damage(pos, q, f'unreadable bytes ({reason})', lost={},
+                                  times=_chunk_times(mm, pos))
                     self.damage.append(last)
                     self._problem(f'bytes {pos}-{q} unreadable ({reason}); reading on at the '
                                   f'next record')
@@ -484,7 +485,7 @@ class McapScan:
         for chunk, end, wrong in ways:
             try:
                 contents = chunk_contents(chunk)
-            except ERRORS + (Exception,) as exc:     # zstd/lz4 raise their own types
+            except Exception as exc:    # zstd, lz4 and mcap raise their own types
                 why = why or _bad_chunk_reason(exc)
                 continue
             if wrong:
