@@ -299,3 +299,27 @@ def test_summary_statistics_without_crc(zstd_bag, tmp_path):
     assert n == 2 * N_ROWS
     assert f"statistics count {2 * N_ROWS + 1} messages, the data holds {2 * N_ROWS}" in text
     assert lost_line(text) == 0
+
+
+def test_first_seen_is_kept_and_shown(tmp_path, capsys):
+    """A topic discovered 2.5 s into the recording: analyze and info say so, and recover of
+    the crashed file keeps it (the channel record's metadata is rewritten as it was)."""
+    from bag_helpers import LABELS, internals_msg
+    bag = tmp_path / 'late'
+    rows = synthetic_internals(400)
+    w = BagWriter(str(bag), chunk_size=4096, chunk_interval=0.0)
+    w.add_topic('/controller/internals', 'std_msgs/msg/Float64MultiArray', [qos_profile()],
+                first_seen_ns=w.started_ns + 2_500_000_000)
+    for k, r in enumerate(rows):
+        w.write('/controller/internals', internals_msg(r, LABELS), 10**18 + k * 10**7)
+    w.flush()
+    w._file.abandon()                            # as after SIGKILL: no summary
+    assert main(['recover', str(bag)]) == 0
+    out = capsys.readouterr().out
+    assert 'first seen after the recording started: /controller/internals 2.50 s' in out
+    assert main(['analyze', str(bag)]) == 0
+    assert '/controller/internals 2.50 s' in capsys.readouterr().out
+    assert main(['info', str(bag)]) == 0
+    assert '/controller/internals 2.50 s' in capsys.readouterr().out
+    assert BagReader(str(bag)).topics()['/controller/internals'].seen_after_s == \
+        pytest.approx(2.5)
