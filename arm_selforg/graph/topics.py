@@ -22,7 +22,7 @@ TOPIC_JOINT_STATES = 'joint_states'        # sensor_msgs/JointState
 TOPIC_HAND = 'hand'                        # geometry_msgs/PointStamped, BASE_FRAME
 TOPIC_INTERNALS = 'controller/internals'   # std_msgs/Float64MultiArray, graph.internals
 TOPIC_COMMANDS = 'forward_velocity_controller/commands'  # std_msgs/Float64MultiArray
-TOPIC_CLOCK = '/clock'
+TOPIC_CLOCK = 'clock'                      # rosgraph_msgs/Clock: /clock, or <ns>/clock
 # metrics node outputs (Eq. (9), arm_selforg.graph.monitor)
 TOPIC_P_CLOSE = 'metrics/p_close'          # std_msgs/Float64, at metrics' publish_rate
 TOPIC_P_NEW = 'metrics/p_new'              # std_msgs/Float64, only once >= 2 episodes (no NaN)
@@ -33,6 +33,30 @@ TOPIC_EPISODES = 'metrics/episodes'        # std_msgs/String, one JSON object pe
 # {"event": "end", "start": k0, "end": k1, "t": s, "target": i, "duration": s} or, once,
 # {"event": "runaway", "step": k, "t": s, "f": 1/s, "f_limit": 1/s} (core.stability)
 TOPIC_RUNAWAY = 'metrics/runaway'          # std_msgs/Bool, latched: f passed the stability limit
+
+
+def frame(namespace: str, name: str = BASE_FRAME) -> str:
+    """The frame id of a suite in ``namespace``: 'base_link' at the root, 'a/base_link' in
+    /a (robot_state_publisher's frame_prefix convention)."""
+    prefix = namespace.strip('/')
+    return f'{prefix}/{name}' if prefix else name
+
+
+def namespace_from_args(argv, node: str) -> str:
+    """The namespace that ``-r __ns:=/a`` (or ``-r <node>:__ns:=/a``, as launch_ros passes
+    it) gives the node, from its command line; '/' without one. A node follows it with its
+    topics (relative names), its frames and its clock (``<ns>/clock``)."""
+    ns, ros, args = '/', False, list(argv)
+    for i, a in enumerate(args):
+        if a == '--ros-args':
+            ros = True
+        elif a == '--':
+            ros = False
+        elif ros and a in ('-r', '--remap') and i + 1 < len(args):
+            lhs, sep, rhs = args[i + 1].partition(':=')
+            if sep and lhs in ('__ns', f'{node}:__ns'):
+                ns = rhs
+    return '/' + ns.strip('/') if ns.strip('/') else '/'
 
 
 def absolute(name: str) -> str:

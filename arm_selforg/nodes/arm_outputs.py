@@ -36,7 +36,7 @@ class ArmOutputs:
         self.pub_int = pub(Float64MultiArray, T.TOPIC_INTERNALS, stream)
         self.js = JointState(name=list(joints))
         self.hand_msg = PointStamped()
-        self.hand_msg.header.frame_id = T.BASE_FRAME
+        self.hand_msg.header.frame_id = node.frame
         label = internals.labels(state_names, n_targets)
         self.int_msg = Float64MultiArray()
         self.int_msg.layout.dim = [MultiArrayDimension(label=','.join(label), size=len(label),

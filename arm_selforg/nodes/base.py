@@ -36,6 +36,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from ..core.config import Layer, resolve
 from ..core.params import ParameterError, Spec
 from ..graph import parameters as gp
+from ..graph import topics
 
 RCLError = _rclpy.RCLError
 
@@ -105,7 +106,13 @@ class SuiteNode(QuietNode):
     and :meth:`on_shutdown`."""
 
     def __init__(self, name: str):
-        super().__init__(name)
+        # in a namespace /a the suite's clock is /a/clock: rclpy's time source subscribes to
+        # /clock, remapped here; the controller publishes the relative 'clock'
+        ns = topics.namespace_from_args(sys.argv, name)
+        super().__init__(name, cli_args=None if ns == '/' else [
+            '--ros-args', '-r', f'/clock:={ns}/clock'])
+        self.frame = topics.frame(self.get_namespace())
+        """The suite's base frame in this node's namespace (frame_id of targets, hand)."""
         self._table = gp.SETTINGS.get(name, {})
         overrides = {k: p.value for k, p in self._parameter_overrides.items()}
         try:

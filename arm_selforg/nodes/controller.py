@@ -84,6 +84,10 @@ class Controller(base.SuiteNode):
 
     # --- inputs -----------------------------------------------------------------------------
     def on_targets(self, msg):
+        if msg.header.frame_id != self.frame:
+            return self.warn('targets frame', f'targets in frame {msg.header.frame_id!r} '
+                             f'(header.frame_id): ignored, allowed only {self.frame!r} (the '
+                             'arm has no TF lookup)')
         try:
             tx, ty = target_positions([p.position.x for p in msg.poses],
                                       [p.position.y for p in msg.poses], self.params.n_targets)

@@ -48,7 +48,7 @@ class Targets(base.SuiteNode):
         self.pub_markers = self.create_publisher(MarkerArray, T.TOPIC_TARGET_MARKERS,
                                                  base.qos_latched(1))
         self.msg = PoseArray()
-        self.msg.header.frame_id = T.BASE_FRAME
+        self.msg.header.frame_id = self.frame
         self.msg.poses = [Pose() for _ in range(prm.n_targets)]
         for pose in self.msg.poses:
             pose.orientation.w = 1.0
@@ -128,7 +128,7 @@ class Targets(base.SuiteNode):
         arr = MarkerArray()
         for i in range(self.params.n_targets):
             m = Marker(ns='targets', id=i, type=Marker.SPHERE, action=Marker.ADD)
-            m.header.frame_id, m.header.stamp = T.BASE_FRAME, stamp
+            m.header.frame_id, m.header.stamp = self.frame, stamp
             m.pose.position.x = float(self.objects.tx[i])
             m.pose.position.y = float(self.objects.ty[i])
             m.pose.orientation.w = 1.0
