@@ -1,6 +1,6 @@
 """colcon builds the package like a ROS workspace does: every console script in
-lib/arm_selforg/ (where `ros2 run arm_selforg <exe>` looks), package.xml, config, launch and
-urdf in share/arm_selforg, and the ament index marker."""
+lib/arm_selforg/ (where `ros2 run arm_selforg <exe>` looks), package.xml, config (with the viewer
+layouts), launch and urdf in share/arm_selforg, and the ament index marker."""
 import os
 import re
 import shutil
@@ -50,6 +50,9 @@ def test_colcon_build_installs_every_executable_and_share_file(tmp_path, ros_env
     assert (share / 'package.xml').is_file()
     for name in ('ed.yaml', 'tp.yaml', 'at.yaml', 'external.yaml'):
         assert (share / 'config' / name).is_file()
+    # the viewer layouts (test_viewers.py checks their contents)
+    assert (share / 'config' / 'foxglove' / 'arm_selforg.json').is_file()
+    assert (share / 'config' / 'plotjuggler' / 'arm_selforg.xml').is_file()
     assert (share / 'launch' / 'arm_selforg.launch.py').is_file()
     assert (share / 'urdf' / 'arm.urdf').is_file()
     assert (prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' /

@@ -35,6 +35,25 @@ TOPIC_EPISODES = 'metrics/episodes'        # std_msgs/String, one JSON object pe
 TOPIC_RUNAWAY = 'metrics/runaway'          # std_msgs/Bool, latched: f passed the stability limit
 
 
+MESSAGE_TYPES = {
+    TOPIC_TARGETS: 'geometry_msgs/msg/PoseArray',
+    TOPIC_TARGET_MARKERS: 'visualization_msgs/msg/MarkerArray',
+    TOPIC_JOINT_STATES: 'sensor_msgs/msg/JointState',
+    TOPIC_HAND: 'geometry_msgs/msg/PointStamped',
+    TOPIC_INTERNALS: 'std_msgs/msg/Float64MultiArray',
+    TOPIC_COMMANDS: 'std_msgs/msg/Float64MultiArray',
+    TOPIC_CLOCK: 'rosgraph_msgs/msg/Clock',
+    TOPIC_P_CLOSE: 'std_msgs/msg/Float64',
+    TOPIC_P_NEW: 'std_msgs/msg/Float64',
+    TOPIC_PHASE: 'std_msgs/msg/String',
+    TOPIC_TARGET: 'std_msgs/msg/Int32',
+    TOPIC_EPISODES: 'std_msgs/msg/String',
+    TOPIC_RUNAWAY: 'std_msgs/msg/Bool',
+}
+"""The message type of every topic above (the viewer layouts are checked against it, and it
+against a running suite: test/test_viewers.py)."""
+
+
 def absolute(name: str) -> str:
     """A topic name with its leading slash (controller/internals -> /controller/internals)."""
     return name if name.startswith('/') else '/' + name
