@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -10,6 +11,19 @@ import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(REPO, 'config')
+
+
+def copy_sources(dest):
+    """The package's files (tracked and new, not ignored) copied to dest: keeps colcon from
+    crawling .venv, runs/ and build folders."""
+    files = subprocess.run(['git', 'ls-files', '--cached', '--others', '--exclude-standard'],
+                           cwd=REPO, capture_output=True, text=True, check=True).stdout.split()
+    for rel in files:
+        src = os.path.join(REPO, rel)
+        if rel.startswith(('.', 'test/', 'benchmarks/')) or not os.path.isfile(src):
+            continue
+        os.makedirs(os.path.dirname(os.path.join(dest, rel)), exist_ok=True)
+        shutil.copy2(src, os.path.join(dest, rel))
 
 
 def start_node(name: str, env: dict, log_dir, *, config: str = 'ed.yaml', extra_files=(),

@@ -9,29 +9,16 @@ import sys
 
 import pytest
 
-from nodes_helpers import REPO
+from nodes_helpers import REPO, copy_sources
 
 NODES = ('targets', 'controller', 'metrics', 'mock_arm_driver')
-
-
-def _sources(dest):
-    """The package's files (tracked and new, not ignored) copied to dest: keeps colcon from
-    crawling .venv, runs/ and build folders."""
-    files = subprocess.run(['git', 'ls-files', '--cached', '--others', '--exclude-standard'],
-                           cwd=REPO, capture_output=True, text=True, check=True).stdout.split()
-    for rel in files:
-        src = os.path.join(REPO, rel)
-        if rel.startswith(('.', 'test/', 'benchmarks/')) or not os.path.isfile(src):
-            continue
-        os.makedirs(os.path.dirname(os.path.join(dest, rel)), exist_ok=True)
-        shutil.copy2(src, os.path.join(dest, rel))
 
 
 @pytest.mark.slow
 def test_colcon_build_installs_every_executable_and_share_file(tmp_path, ros_env):
     colcon = shutil.which('colcon') or os.path.join(os.path.dirname(sys.executable), 'colcon')
     src = tmp_path / 'src' / 'arm_selforg'
-    _sources(str(src))
+    copy_sources(str(src))
     res = subprocess.run([colcon, '--log-base', str(tmp_path / 'log'), 'build',
                           '--base-paths', str(tmp_path / 'src'),
                           '--build-base', str(tmp_path / 'build'),

@@ -70,8 +70,8 @@ def _resolve(args) -> tuple[dict, str, str]:
     included); returns (settings, the text of the one resolved parameter file every node and
     the recorder get, the variant)."""
     from ..cli import UserError
-    from ..core.config import as_parameter_file, command_line
-    from ..graph.parameters import ALL_SETTINGS, check_suite
+    from ..core.config import as_parameter_file, command_line, read_parameter_file, set_layer
+    from ..graph.parameters import ALL_SETTINGS, check_suite, explicit_use_sim_time
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise UserError(f'--duration {args.duration}: allowed a positive number of seconds')
     res = command_line(args.config, None, args.set, extra=ALL_SETTINGS)
@@ -79,9 +79,15 @@ def _resolve(args) -> tuple[dict, str, str]:
         print(f'arm_selforg up: note: {note}', file=sys.stderr)
     if args.mock_driver:
         res.extra['arm_driver'] = 'mock'
-    check_suite(res.params, res.extra)
+    # use_sim_time is ROS's, not the model's: read from the files and --set as they give it
+    sim_time = explicit_use_sim_time([read_parameter_file(p) for p in args.config] +
+                                     [set_layer(args.set).values])
+    check_suite(res.params, {**res.extra, 'use_sim_time': sim_time})
+    if sim_time is not None:
+        res.extra['use_sim_time'] = sim_time     # for _run; not a line of the parameter file
     sources = ' + '.join(args.config or ['the presets'])
-    text = as_parameter_file({**res.params.public(), **res.extra}, f'# arm_selforg up: {sources}')
+    text = as_parameter_file({**res.params.public(), **{
+        k: v for k, v in res.extra.items() if k != 'use_sim_time'}}, f'# arm_selforg up: {sources}')
     return res.extra, text, res.params.variant
 
 
@@ -109,7 +115,7 @@ def run(args) -> int:
 def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
     """Start the nodes, watch them, stop them; the summary (temporary files in ``tmp``)."""
     from ..graph.monitor import format_summary
-    sim_time = bool(settings.get('publish_clock', True))
+    from ..graph.parameters import SUITE_NODES, use_sim_time
     params_file = os.path.join(tmp, 'params.yaml')
     with open(params_file, 'w', encoding='utf-8') as fh:
         fh.write(params_text)
@@ -129,8 +135,9 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
         for name in names:
             cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args',
                    '--params-file', params_file]
-            if name != 'controller' and sim_time:
-                cmd += ['-p', 'use_sim_time:=true']
+            if name in SUITE_NODES:     # one time base: /clock iff the controller owns it
+                sim_time = settings.get('use_sim_time', use_sim_time(name, settings))
+                cmd += ['-p', f'use_sim_time:={str(sim_time).lower()}']
             if name == 'metrics':
                 cmd += ['-p', f'summary_file:={summary_file}']
             if name == 'recorder':

@@ -174,8 +174,63 @@ def is_live(node: str, name: str, variant) -> bool:
     return name in live or ('*variant*' in live and name in variant.parameters)
 
 
+SUITE_NODES = ('targets', 'controller', 'metrics', 'mock_arm_driver', 'mujoco_arm_driver')
+DRIVER_NODES = {'mock': 'mock_arm_driver', 'mujoco': 'mujoco_arm_driver'}
+
+
+def publishes_clock(settings: dict) -> bool:
+    """Whether the controller publishes /clock (its publish_clock, default true)."""
+    return bool(settings.get('publish_clock', CONTROLLER_SETTINGS['publish_clock'].default))
+
+
+def use_sim_time(node: str, settings: dict) -> bool:
+    """The one time base of a suite: a node runs on /clock (use_sim_time true) exactly when the
+    controller publishes it, else on wall time. The controller itself stamps step * dt when it
+    publishes /clock and would only hear itself on /clock, so its node clock stays on wall time
+    (any value of its use_sim_time gives the same stamps then)."""
+    return publishes_clock(settings) and node != 'controller'
+
+
+def time_base_problem(node: str, settings: dict, sim_time: bool) -> str | None:
+    """Why an explicit ``use_sim_time`` = ``sim_time`` on ``node`` mixes time bases (None when
+    it does not, or may not: an external arm with no driver of ours may run in a simulator
+    that publishes /clock)."""
+    clock = publishes_clock(settings)
+    if clock and not sim_time and node != 'controller':
+        return ("'use_sim_time' = false while the controller publishes /clock "
+                "('publish_clock' = true): this node would stamp on wall time and the "
+                'controller step * dt; give use_sim_time true or leave it out (it follows '
+                'publish_clock)')
+    elsewhere = settings.get('arm_interface', 'simulated') == 'external' and \
+        settings.get('arm_driver', 'none') == 'none' and node not in DRIVER_NODES.values()
+    if not clock and sim_time and not elsewhere:
+        return ("'use_sim_time' = true but nothing publishes /clock ('publish_clock' = "
+                "false, and neither the simulated arm nor arm_selforg's drivers do): every "
+                'stamp would be 0; give use_sim_time false or leave it out (it follows '
+                'publish_clock)')
+    return None
+
+
+def explicit_use_sim_time(layers) -> bool | None:
+    """The ``use_sim_time`` the parameter layers (mappings, in order) give, if any
+    (ParameterError if it is not a boolean)."""
+    value = None
+    for values in layers:
+        if 'use_sim_time' in values:
+            value = values['use_sim_time']
+    if value is not None and not isinstance(value, bool):
+        raise ParameterError(f"parameter 'use_sim_time' = {value!r}: allowed true or false")
+    return value
+
+
 def check_suite(params, settings: dict) -> None:
-    """Rules across nodes (ParameterError): run by ``up`` before start, by each node."""
+    """Rules across nodes (ParameterError): run by ``up`` and the launch file before start
+    (with the ``use_sim_time`` the files give, if any), by each node (which only warns about
+    its use_sim_time: :func:`time_base_problem`)."""
+    if settings.get('use_sim_time') is not None:
+        problem = time_base_problem('targets', settings, settings['use_sim_time'])
+        if problem:
+            raise ParameterError('parameter ' + problem)
     mode = settings.get('time_mode', 'realtime')
     interface = settings.get('arm_interface', 'simulated')
     if mode == 'lockstep' and interface == 'external' and \

@@ -30,6 +30,7 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
 from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..core.config import Layer, resolve
@@ -39,6 +40,8 @@ from ..graph import parameters as gp
 RCLError = _rclpy.RCLError
 
 BIG = 1e300
+CLOCK_WAIT_S = 30.0
+"""A node on sim time warns when no /clock came within this many seconds of its start."""
 ROS_TYPES = {'float': ParameterType.PARAMETER_DOUBLE, 'int': ParameterType.PARAMETER_INTEGER,
              'str': ParameterType.PARAMETER_STRING, 'bool': ParameterType.PARAMETER_BOOL,
              'floats': ParameterType.PARAMETER_DOUBLE_ARRAY,
@@ -90,10 +93,11 @@ class SuiteNode(Node):
                 k: resolved.extra[k] if resolved.extra.get(k) is not None else s.default
                 for k, s in self._table.items()})
             # the suite's rules see every setting the files give (e.g. up's arm_driver)
-            gp.check_suite(self.params, {**{k: v for k, v in resolved.extra.items()
-                                            if v is not None}, **self.cfg})
+            suite = {**{k: v for k, v in resolved.extra.items() if v is not None}, **self.cfg}
+            gp.check_suite(self.params, suite)
         except ParameterError as exc:
             raise StartupError(str(exc)) from None
+        self._time_base(name, suite)
         for note in resolved.notes:
             self.get_logger().info(note)
         variant = self.params.variant_module
@@ -108,6 +112,29 @@ class SuiteNode(Node):
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self._warned: dict[str, float] = {}
+
+    def _time_base(self, name: str, suite: dict) -> None:
+        """use_sim_time as the suite's one time base (graph.parameters.use_sim_time) unless
+        given; a given one that mixes time bases is a warning, and so is sim time without any
+        /clock after CLOCK_WAIT_S."""
+        given = self._parameter_overrides.get('use_sim_time')
+        if given is None:
+            if gp.use_sim_time(name, suite):
+                self.set_parameters([Parameter('use_sim_time', value=True)])
+                self.get_logger().info('use_sim_time true: the controller publishes /clock')
+        else:
+            problem = gp.time_base_problem(name, suite, bool(given.value))
+            if problem:
+                self.get_logger().warning('parameter ' + problem)
+        if self.get_parameter('use_sim_time').value:
+            def check():
+                timer.cancel()
+                if self.get_clock().now().nanoseconds == 0:
+                    self.get_logger().warning(
+                        f'use_sim_time is true but no /clock came in {CLOCK_WAIT_S:g} s: '
+                        'stamps are 0 (publish_clock true on the controller, or use_sim_time '
+                        'false for wall time)')
+            timer = self.create_timer(CLOCK_WAIT_S, check, clock=steady_clock())
 
     def _declare(self, spec: Spec, value: Any, live: bool) -> None:
         try:
