@@ -3,6 +3,8 @@
 # `arm_selforg params --config <file>` prints the complete result. Paper sections cited.
 # s_R, r_area and v_tar_max are left out on purpose: they follow the paper's rules
 # s_R = sqrt(3/n) L/2 (= 1 for n = 3), r_area = L (the reach), v_tar_max = v_max (M-PV).
+# No use_sim_time here or in the presets: each node derives it from the controller's
+# publish_clock (default true: the others run on the controller's /clock), however it is started.
 /**:
   ros__parameters:
     variant: ED             # Eq. (6); TP Eq. (7), AT Eq. (8), DT Eq. (10) (ours)

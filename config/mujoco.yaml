@@ -1,6 +1,9 @@
 # Overlay that runs the suite through a physical arm in MuJoCo (mujoco_arm_driver): load it
 # after a preset,
 #   arm_selforg up --config config/ed.yaml --config config/mujoco.yaml
+#   ros2 launch arm_selforg arm_selforg.launch.py overlay:=mujoco.yaml   (starts mujoco_arm_driver)
+# Real time on wall time (publish_clock false: no node uses sim time); with --set
+# time_mode=lockstep --set publish_clock=true every node moves to the controller's /clock.
 # The controller commands joint velocities on forward_velocity_controller/commands and reads
 # the driver's joint_states (position, velocity, effort), exactly as with a ros2_control arm.
 # The actuator and joint values (actuator_gain, torque_limit, joint_damping, joint_friction,

@@ -28,6 +28,8 @@ ARGUMENTS = {
     'overlay': ('', 'parameter file(s) loaded after config, e.g. external.yaml or mujoco.yaml'),
     'arm_driver': ('', 'none, mock or mujoco (empty: the files\' arm_driver, default none)'),
     'robot_state_publisher': ('true', 'start robot_state_publisher with urdf/arm.urdf'),
+    'use_sim_time': ('', 'empty: /clock exactly when the controller publishes it '
+                     '(publish_clock); true/false: checked against that'),
 }
 
 

@@ -6,15 +6,21 @@ runs on any ROS install with ros2_control) and config/ros2_controllers.yaml, the
 ``joint_state_broadcaster`` and ``forward_velocity_controller`` (a forward_command_controller on
 the joints' velocity interfaces), robot_state_publisher, and the suite in external mode
 (``config`` over ``overlay``, default config/ed.yaml with config/external.yaml). For a real arm
-swap the URDF's <hardware> plugin for the arm's own.
+swap the URDF's <hardware> plugin for the arm's own. Every long-running node is required: when
+one exits the launch shuts down (the spawners exit once their controller is loaded).
 """
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+
+
+def required():
+    """on_exit of a node the others need: its exit shuts the launch down (no orphans)."""
+    return Shutdown(reason='a required node exited')
 
 
 def generate_launch_description():
@@ -32,17 +38,17 @@ def generate_launch_description():
                               default_value=os.path.join(share, 'config', 'external.yaml'),
                               description='the external-arm overlay loaded after config'),
         Node(package='controller_manager', executable='ros2_control_node',
-             parameters=[robot_description, controllers], output='screen'),
+             parameters=[robot_description, controllers], output='screen', on_exit=required()),
         Node(package='controller_manager', executable='spawner',
              arguments=['joint_state_broadcaster'], output='screen'),
         Node(package='controller_manager', executable='spawner',
              arguments=['forward_velocity_controller'], output='screen'),
         Node(package='robot_state_publisher', executable='robot_state_publisher',
-             parameters=[robot_description], output='screen'),
+             parameters=[robot_description], output='screen', on_exit=required()),
         Node(package='arm_selforg', executable='controller', name='controller',
-             parameters=suite, output='screen'),
+             parameters=suite, output='screen', on_exit=required()),
         Node(package='arm_selforg', executable='targets', name='targets',
-             parameters=suite, output='screen'),
+             parameters=suite, output='screen', on_exit=required()),
         Node(package='arm_selforg', executable='metrics', name='metrics',
-             parameters=suite, output='screen'),
+             parameters=suite, output='screen', on_exit=required()),
     ])

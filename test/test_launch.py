@@ -116,6 +116,13 @@ def test_a_time_base_the_suite_cannot_have_is_refused_before_start(tmp_path):
     # agreeing explicit values are taken as given, for every node
     nodes = by_name(plan('ed.yaml', sim))
     assert {overrides(n)['use_sim_time'] for n in nodes.values()} == {True}
+    # so is the launch argument (ros2 launch ... use_sim_time:=true), checked the same way
+    nodes = by_name(plan('ed.yaml', use_sim_time='true'))
+    assert {overrides(n)['use_sim_time'] for n in nodes.values()} == {True}
+    with pytest.raises(ParameterError, match='nothing publishes /clock'):
+        plan('ed.yaml', 'external.yaml', arm_driver='mock', use_sim_time='true')
+    with pytest.raises(ParameterError, match='use_sim_time'):
+        plan('ed.yaml', use_sim_time='yes')
 
 
 def test_the_launch_file_is_a_thin_shell_over_launching():
@@ -123,7 +130,7 @@ def test_the_launch_file_is_a_thin_shell_over_launching():
     with open(os.path.join(REPO, 'launch', 'arm_selforg.launch.py'), encoding='utf-8') as fh:
         text = fh.read()
     assert 'launching.plan(' in text and 'Shutdown(' in text
-    for word in ('IfCondition', "'targets'", "'controller'", 'use_sim_time'):
+    for word in ('IfCondition', "'targets'", "'controller'", "{'use_sim_time'"):
         assert word not in text, word
 
 

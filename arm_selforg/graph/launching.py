@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 from ..core.config import command_line, read_parameter_file
 from ..core.params import ParameterError
 from .parameters import (ALL_SETTINGS, DRIVER_NODES, DRIVERS, check_suite,
-                         explicit_use_sim_time, publishes_clock, use_sim_time)
+                         explicit_use_sim_time, publishes_clock)
+from .parameters import use_sim_time as suite_sim_time
 
 PACKAGE = 'arm_selforg'
 RSP = 'robot_state_publisher'
@@ -81,10 +82,11 @@ def flag(value: str, argument: str) -> bool:
 
 
 def plan(config: str, overlay: str = '', arm_driver: str = '',
-         robot_state_publisher: str = 'true', *, share: str,
+         robot_state_publisher: str = 'true', use_sim_time: str = '', *, share: str,
          is_installed=installed) -> Plan:
-    """The nodes for the launch arguments (strings, as ``ros2 launch`` gives them); ``share``:
-    the package's share folder (config/, urdf/). ParameterError (one line) for bad input."""
+    """The nodes for the launch arguments (strings, as ``ros2 launch`` gives them; an empty
+    ``use_sim_time`` follows publish_clock, a given one must agree with it); ``share``: the
+    package's share folder (config/, urdf/). ParameterError (one line) for bad input."""
     config_dir = os.path.join(share, 'config')
     files = parameter_files(config, config_dir, 'config') + \
         parameter_files(overlay, config_dir, 'overlay')
@@ -99,6 +101,8 @@ def plan(config: str, overlay: str = '', arm_driver: str = '',
                                  f'{", ".join(DRIVERS)} (empty: what the files say)')
         settings['arm_driver'] = overrides['arm_driver'] = arm_driver.strip()
     given = explicit_use_sim_time([read_parameter_file(p) for p in files])
+    if use_sim_time.strip():
+        given = flag(use_sim_time, 'use_sim_time')
     check_suite(res.params, {**settings, 'use_sim_time': given})
     out = Plan(files=files, notes=list(res.notes))
     names = ['targets', 'controller', 'metrics']
@@ -106,7 +110,7 @@ def plan(config: str, overlay: str = '', arm_driver: str = '',
     if driver != 'none':
         names.append(DRIVER_NODES[driver])
     for name in names:
-        sim_time = use_sim_time(name, settings) if given is None else given
+        sim_time = suite_sim_time(name, settings) if given is None else given
         out.nodes.append(NodeLaunch(PACKAGE, name, name, (*files, {
             **overrides, 'use_sim_time': sim_time})))
     if flag(robot_state_publisher, 'robot_state_publisher'):
