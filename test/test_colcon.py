@@ -1,6 +1,6 @@
 """colcon builds the package like a ROS workspace does: every console script in
-lib/arm_selforg/ (where `ros2 run arm_selforg <exe>` looks), package.xml, config, launch and
-urdf in share/arm_selforg, and the ament index marker."""
+lib/arm_selforg/ (where `ros2 run arm_selforg <exe>` looks), package.xml, config (with the viewer
+layouts), launch and urdf in share/arm_selforg, and the ament index marker."""
 import os
 import re
 import shutil
@@ -9,29 +9,16 @@ import sys
 
 import pytest
 
-from nodes_helpers import REPO
+from nodes_helpers import REPO, copy_sources
 
 NODES = ('targets', 'controller', 'metrics', 'mock_arm_driver')
-
-
-def _sources(dest):
-    """The package's files (tracked and new, not ignored) copied to dest: keeps colcon from
-    crawling .venv, runs/ and build folders."""
-    files = subprocess.run(['git', 'ls-files', '--cached', '--others', '--exclude-standard'],
-                           cwd=REPO, capture_output=True, text=True, check=True).stdout.split()
-    for rel in files:
-        src = os.path.join(REPO, rel)
-        if rel.startswith(('.', 'test/', 'benchmarks/')) or not os.path.isfile(src):
-            continue
-        os.makedirs(os.path.dirname(os.path.join(dest, rel)), exist_ok=True)
-        shutil.copy2(src, os.path.join(dest, rel))
 
 
 @pytest.mark.slow
 def test_colcon_build_installs_every_executable_and_share_file(tmp_path, ros_env):
     colcon = shutil.which('colcon') or os.path.join(os.path.dirname(sys.executable), 'colcon')
     src = tmp_path / 'src' / 'arm_selforg'
-    _sources(str(src))
+    copy_sources(str(src))
     res = subprocess.run([colcon, '--log-base', str(tmp_path / 'log'), 'build',
                           '--base-paths', str(tmp_path / 'src'),
                           '--build-base', str(tmp_path / 'build'),
@@ -50,6 +37,9 @@ def test_colcon_build_installs_every_executable_and_share_file(tmp_path, ros_env
     assert (share / 'package.xml').is_file()
     for name in ('ed.yaml', 'tp.yaml', 'at.yaml', 'external.yaml'):
         assert (share / 'config' / name).is_file()
+    # the viewer layouts (test_viewers.py checks their contents)
+    assert (share / 'config' / 'foxglove' / 'arm_selforg.json').is_file()
+    assert (share / 'config' / 'plotjuggler' / 'arm_selforg.xml').is_file()
     assert (share / 'launch' / 'arm_selforg.launch.py').is_file()
     assert (share / 'urdf' / 'arm.urdf').is_file()
     assert (prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' /
