@@ -2,6 +2,7 @@
 monitor that metrics and analyze run, real-time pacing, input checks, and the parameter
 descriptors every node builds from the Spec tables."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -180,6 +181,9 @@ def test_every_parameter_has_a_descriptor_with_unit_and_range():
             d = descriptor(spec, read_only=False)
             assert d.name == spec.name and spec.description in d.description
             assert spec.source in d.description and d.additional_constraints
+            # every value cites the paper (an equation, table, figure, section) or our choices
+            assert re.match(r'(Eqs?\. \(\d+\)|Table \d|Fig\. \d|Parameters|section "|'
+                            r'docs/CHOICES\.md)', spec.source), (spec.name, spec.source)
             if spec.unit:
                 assert f'[{spec.unit}]' in d.description
             if spec.kind == 'float':

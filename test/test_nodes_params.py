@@ -201,3 +201,56 @@ def test_a_live_change_on_the_controller_reaches_metrics(ros_env, tmp_path):
         codes = stop(*procs)
         probe.close()
     assert codes == [0, 0, 0], [log_text(p)[-2000:] for p in procs]
+
+
+def test_optional_parameters_can_be_unset_and_set_again(ros_env, tmp_path):
+    """Issue 11: unsetting an optional parameter removed it for good. A derived one
+    (v_tar_max, derived from v_max) unset with NOT_SET (ros2 param delete) is derived again and
+    stays declared; a list (DT's b_weights, unset in dt.yaml) is declared, set, unset with [],
+    set again; a required one cannot be unset. metrics sees v_tar_max follow (it rides on every
+    internals row)."""
+    import json
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    summary = tmp_path / 'metrics.json'
+    procs = [start_node('targets', ros_env, tmp_path, config='dt.yaml',
+                        params={'use_sim_time': 'true'}),
+             start_node('metrics', ros_env, tmp_path, config='dt.yaml',
+                        params={'use_sim_time': 'true', 'summary_file': str(summary)}),
+             start_node('controller', ros_env, tmp_path, config='dt.yaml')]
+    probe = Probe(ros_env)
+
+    def v_tar_max():
+        try:
+            return json.loads(summary.read_text())['v_tar_max']
+        except (OSError, ValueError, KeyError):
+            return None
+
+    def unset(name):
+        req = SetParameters.Request(parameters=[Parameter(name).to_parameter_msg()])
+        return probe.call(SetParameters, '/controller/set_parameters', req).results[0]
+    try:
+        assert wait_for(lambda: v_tar_max() == 0.1, timeout=60), log_text(procs[1])[-2000:]
+        assert probe.get_parameters('controller', 'b_weights') == [[]]   # declared, unset
+        for value in ([1.0, 0.5, 0.25], [], [0.5, 0.5, 1.0]):
+            res = probe.set_parameters('controller', b_weights=value)[0]
+            assert res.successful, res.reason
+            assert list(probe.get_parameters('controller', 'b_weights')[0]) == value
+        assert probe.set_parameters('controller', v_tar_max=0.3)[0].successful
+        assert wait_for(lambda: v_tar_max() == 0.3, timeout=30)
+        res = unset('v_tar_max')
+        assert res.successful, res.reason
+        assert probe.get_parameters('controller', 'v_tar_max') == [0.1]   # derived again
+        assert wait_for(lambda: v_tar_max() == 0.1, timeout=30)
+        assert probe.set_parameters('controller', v_tar_max=0.2)[0].successful   # and again
+        assert wait_for(lambda: v_tar_max() == 0.2, timeout=30)
+        bad = probe.set_parameters('controller', b_weights=['a'])[0]
+        assert not bad.successful and 'b_weights' in bad.reason
+        required = unset('U_m')
+        assert not required.successful
+        assert probe.get_parameters('controller', 'U_m') == [17.0]
+        assert 'b_weights' in log_text(procs[2]) and 'v_tar_max unset: 0.1' in log_text(procs[2])
+    finally:
+        codes = stop(*procs)
+        probe.close()
+    assert codes == [0, 0, 0], [log_text(p)[-2000:] for p in procs]

@@ -15,6 +15,7 @@ from .topics import JOINT_NAMES, joint_positions_from_angles
 TIME_MODES = ('realtime', 'lockstep')
 ARM_INTERFACES = ('simulated', 'external')
 NODES_SOURCE = 'docs/CHOICES.md (Nodes)'
+DRIVER_SOURCE = 'docs/CHOICES.md (Nodes: mock_arm_driver, after ros2_control)'
 
 
 def _s(name, unit, description, kind, default, **kw):
@@ -66,16 +67,16 @@ METRICS_SETTINGS: dict[str, Spec] = {s.name: s for s in [
 
 DRIVER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
     _s('joints', '', 'joint names, also the order of the command array (forward_command_'
-       'controller "joints")', 'names', list(JOINT_NAMES), source='ros2_control'),
+       'controller "joints")', 'names', list(JOINT_NAMES), source=DRIVER_SOURCE),
     _s('rate', 'Hz', 'joint_states publishing and integration rate', 'float', 100.0, lo=0.0,
-       hi=10_000.0, lo_open=True, source='ros2_control'),
+       hi=10_000.0, lo_open=True, source=DRIVER_SOURCE),
     _s('max_velocity', 'rad/s', 'joint velocity limit: commands are clamped to it', 'float', 5.0,
-       lo=0.0, hi=1e3, lo_open=True, source='ros2_control joint limits'),
+       lo=0.0, hi=1e3, lo_open=True, source=DRIVER_SOURCE),
     _s('initial_positions', 'rad', "joint positions at start (empty: the resolved model's "
        'alpha0, beta0 as joints)', 'floats', []),
     _s('command_timeout', 's', 'zero the velocity when no command came for this long (0: hold '
        'the last command, as forward_command_controller does)', 'float', 0.0, lo=0.0,
-       hi=60.0, source='ros2_control'),
+       hi=60.0, source=DRIVER_SOURCE),
 ]}
 
 

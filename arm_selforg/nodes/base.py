@@ -12,6 +12,7 @@ running.
 """
 from __future__ import annotations
 
+import array
 import faulthandler
 import functools
 import math
@@ -54,14 +55,26 @@ class StartupError(Exception):
     """A problem found at start: printed as one line, exit status 2."""
 
 
+def unsettable(spec: Spec) -> bool:
+    """An optional parameter: derived unless given, or a list whose empty value means unset."""
+    return bool(spec.derived) or spec.kind == 'floats'
+
+
 def descriptor(spec: Spec, read_only: bool) -> ParameterDescriptor:
-    """The ROS ParameterDescriptor of a Spec row."""
+    """The ROS ParameterDescriptor of a Spec row. A live optional parameter is dynamically
+    typed, so that it can be unset (``ros2 param delete``; an empty list for a list) and set
+    again; the Spec still checks every value's type and range."""
     text = spec.description + (f' [{spec.unit}]' if spec.unit else '') + \
         f'; source: {spec.source}'
     if spec.derived:
         text += f'; derived unless given: {spec.derived}'
+    dynamic = unsettable(spec) and not read_only
+    if dynamic:
+        text += ('; unset: ros2 param delete' if spec.derived else '; unset: []') + \
+            ' (stays declared)'
     d = ParameterDescriptor(name=spec.name, description=text, read_only=read_only,
-                            type=ROS_TYPES[spec.kind])
+                            type=ParameterType.PARAMETER_NOT_SET if dynamic else
+                            ROS_TYPES[spec.kind], dynamic_typing=dynamic)
     d.additional_constraints = spec.range_text()
     if spec.kind == 'float':
         lo = -BIG if spec.lo is None else float(spec.lo)
@@ -137,14 +150,17 @@ class SuiteNode(QuietNode):
         self._model = gp.model_names(name, variant)
         specs = self.params.specs()
         for key in self._model:
-            value = self.params[key]
-            if value is not None and value != []:   # [] reads back as unset: not declared
-                self._declare(specs[key], value, gp.is_live(name, key, variant))
+            value, live = self.params[key], gp.is_live(name, key, variant)
+            # an unset list is declared only where it can be set again (live): a read-only []
+            # would read back as a byte array
+            if value is not None and (value != [] or live):
+                self._declare(specs[key], value, live)
         for key, spec in self._table.items():
             self._declare(spec, self.cfg[key], gp.is_live(name, key, variant))
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self._warned: dict[str, float] = {}
+        self._redeclaring = False
 
     def _time_base(self, name: str, suite: dict) -> None:
         """use_sim_time as the suite's one time base (graph.parameters.use_sim_time) unless
@@ -177,14 +193,26 @@ class SuiteNode(QuietNode):
             raise StartupError(f'parameter {spec.name!r} = {value!r}: {exc}') from None
 
     def _changed(self, parameters) -> tuple[dict, dict]:
-        """(model changes, setting changes) of a set_parameters call, checked."""
+        """(model changes, setting changes) of a set_parameters call, checked; an optional
+        parameter unset is None (derived again) or [] (an empty list)."""
         specs = self.params.specs()
         model, settings = {}, {}
         for prm in parameters:
-            if prm.name in self._model:
-                model[prm.name] = specs[prm.name].check(prm.value)
-            elif prm.name in self._table:
-                settings[prm.name] = self._table[prm.name].check(prm.value)
+            table = model if prm.name in self._model else \
+                settings if prm.name in self._table else None
+            if table is None:
+                continue
+            spec = specs[prm.name] if table is model else self._table[prm.name]
+            value = list(prm.value) if isinstance(prm.value, array.array) else prm.value
+            empty = prm.type_ == Parameter.Type.NOT_SET or (
+                isinstance(value, (list, tuple)) and len(value) == 0)
+            if empty and unsettable(spec):
+                table[prm.name] = [] if spec.kind == 'floats' else None
+            elif prm.type_ == Parameter.Type.NOT_SET:
+                raise ParameterError(f'parameter {prm.name!r} cannot be unset: allowed '
+                                     f'{spec.range_text()}')
+            else:
+                table[prm.name] = spec.check(value)   # rclpy gives arrays as array.array
         return model, settings
 
     def _validate(self, parameters):
@@ -198,6 +226,8 @@ class SuiteNode(QuietNode):
         return SetParametersResult(successful=True)
 
     def _apply(self, parameters):
+        if self._redeclaring:
+            return
         model, settings = self._changed(parameters)
         if model:
             self.params = self.params.replace(**model)
@@ -206,6 +236,19 @@ class SuiteNode(QuietNode):
         if names:
             self.get_logger().info('parameters changed: ' + ', '.join(sorted(names)))
             self.on_parameters_changed(names)
+        # an unset derived parameter: rclpy removed it; declared again with its derived value
+        specs = self.params.specs()
+        for prm in parameters:
+            if prm.type_ == Parameter.Type.NOT_SET and not self.has_parameter(prm.name):
+                self._redeclaring = True
+                try:
+                    self._declare(specs.get(prm.name) or self._table[prm.name],
+                                  self.params[prm.name] if prm.name in self._model
+                                  else self.cfg[prm.name], True)
+                finally:
+                    self._redeclaring = False
+                self.get_logger().info(f'{prm.name} unset: {self.get_parameter(prm.name).value}'
+                                       ' (derived)')
 
     def warn(self, key: str, text: str, period: float = 2.0) -> None:
         """A warning at most every ``period`` s per ``key`` (rclpy throttles per call site,
