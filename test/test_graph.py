@@ -17,7 +17,7 @@ from arm_selforg.core.variants import all_parameters
 from arm_selforg.graph import internals
 from arm_selforg.graph.inputs import InputError, joint_angles, target_positions
 from arm_selforg.graph.monitor import FollowingMonitor, format_summary
-from arm_selforg.graph.pacing import LockstepQueue, RealtimePacer
+from arm_selforg.graph.pacing import MAX_AHEAD, LockstepArm, LockstepQueue, RealtimePacer
 from arm_selforg.graph.parameters import SETTINGS, check_suite, model_names
 
 
@@ -123,14 +123,21 @@ def test_realtime_pacer_takes_the_due_steps_and_resyncs_after_a_stall():
 
 def test_lockstep_queue_hands_out_steps_with_the_object_velocity():
     q = LockstepQueue(dt=0.5)
-    assert not q.put(0, np.array([1.0]), np.array([0.0]), current=1)   # taken already
-    q.put(1, np.array([1.0]), np.array([0.0]), current=1)
+    assert q.put(0, np.array([1.0]), np.array([0.0]), current=1) == 'late'   # taken already
+    # a stray far-future stamp is dropped, not kept for ever (issue 11)
+    assert q.put(1 + MAX_AHEAD + 1, np.array([1.0]), np.array([0.0]), current=1) == 'ahead'
+    assert not q.buf
+    assert q.put(1, np.array([1.0]), np.array([0.0]), current=1) == 'ok'
     q.put(2, np.array([2.0]), np.array([1.0]), current=1)
     assert q.ready(1) and not q.ready(3)
     tx, ty, vx, vy = q.take(1)               # no step before it: the objects at rest
     assert (tx[0], vx[0], vy[0]) == (1.0, 0.0, 0.0)
     tx, ty, vx, vy = q.take(2)               # (positions of step 2 - step 1) / dt
     assert (vx[0], vy[0]) == (2.0, 2.0) and not q.ready(2)
+    arm = LockstepArm()
+    assert arm.put(10**12, 0.1, 0.2, current=5) == 'ahead' and not arm.buf
+    assert arm.put(4, 0.1, 0.2, current=5) == 'late'
+    assert arm.put(5, 0.1, 0.2, current=5) == 'ok' and arm.take(5) == (0.1, 0.2)
 
 
 def test_inputs_are_checked_with_a_reason_naming_the_field():

@@ -217,3 +217,42 @@ def test_a_restarted_controller_is_a_new_segment_that_metrics_counts(ros_env, tm
         probe.close()
     assert codes == [0, 0, 0]
     assert 'segments 2 (the controller restarted)' in log_text(metrics)   # its summary line
+
+
+@pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
+def test_a_targets_stamp_far_ahead_or_back_costs_one_message(ros_env, tmp_path, mode):
+    """One PoseArray on targets stamped 10^6 s ahead, then one stamped 0, in the middle of a
+    run: the controller warns naming header.stamp and keeps stepping on the targets node's
+    messages (lockstep: the stray is not kept waiting; real time: the estimate restarts)."""
+    import json
+    from arm_selforg.nodes.base import qos_latched
+    probe = Probe(ros_env)
+    pub = probe.node.create_publisher(type(pose_array([])), TOPIC_TARGETS, qos_latched(10))
+    summary = tmp_path / 'metrics.json'
+
+    def steps():
+        try:
+            return json.loads(summary.read_text())['steps']
+        except (OSError, ValueError):
+            return 0
+    common = {'time_mode': mode}
+    procs = [start_node('targets', ros_env, tmp_path, params={**common, 'use_sim_time': 'true'}),
+             start_node('metrics', ros_env, tmp_path, params={'summary_file': str(summary)}),
+             start_node('controller', ros_env, tmp_path, params=common)]
+    try:
+        assert wait_for(lambda: steps() >= 300, timeout=90), log_text(procs[2])[-2000:]
+        points = [(0.5, 0.5), (-1.0, 0.2), (0.3, -1.2)]
+        pub.publish(pose_array(points, stamp_ns=10**15))
+        pub.publish(pose_array(points, stamp_ns=0))
+        expected = 'steps ahead of the arm' if mode == 'lockstep' else 'header.stamp jumped back'
+        assert wait_for(lambda: expected in log_text(procs[2]), timeout=30), \
+            log_text(procs[2])[-2000:]
+        before = steps()
+        assert wait_for(lambda: steps() >= before + 300, timeout=60)
+        s = json.loads(summary.read_text())
+        assert s['missed_steps'] == 0 and s['segments'] == 1, s
+        assert all(p.poll() is None for p in procs)
+    finally:
+        codes = stop(*procs)
+        probe.close()
+    assert codes == [0, 0, 0]

@@ -43,6 +43,20 @@ class RealtimePacer:
         return max(behind, 0)
 
 
+MAX_AHEAD = 20_000
+"""Lockstep: inputs stamped more steps than this ahead of the arm are dropped (twice the
+largest lockstep_window), so a stray far-future stamp can neither wait in memory for ever nor,
+repeated, grow it without bound."""
+
+
+def lockstep_verdict(step: int, current: int) -> str:
+    """'ok' for an input of ``step`` the arm at ``current`` will take; 'late' once taken;
+    'ahead' beyond :data:`MAX_AHEAD`."""
+    if step < current:
+        return 'late'
+    return 'ahead' if step > current + MAX_AHEAD else 'ok'
+
+
 class LockstepQueue:
     """Targets by step; the object velocity for RK4 from the positions of step k - 1."""
 
@@ -51,12 +65,12 @@ class LockstepQueue:
         self.buf: dict[int, tuple] = {}
         self.prev = None          # (step, tx, ty) of the last step taken
 
-    def put(self, step: int, tx, ty, current: int) -> bool:
-        """Keep the targets of ``step`` unless it was taken already."""
-        if step < current:
-            return False
-        self.buf[step] = (tx, ty)
-        return True
+    def put(self, step: int, tx, ty, current: int) -> str:
+        """Keep the targets of ``step`` unless taken already or too far ahead (the verdict)."""
+        verdict = lockstep_verdict(step, current)
+        if verdict == 'ok':
+            self.buf[step] = (tx, ty)
+        return verdict
 
     def ready(self, step: int) -> bool:
         return step in self.buf
@@ -79,11 +93,11 @@ class LockstepArm:
     def __init__(self):
         self.buf: dict[int, tuple[float, float]] = {}
 
-    def put(self, step: int, alpha: float, beta: float, current: int) -> bool:
-        if step < current:
-            return False
-        self.buf[step] = (alpha, beta)
-        return True
+    def put(self, step: int, alpha: float, beta: float, current: int) -> str:
+        verdict = lockstep_verdict(step, current)
+        if verdict == 'ok':
+            self.buf[step] = (alpha, beta)
+        return verdict
 
     def ready(self, step: int) -> bool:
         return step in self.buf

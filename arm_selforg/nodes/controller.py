@@ -22,7 +22,8 @@ from sensor_msgs.msg import JointState
 from ..core.stepper import Stepper
 from ..graph import topics as T
 from ..graph.inputs import InputError, joint_angles, target_positions
-from ..graph.pacing import LatestTargets, LockstepArm, LockstepQueue, MeasuredArm, RealtimePacer
+from ..graph.pacing import (MAX_AHEAD, LatestTargets, LockstepArm, LockstepQueue,
+                            MeasuredArm, RealtimePacer)
 from . import base
 from .arm_outputs import ArmOutputs
 
@@ -103,11 +104,17 @@ class Controller(base.SuiteNode):
             if rest:
                 return self.warn('targets stamp', f'targets stamped {ns} ns, not a multiple of '
                                  'dt: ignored')
-            if self.queue.put(step, tx, ty, self.arm.step):
+            verdict = self.queue.put(step, tx, ty, self.arm.step)
+            if verdict == 'ahead':
+                return self.warn('targets ahead', f'targets header.stamp is step {step}, more '
+                                 f'than {MAX_AHEAD} steps ahead of the arm (step '
+                                 f'{self.arm.step}): ignored')
+            if verdict == 'ok':
                 self.run_lockstep()
             return
         if not self.targets.put(tx, ty, ns):
-            self.warn('targets back', 'targets stamp jumped back; velocity estimate reset')
+            self.warn('targets back', 'targets header.stamp jumped back: taken, the object '
+                      'velocity estimate restarts from it')
 
     def on_joint_states(self, msg):
         try:
@@ -117,7 +124,11 @@ class Controller(base.SuiteNode):
                 if rest:
                     return self.warn('js stamp', 'joint_states stamp is not a multiple of dt: '
                                      'ignored')
-                if self.measured_by_step.put(step, a, b, self.arm.step):
+                verdict = self.measured_by_step.put(step, a, b, self.arm.step)
+                if verdict == 'ahead':
+                    return self.warn('js ahead', f'joint_states header.stamp is step {step}, '
+                                     f'more than {MAX_AHEAD} steps ahead of the arm: ignored')
+                if verdict == 'ok':
                     self.run_lockstep()
                 return
             verdict = self.measured.put(a, b, base.ns_of(msg.header.stamp),
