@@ -72,7 +72,7 @@ def test_foxglove_reads_a_recorded_run_of_the_suite(ros_env, tmp_path):
     expected = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']
                 if t['message_count'] > 0}
     for name in ('/' + T.TOPIC_JOINT_STATES, '/' + T.TOPIC_TARGETS, '/' + T.TOPIC_INTERNALS,
-                 '/' + T.TOPIC_HAND, T.TOPIC_CLOCK):
+                 '/' + T.TOPIC_HAND, '/' + T.TOPIC_CLOCK):
         assert name in expected, sorted(expected)
     by_topic = {c['topic']: c for c in seen['channels']}
     for name, meta in expected.items():
