@@ -21,12 +21,12 @@ from . import base
 
 class ArmOutputs:
     """The publishers of one arm. ``lossless``: keep-all streams and publishing that waits for
-    every reader (lockstep); else keep-last 100. ``external``: commands instead of
-    joint_states."""
+    every reader (lockstep); else keep-last :data:`~base.STALL_S` seconds at ``rate_hz`` (steps
+    per wall second), which never waits. ``external``: commands instead of joint_states."""
 
     def __init__(self, node: base.SuiteNode, *, lossless: bool, external: bool,
-                 joints: list[str], state_names: list[str], n_targets: int):
-        stream = base.qos_lossless() if lossless else base.qos_stream(100)
+                 joints: list[str], state_names: list[str], n_targets: int, rate_hz: float):
+        stream = base.qos_lossless() if lossless else base.qos_stream(base.history_depth(rate_hz))
         pub = node.create_publisher
         self.send = node.publish_waiting if lossless else (lambda p, m: p.publish(m))
         self.pub_js = None if external else pub(JointState, T.TOPIC_JOINT_STATES, stream)

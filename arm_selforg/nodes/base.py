@@ -191,8 +191,26 @@ def realtime_scheduling(node, priority: int) -> None:
 
 
 # --- QoS and time --------------------------------------------------------------------------
+STALL_S = 10.0
+"""Seconds of a real-time stream a keep-last publisher keeps (:func:`history_depth`).
+
+A reliable keep-last writer drops the oldest sample when a new one comes, acknowledged or not,
+so a reader that gets no CPU for longer than depth / rate, or lost a message in transport and
+asks for it again only after Fast DDS's next heartbeat (every 3 s by default), loses messages
+(measured: benchmarks/bench_loss.py --stall). 10 s covers both with room; the reader's own
+keep-all queue (about 5000 samples) then holds what its executor has not taken yet."""
+MAX_DEPTH = 10_000
+"""History cap (memory: ~0.5 kB a sample): faster than 1 kHz, a stream keeps less than STALL_S."""
+
+
+def history_depth(rate_hz: float) -> int:
+    """Keep-last depth for a topic published at ``rate_hz`` (wall time): STALL_S seconds of
+    it, at least 10, at most MAX_DEPTH."""
+    return int(min(max(math.ceil(rate_hz * STALL_S), 10), MAX_DEPTH))
+
+
 def qos_stream(depth: int = 100) -> QoSProfile:
-    """Reliable, volatile, keep last ``depth``: joint_states, internals, commands."""
+    """Reliable, volatile, keep last ``depth``: joint_states, internals, /clock, commands."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)

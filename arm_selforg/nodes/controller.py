@@ -48,11 +48,14 @@ class Controller(base.SuiteNode):
         self.measured_by_step = LockstepArm()
         self.create_subscription(PoseArray, T.TOPIC_TARGETS, self.on_targets,
                                  base.qos_latched(1000))
-        # lockstep loses no step: a slow reader (metrics, the recorder) holds the arm back
+        # lockstep loses no step: a slow reader (metrics, the recorder) holds the arm back;
+        # real time keeps STALL_S seconds for a reader that stalls (base.history_depth)
+        steps_per_s = cfg['real_time_factor'] / prm.dt
         self.out = ArmOutputs(self, lossless=self.lockstep, external=self.external,
                               joints=cfg['joints'], state_names=self.arm.state_names,
-                              n_targets=prm.n_targets)
-        self.pub_clock = self.create_publisher(Clock, T.TOPIC_CLOCK, base.qos_stream(10)) \
+                              n_targets=prm.n_targets, rate_hz=steps_per_s)
+        self.pub_clock = self.create_publisher(
+            Clock, T.TOPIC_CLOCK, base.qos_stream(base.history_depth(steps_per_s))) \
             if cfg['publish_clock'] else None
         if self.external:
             self.create_subscription(JointState, T.TOPIC_JOINT_STATES, self.on_joint_states,

@@ -31,12 +31,16 @@ class Metrics(base.SuiteNode):
         self.create_subscription(Float64MultiArray, T.TOPIC_INTERNALS, self.on_internals,
                                  base.qos_lossless())
         pub = self.create_publisher
-        self.pub_close = pub(Float64, T.TOPIC_P_CLOSE, base.qos_stream(10))
-        self.pub_new = pub(Float64, T.TOPIC_P_NEW, base.qos_stream(10))
-        self.pub_phase = pub(String, T.TOPIC_PHASE, base.qos_latched(1))
-        self.pub_target = pub(Int32, T.TOPIC_TARGET, base.qos_latched(1))
-        self.pub_events = pub(String, T.TOPIC_EPISODES, base.qos_latched(100))
-        self.pub_runaway = pub(Bool, T.TOPIC_RUNAWAY, base.qos_latched(1))
+        rates = base.qos_stream(base.history_depth(self.cfg['publish_rate']))
+        self.pub_close = pub(Float64, T.TOPIC_P_CLOSE, rates)
+        self.pub_new = pub(Float64, T.TOPIC_P_NEW, rates)
+        # events: the last 100 changes, so a stalled reader misses none (a late joiner gets
+        # them in order, the current value last)
+        events = base.qos_latched(100)
+        self.pub_phase = pub(String, T.TOPIC_PHASE, events)
+        self.pub_target = pub(Int32, T.TOPIC_TARGET, events)
+        self.pub_events = pub(String, T.TOPIC_EPISODES, events)
+        self.pub_runaway = pub(Bool, T.TOPIC_RUNAWAY, events)
         self.pub_runaway.publish(Bool(data=False))
         self.steady = base.steady_clock()
         self.timer = None

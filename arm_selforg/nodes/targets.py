@@ -43,10 +43,15 @@ class Targets(base.SuiteNode):
         self.objects.warm_up()
         self.dt_ns = base.dt_ns(prm.dt)
         self.lockstep = self.cfg['time_mode'] == 'lockstep'
-        depth = 2 * self.cfg['lockstep_window'] + 10 if self.lockstep else 1
+        # real time: STALL_S seconds of history for a reader that stalls (base.history_depth);
+        # a late joiner gets them too, in order, the current objects last
+        rtf = self.cfg['real_time_factor']
+        depth = 2 * self.cfg['lockstep_window'] + 10 if self.lockstep else \
+            base.history_depth(rtf / prm.dt)
         self.pub = self.create_publisher(PoseArray, T.TOPIC_TARGETS, base.qos_latched(depth))
-        self.pub_markers = self.create_publisher(MarkerArray, T.TOPIC_TARGET_MARKERS,
-                                                 base.qos_latched(1))
+        self.pub_markers = self.create_publisher(
+            MarkerArray, T.TOPIC_TARGET_MARKERS,
+            base.qos_latched(base.history_depth(self.cfg['marker_rate'] * rtf)))
         self.msg = PoseArray()
         self.msg.header.frame_id = T.BASE_FRAME
         self.msg.poses = [Pose() for _ in range(prm.n_targets)]
