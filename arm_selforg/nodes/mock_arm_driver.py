@@ -28,7 +28,8 @@ class MockArmDriver(base.SuiteNode):
         self.last_cmd_ns = None
         self.last_tick = self.steady.now().nanoseconds
         self.period = 1.0 / self.cfg['rate']
-        self.pub = self.create_publisher(JointState, T.TOPIC_JOINT_STATES, base.qos_stream(10))
+        self.pub = self.create_publisher(JointState, T.TOPIC_JOINT_STATES,
+                                         base.qos_stream(base.history_depth(self.cfg['rate'])))
         self.create_subscription(Float64MultiArray, T.TOPIC_COMMANDS, self.on_command,
                                  base.qos_stream(10))
         self.msg = JointState(name=self.joints)

@@ -43,7 +43,8 @@ class MujocoArmDriver(base.SuiteNode):
         self.steady = base.steady_clock()
         self.last_cmd_ns = None
         qos = base.qos_lossless() if self.lockstep else base.qos_stream(10)
-        self.pub = self.create_publisher(JointState, T.TOPIC_JOINT_STATES, qos)
+        self.pub = self.create_publisher(JointState, T.TOPIC_JOINT_STATES, qos if self.lockstep
+                                         else base.qos_stream(base.history_depth(self.cfg['rate'])))
         self.create_subscription(Float64MultiArray, T.TOPIC_COMMANDS, self.on_command, qos)
         self.msg = JointState(name=self.joints)
         self.k = 0
