@@ -10,7 +10,10 @@ bag it wrote: published (the publisher's last sequence number the recorder saw: 
 the publisher wrote up to then, start-up included), received, written, lost upstream (gaps in
 the sequence numbers), published before the recorder subscribed; where the gaps were (seconds
 after the first recorded message, the longest gap) and the 1-minute load average at the end of
-each run. Then the medians over the runs side by side, and the metrics node's missed steps.
+each run, each node's CPU. Then the medians over the runs side by side, and the metrics node's
+missed steps. ``--stall S`` stops the recorder (SIGSTOP) for S s half way through each run: the
+reader that gets no CPU, which is what loses messages (docs/CHOICES.md, "real-time history");
+run it from a checkout of another commit (cwd) to compare that commit's nodes.
 """
 from __future__ import annotations
 
