@@ -50,10 +50,10 @@ def stop_hogs(hogs: list) -> None:
 
 
 def node_cpu(up, stall: float, seconds: float, recorder_log: str) -> dict:
-    """Wait for ``up``; each node's CPU time per wall second (% of one core) over its life,
-    from the last poll before it exited. ``stall`` > 0: stop the recorder (SIGSTOP) for that
-    many seconds, once, half way through the run (from its subscribing to the controller's
-    internals: a recorder that gets no CPU)."""
+    """Wait for ``up``; each node's CPU time per wall second (% of one core) over its life
+    and its resident memory (MiB), from the last poll before it exited. ``stall`` > 0: stop
+    the recorder (SIGSTOP) for that many seconds, once, half way through the run (from its
+    subscribing to the controller's internals: a recorder that gets no CPU)."""
     seen = {}
     stall_at, stalled = None, stall <= 0
     while up.poll() is None:
@@ -72,12 +72,13 @@ def node_cpu(up, stall: float, seconds: float, recorder_log: str) -> dict:
             try:
                 name = next(a for a in c.cmdline() if a.startswith('arm_selforg.nodes.'))
                 t = c.cpu_times()
-                seen[name.rsplit('.', 1)[1]] = (t.user + t.system, time.time() - c.create_time())
+                seen[name.rsplit('.', 1)[1]] = (t.user + t.system, time.time() - c.create_time(),
+                                                c.memory_info().rss)
             except (psutil.Error, StopIteration):
                 pass
         time.sleep(0.5)
     up.wait()
-    return {n: 100.0 * c / max(w, 1e-9) for n, (c, w) in seen.items()}
+    return {n: (100.0 * c / max(w, 1e-9), rss / 2**20) for n, (c, w, rss) in seen.items()}
 
 
 def freeze(up, seconds: float) -> None:
@@ -143,7 +144,8 @@ def one_run(args, hogs_n: int, tmp: str, tag: str) -> dict:
 
 def print_run(label: str, r: dict, min_rate: int) -> None:
     print(f'{label}: load average {r["load"]:.2f}, metrics missed steps {r["missed_steps"]}, '
-          'CPU % of a core: ' + ', '.join(f'{n} {c:.0f}' for n, c in sorted(r['cpu'].items())))
+          'CPU % of a core (RSS MiB): ' + ', '.join(f'{n} {c:.0f} ({m:.0f})'
+                                                    for n, (c, m) in sorted(r['cpu'].items())))
     for topic in sorted(r['topics']):
         t = r['topics'][topic]
         if t['published'] < min_rate:
