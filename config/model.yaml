@@ -18,6 +18,9 @@
     beta0: 1.5707963267948966
     v_alpha0: 0.0           # rad/s
     v_beta0: 0.0            # rad/s
+    sigma_v: 0.0            # rad/s/sqrt(s): no noise (the paper has none; docs/CHOICES.md)
+    sigma_x: 0.0            # m
+    noise_seed: 0
     n_targets: 3            # Parameters
     target_motion: M-PV     # section "Moving objects"
     v_max: 0.1              # m/s: the paper's a = b = 0.001 per step at dt = 0.01 (S1 Video)

@@ -16,6 +16,7 @@ import pytest
 from numba import njit
 
 from arm_selforg.core import mathfn as mf
+from arm_selforg.core import noise
 from arm_selforg.core.config import preset
 from arm_selforg.core.engine import Ensemble, run
 from arm_selforg.core.kernels import BLOCK
@@ -58,6 +59,104 @@ def test_transcendental_edges():
     assert np.all(np.isfinite(out))
     assert out[2, 0] == 0.0 and out[2, 2] == 1e-300 and out[2, 8] == 1.0 and out[2, 9] == -1.0
     assert out[0, 0] == 1.0 and out[3, 0] == 0.0 and out[4, 0] == 1.0
+
+
+@njit(error_model='numpy')
+def _log_eval(x, out):
+    for j in range(x.shape[0]):
+        out[j] = mf.log(x[j])
+
+
+def test_log_within_a_few_ulp_of_math():
+    """mathfn.log (Box-Muller's, core/noise.py) over (0, 1] and beyond, against numpy."""
+    rng = np.random.default_rng(2)
+    x = np.concatenate([rng.uniform(0, 1, 50_000), 2.0 ** -rng.uniform(0, 60, 20_000),
+                        rng.uniform(0.9, 1.1, 20_000), rng.uniform(1, 1e6, 10_000),
+                        [1.0, 0.5, 2.0, 2.0 ** -53, 1.0 - 2.0 ** -53]])
+    x = x[x > 0]
+    out = np.empty(x.size)
+    _log_eval(x, out)
+    ref = np.log(x)
+    ulp = np.abs(out - ref) / np.spacing(np.maximum(np.abs(ref), 1e-300))
+    assert ulp.max() <= 4.0, ulp.max()
+    assert out[-5] == 0.0
+
+
+@njit(error_model='numpy')
+def _normals(key, steps, pairs, out):
+    for k in range(steps):
+        for c in range(pairs):
+            out[k, 2 * c], out[k, 2 * c + 1] = noise.normal_pair(key, k, c)
+
+
+def test_counter_based_normals_are_standard_and_independent():
+    """2e5 steps x 4 pairs of one key, and two keys: mean 0 and variance 1 within 5 standard
+    errors, no correlation between components, steps (lag 1) or keys beyond 5 / sqrt(N), and
+    the tails of N(0, 1) (P(|z| > 3) = 0.0027 within 5 s.e.). Seeded: keys 1 and 2."""
+    N = 200_000
+    a, b = np.empty((N, 8)), np.empty((N, 8))
+    _normals(int(noise.noise_key(0, 1)), N, 4, a)
+    _normals(int(noise.noise_key(0, 2)), N, 4, b)
+    assert np.isfinite(a).all()
+    assert np.abs(a.mean(axis=0)).max() < 5 / np.sqrt(N)
+    assert np.abs(a.var(axis=0) - 1).max() < 5 * np.sqrt(2 / N)
+    lim = 5 / np.sqrt(N)
+    c = np.corrcoef(np.hstack([a, np.roll(a, -1, axis=0), b]).T)     # lag 1 and another key
+    off = c - np.eye(c.shape[0])
+    assert np.abs(off).max() < lim, np.abs(off).max()
+    tail = np.mean(np.abs(a) > 3.0)
+    assert abs(tail - 0.0027) < 5 * np.sqrt(0.0027 / a.size)
+    assert noise.noise_key(0, 1) != noise.noise_key(1, 0) and noise.noise_key(3, 4) < 2 ** 53
+
+
+def test_euler_maruyama_scaling_of_the_velocity_noise():
+    """One step with and without sigma_v from the same state: the difference in v_alpha,
+    v_beta is exactly langevin_increment = sigma_v sqrt(dt) z; over 400 keys its s.d. is
+    sigma_v sqrt(dt) within 15 % (800 samples: the s.d.'s s.e. is 2.5 %), for two dt."""
+    for dt in (0.01, 0.0025):
+        diffs = []
+        for key in range(400):
+            params = preset('ED', seed=3, dt=dt, sigma_v=0.8, noise_seed=key)
+            noisy, clean = Stepper(params), Stepper(params.replace(sigma_v=0.0))
+            tx, ty = np.array([0.5, -0.3, 0.2]), np.array([0.1, 0.4, -0.6])
+            z = np.zeros(3)
+            noisy.advance(tx, ty, z, z)
+            clean.advance(tx, ty, z, z)
+            diffs += list(noisy.arm[2:] - clean.arm[2:])
+            assert np.array_equal(noisy.arm[:2], clean.arm[:2])
+        assert np.std(diffs) == pytest.approx(0.8 * np.sqrt(dt), rel=0.15)
+
+
+def test_noise_off_by_default_and_sigma_zero_changes_nothing():
+    """The presets carry no noise; sigma = 0 with another noise_seed gives the same bits
+    (no draw happens), and a noisy arm in a block leaves a noise-free neighbour unchanged."""
+    params = preset('ED', seed=2)
+    assert (params.sigma_v, params.sigma_x) == (0.0, 0.0)
+    a = run(params, 3_000, trace_every=10, trace_rows=300)
+    b = run(params.replace(noise_seed=99), 3_000, trace_every=10, trace_rows=300)
+    assert np.array_equal(a.trace, b.trace)
+    ens = Ensemble([params.replace(sigma_v=0.5, sigma_x=0.05, seed=5), params],
+                   trace_every=10, trace_rows=300)
+    ens.advance(3_000)
+    assert np.array_equal(ens.results()[1].trace, a.trace)
+    assert not np.array_equal(ens.results()[0].final_arm, run(params.replace(seed=5),
+                                                              3_000).final_arm)
+
+
+NOISY = [preset('ED', seed=1, sigma_v=0.3, sigma_x=0.03, noise_seed=7),
+         preset('TP', seed=2, sigma_v=0.1, integrator='rk4'),
+         preset('DT', seed=4, f_0=-0.5, sigma_x=0.05)]
+
+
+@pytest.mark.parametrize('k', range(len(NOISY)))
+def test_the_two_loops_give_the_same_bits_with_noise(k):
+    """Noise on: 3 arms (one of them noise-free) x 3000 steps, every array bit for bit."""
+    base = NOISY[k]
+    plist = [base.replace(seed=base.seed + s) for s in range(2)] + \
+        [base.replace(sigma_v=0.0, sigma_x=0.0)]
+    ref, fast = _both(plist, 3_000, hist_bins=40, trace_every=7, trace_rows=500)
+    for name in STATE:
+        assert np.array_equal(getattr(fast, name), getattr(ref, name)), name
 
 
 def _both(plist, steps, **options):
@@ -122,7 +221,8 @@ def test_the_nodes_stepper_gives_the_engines_bits():
     """Stepper (one entry call per step, as the controller) with the objects of ObjectStream
     (as the targets node) equals the engine's run, step by step for RK4 too."""
     for params in (preset('TP', seed=9), preset('AT', seed=2, integrator='rk4'),
-                   preset('DT', seed=3)):
+                   preset('DT', seed=3), preset('ED', seed=4, sigma_v=0.3, sigma_x=0.03),
+                   preset('AT', seed=5, integrator='rk4', sigma_v=0.2, sigma_x=0.02)):
         steps = 2_000
         res = run(params, steps, trace_every=1, trace_rows=steps)
         arm, objects = Stepper(params), ObjectStream(params)
@@ -166,10 +266,11 @@ import pickle, sys
 from arm_selforg.core.config import preset
 from arm_selforg.core.engine import run
 out = []
-for v, integ in (('ED', 'euler'), ('TP', 'rk4'), ('DT', 'euler')):
+for v, integ, sigma in (('ED', 'euler', 0.0), ('TP', 'rk4', 0.0), ('DT', 'euler', 0.0),
+                        ('AT', 'rk4', 0.2)):
     for kernel in ('reference', 'fast'):
-        r = run(preset(v, seed=4, integrator=integ), 150, trace_every=1, trace_rows=150,
-                kernel=kernel)
+        r = run(preset(v, seed=4, integrator=integ, sigma_v=sigma, sigma_x=sigma / 10), 150,
+                trace_every=1, trace_rows=150, kernel=kernel)
         out.append(r.trace)
 sys.stdout.buffer.write(pickle.dumps(out))
 '''
@@ -177,13 +278,14 @@ sys.stdout.buffer.write(pickle.dumps(out))
 
 def test_plain_python_gives_the_same_bits():
     """NUMBA_DISABLE_JIT=1 (every compiled function as Python, the fma and bit casts of
-    mathfn too) against the compiled loops: 150 steps of three variants, traces bit for bit."""
+    mathfn too) against the compiled loops: 150 steps of four variants (one with noise: the
+    counter hash's int64 arithmetic wraps in Python as compiled), traces bit for bit."""
     def traces(disable):
         env = dict(os.environ, NUMBA_DISABLE_JIT='1' if disable else '0')
         out = subprocess.run([sys.executable, '-c', SCRIPT], env=env, cwd=ROOT,
                              capture_output=True, timeout=600, check=True)
         return pickle.loads(out.stdout)
     jit, python = traces(False), traces(True)
-    assert len(jit) == len(python) == 6
+    assert len(jit) == len(python) == 8
     for a, b in zip(jit, python):
         assert a.shape == (150, a.shape[1]) and np.array_equal(a, b)

@@ -168,7 +168,8 @@ def test_each_node_declares_only_what_it_uses():
                                               'v_max', 't_max', 'r_area', 'target_positions'}
     ctrl = set(model_names('controller', v))
     assert {'kappa_v', 'tau_f', 'tau_T', 'U_m', 'v_tar_max', 'r_area'} <= ctrl
-    assert not ctrl & {'v_max', 'seed', 'mu_U_m'}
+    assert {'seed', 'noise_seed', 'sigma_v', 'sigma_x'} <= ctrl     # the noise's (core/noise.py)
+    assert not ctrl & {'v_max', 'mu_U_m'}
     assert model_names('metrics', v) == ()
 
 

@@ -90,6 +90,8 @@ def test_parameter_changes_rejected_with_reason_or_applied_next_step(suite):
     assert not bad.successful and 'read-only' in bad.reason.lower()
     bad = probe.set_parameters('controller', integrator='leapfrog')[0]
     assert not bad.successful and 'euler' in bad.reason
+    bad = probe.set_parameters('controller', sigma_v=-0.1)[0]   # noise amplitudes are >= 0
+    assert not bad.successful and 'sigma_v' in bad.reason and 'out of range' in bad.reason
     assert probe.get_parameters('controller', 'kappa_v') == [4.3]
     # a valid change of a dynamics parameter takes effect on the next step
     ok = probe.set_parameters('controller', kappa_v=0.5)[0]
@@ -111,8 +113,9 @@ def test_each_node_declares_only_what_it_uses_and_its_dump_restarts_it(
     t_dump, c_dump = probe.dump('targets'), probe.dump('controller')
     assert {'n_targets', 'v_max', 'seed', 'r_area'} <= set(t_dump)
     assert not {'kappa_v', 'U_m', 'tau_f'} & set(t_dump)
-    assert {'kappa_v', 'tau_f', 'tau_T', 'v_tar_max', 's_R', 'time_mode'} <= set(c_dump)
-    assert not {'v_max', 'mu_U_m', 'seed', 'lockstep_window'} & set(c_dump)
+    assert {'kappa_v', 'tau_f', 'tau_T', 'v_tar_max', 's_R', 'time_mode', 'seed', 'sigma_v',
+            'noise_seed'} <= set(c_dump)
+    assert not {'v_max', 'mu_U_m', 'lockstep_window'} & set(c_dump)
     for name, dump in (('controller', c_dump), ('targets', t_dump)):
         folder = tmp_path / f'dump_{name}'
         folder.mkdir()

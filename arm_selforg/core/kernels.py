@@ -36,6 +36,7 @@ from .equations import (arm_rates, closer, draw_segment, elbow, gradient_term, h
 from .jit import entry, equation, helper
 from .layout import loader, storer
 from .mathfn import flush_subnormals_on, restore
+from .noise import langevin_increment, normal_pair
 from .objects import DRAWS_PER_SEGMENT, advance_objects
 from .params import INTEGRATORS, kernel_fields
 from .stability import STABILITY_INTERVAL, f_limit, runaway_step
@@ -48,9 +49,9 @@ INTEGRATOR_CODE = {name: code for code, name in enumerate(INTEGRATORS)}
 EULER, RK4 = INTEGRATOR_CODE['euler'], INTEGRATOR_CODE['rk4']
 INTERVAL = tuple(STABILITY_INTERVAL[name] for name in INTEGRATORS)
 """The stability interval of each integrator, by its code (.stability)."""
-SCRATCH_ROWS = 7
-"""Per-object scratch rows of :func:`build`'s reference step: T^2, g, prefix, dx, dy, and the
-objects' RK4 stage positions x, y."""
+SCRATCH_ROWS = 9
+"""Per-object scratch rows of :func:`build`'s reference step: T^2, g, prefix, dx, dy, the
+objects' RK4 stage positions x, y, and their sensed positions x, y (:mod:`.noise`)."""
 
 
 def trace_columns(variant, n: int) -> tuple[str, ...]:
@@ -102,6 +103,7 @@ def build(variant) -> Kernels:
     NX = 4 + NS                         # state rows: alpha, beta, v_alpha, v_beta, variant's
     IDT, I_L1, I_L2, I_R_AREA, I_V_MAX, I_T_MAX, I_E_T, I_V_TAR_MAX = (fields.index(f) for f in (
         'dt', 'l1', 'l2', 'r_area', 'v_max', 't_max', 'E_t', 'v_tar_max'))
+    I_SIGMA_V, I_SIGMA_X, I_KEY = (fields.index(f) for f in ('sigma_v', 'sigma_x', 'noise_key'))
     dissipation, rates = variant.dissipation, variant.rates
     HAS_BIAS = variant.bias_rate is not None
     bias_rate = variant.bias_rate if HAS_BIAS else _no_bias
@@ -170,10 +172,34 @@ def build(variant) -> Kernels:
         return da, db, dva, dvb, ds, U, f, vx, vy, nearest, dUa, dUb
 
     @helper
-    def arm_step(p, method, x, sv, tx, ty, vx, vy, bias, n, sc, ks, ss):
-        """Advance arm state ``x`` (4) and variant state ``sv`` (NS) by one step dt in place;
+    def sense(p, step, tx, ty, mx, my, n):
+        """The object positions the arm senses at ``step``: m_i + sigma_x (N, N) (:mod:`.noise`),
+        exactly m_i when sigma_x = 0."""
+        noisy = p.sigma_x > 0.0
+        key = int(p.noise_key)
+        for i in range(n):
+            if noisy:
+                zx, zy = normal_pair(key, step, 1 + i)
+                mx[i], my[i] = tx[i] + p.sigma_x * zx, ty[i] + p.sigma_x * zy
+            else:
+                mx[i], my[i] = tx[i], ty[i]
+
+    @helper
+    def kick(p, step, x):
+        """Euler-Maruyama's noise term of the step: sigma_v sqrt(dt) N on v_alpha, v_beta."""
+        if p.sigma_v > 0.0:
+            za, zb = normal_pair(int(p.noise_key), step, 0)
+            x[2] = x[2] + langevin_increment(p.sigma_v, p.dt, za)
+            x[3] = x[3] + langevin_increment(p.sigma_v, p.dt, zb)
+
+    @helper
+    def arm_step(p, method, x, sv, tx0, ty0, vx, vy, bias, n, sc, ks, ss, step):
+        """Advance arm state ``x`` (4) and variant state ``sv`` (NS) by one step dt in place,
+        with the objects at (tx0, ty0) as sensed at ``step`` (:func:`sense`) and the noise kick;
         ks (4, NS), ss (NS): scratch. Returns (U, f, |v_arm|, nearest) at the step's start."""
         h = p.dt
+        tx, ty = sc[7], sc[8]
+        sense(p, step, tx0, ty0, tx, ty, n)
         a, b, va, vb = x[0], x[1], x[2], x[3]
         k1 = arm_rhs(p, a, b, va, vb, load_s(sv, 0, 1), tx, ty, bias, n, sc)
         out = (k1[5], k1[6], norm(k1[7], k1[8]), k1[9])
@@ -183,6 +209,7 @@ def build(variant) -> Kernels:
                 vb + h * k1[3]
             for r in range(NS):
                 sv[r] = sv[r] + h * ks[0, r]
+            kick(p, step, x)
             return out
         ox, oy = sc[5], sc[6]
         for i in range(n):
@@ -213,6 +240,7 @@ def build(variant) -> Kernels:
         x[3] = vb + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
         for r in range(NS):
             sv[r] = sv[r] + w * (ks[0, r] + 2.0 * ks[1, r] + 2.0 * ks[2, r] + ks[3, r])
+        kick(p, step, x)
         return out
 
     @helper
@@ -247,7 +275,7 @@ def build(variant) -> Kernels:
                 for r in range(NS):
                     row[5 + r] = sv[r]
             U, f, speed, nearest = arm_step(p, method, x, sv, ox, oy, ovx, ovy, ob, n, sc,
-                                            ks, ss)
+                                            ks, ss, step)
             follow = is_following(U, f, speed, p.E_t, p.v_tar_max)
             stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS] = runaway_step(
                 stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS], step, f, flim)
@@ -284,8 +312,8 @@ def build(variant) -> Kernels:
             restore(csr)
 
     @entry_point(name='step')
-    def step(P1, method, arm, S1, tx, ty, vx, vy, bias, weights, sc, ks, ss, obs, R):
-        """One step of one arm (the nodes' stepper); obs <- (U, f, |v_arm|, nearest,
+    def step(P1, method, arm, S1, tx, ty, vx, vy, bias, weights, sc, ks, ss, obs, R, k):
+        """Step k of one arm (the nodes' stepper); obs <- (U, f, |v_arm|, nearest,
         following) and R <- the distances R_i (m), at the start of the step."""
         csr = flush_subnormals_on()
         n = tx.shape[0]
@@ -294,7 +322,7 @@ def build(variant) -> Kernels:
         for i in range(n):
             R[i] = norm(r1 - tx[i], r2 - ty[i])
         U, f, speed, nearest = arm_step(p, method, arm, S1, tx, ty, vx, vy, bias, n, sc,
-                                        ks, ss)
+                                        ks, ss, k)
         follow = is_following(U, f, speed, p.E_t, p.v_tar_max)
         if HAS_BIAS:
             bias_step(p, bias, weights, n, nearest, follow)
@@ -335,9 +363,9 @@ def build(variant) -> Kernels:
     OBS = K1 + 4 * KR * W               # U, f, |v_arm|, nearest at the start of the step
     FL, RA, RB = OBS + 4 * W, OBS + 5 * W, OBS + 6 * W   # f_limit, runaway record (.stability)
     TX = OBS + 7 * W                    # objects: N_MAX rows each from here on
-    TY, VX, VY, BIAS, LEFT, SX, SY, DX, DY, T2, G, PRE, RR = \
-        (TX + N_MAX * W * (r + 1) for r in range(13))
-    B_SIZE = RR + N_MAX * W
+    TY, VX, VY, BIAS, LEFT, SX, SY, DX, DY, T2, G, PRE, RR, MX, MY = \
+        (TX + N_MAX * W * (r + 1) for r in range(15))   # MX, MY: the sensed positions
+    B_SIZE = MY + N_MAX * W
 
     @helper
     def rates_block(B, n, XB, OX, OY, K):
@@ -387,8 +415,36 @@ def build(variant) -> Kernels:
             B[K + KVX * W + j], B[K + KVY * W + j] = vx, vy
 
     @helper
+    def sense_block(B, n, step, noisy):
+        """:func:`sense` for every lane (``noisy``: some lane has sigma_x > 0)."""
+        if noisy:
+            for i in range(n):
+                for j in range(W):
+                    q = i * W + j
+                    sx = B[PB + I_SIGMA_X * W + j]
+                    zx, zy = normal_pair(int(B[PB + I_KEY * W + j]), step, 1 + i)
+                    B[MX + q] = B[TX + q] + sx * zx if sx > 0.0 else B[TX + q]
+                    B[MY + q] = B[TY + q] + sx * zy if sx > 0.0 else B[TY + q]
+        else:
+            for i in range(n):
+                for j in range(W):
+                    q = i * W + j
+                    B[MX + q], B[MY + q] = B[TX + q], B[TY + q]
+
+    @helper
+    def kick_block(B, step, noisy):
+        """:func:`kick` for every lane (``noisy``: some lane has sigma_v > 0)."""
+        if noisy:
+            for j in range(W):
+                sv, h = B[PB + I_SIGMA_V * W + j], B[PB + IDT * W + j]
+                za, zb = normal_pair(int(B[PB + I_KEY * W + j]), step, 0)
+                va, vb = B[X + 2 * W + j], B[X + 3 * W + j]
+                B[X + 2 * W + j] = va + langevin_increment(sv, h, za) if sv > 0.0 else va
+                B[X + 3 * W + j] = vb + langevin_increment(sv, h, zb) if sv > 0.0 else vb
+
+    @helper
     def stage(B, n, c, K):
-        """XS = X + c dt K and the objects moved by c dt (RK4 stages)."""
+        """XS = X + c dt K and the sensed objects moved by c dt (RK4 stages)."""
         for r in range(NX):
             for j in range(W):
                 B[XS + r * W + j] = B[X + r * W + j] + c * B[PB + IDT * W + j] * \
@@ -396,13 +452,14 @@ def build(variant) -> Kernels:
         for i in range(n):
             for j in range(W):
                 q = i * W + j
-                B[SX + q] = B[TX + q] + c * B[PB + IDT * W + j] * B[VX + q]
-                B[SY + q] = B[TY + q] + c * B[PB + IDT * W + j] * B[VY + q]
+                B[SX + q] = B[MX + q] + c * B[PB + IDT * W + j] * B[VX + q]
+                B[SY + q] = B[MY + q] + c * B[PB + IDT * W + j] * B[VY + q]
 
     @helper
-    def step_block(B, n, method):
-        """One step dt of every lane, as :func:`arm_step`; observables to the OBS rows."""
-        rates_block(B, n, X, TX, TY, K1)
+    def step_block(B, n, method, step, noisy_x, noisy_v):
+        """Step ``step`` of every lane, as :func:`arm_step`; observables to the OBS rows."""
+        sense_block(B, n, step, noisy_x)
+        rates_block(B, n, X, MX, MY, K1)
         for j in range(W):
             B[OBS + j], B[OBS + W + j] = B[K1 + KU * W + j], B[K1 + KF * W + j]
             B[OBS + 2 * W + j] = norm(B[K1 + KVX * W + j], B[K1 + KVY * W + j])
@@ -412,6 +469,7 @@ def build(variant) -> Kernels:
                 for j in range(W):
                     B[X + r * W + j] = B[X + r * W + j] + B[PB + IDT * W + j] * \
                         B[K1 + r * W + j]
+            kick_block(B, step, noisy_v)
             return
         stage(B, n, 0.5, K1)
         rates_block(B, n, XS, SX, SY, K2)
@@ -425,6 +483,7 @@ def build(variant) -> Kernels:
                 w = B[PB + IDT * W + j] / 6.0
                 B[X + q] = B[X + q] + w * (B[K1 + q] + 2.0 * B[K2 + q] + 2.0 * B[K3 + q] +
                                            B[K4 + q])
+        kick_block(B, step, noisy_v)
 
     @helper
     def advance_block(k0, m, target, done, motion, method, P, arm, S, tx, ty, vx, vy, left,
@@ -450,6 +509,10 @@ def build(variant) -> Kernels:
                 B[TX + q], B[TY + q], B[VX + q], B[VY + q] = tx[k, i], ty[k, i], vx[k, i], \
                     vy[k, i]
                 B[BIAS + q], B[LEFT + q] = bias[k, i], left[k, i]
+        noisy_x = noisy_v = False          # some lane has noise (.noise): else no draws at all
+        for j in range(W):
+            noisy_x = noisy_x or B[PB + I_SIGMA_X * W + j] > 0.0
+            noisy_v = noisy_v or B[PB + I_SIGMA_V * W + j] > 0.0
         nrow, nbins = trace.shape[1], hist.shape[1]
         need = DRAWS_PER_SEGMENT * n
         step = done[k0]
@@ -466,7 +529,7 @@ def build(variant) -> Kernels:
                     row[0] = step * B[PB + IDT * W + j]
                     for r in range(4 + NS):
                         row[1 + r] = B[X + r * W + j]
-            step_block(B, n, method)
+            step_block(B, n, method, step, noisy_x, noisy_v)
             for j in range(W):      # Eq. (9) for every lane
                 B[FOL + j] = 1.0 if is_following(
                     B[OBS + j], B[OBS + W + j], B[OBS + 2 * W + j],

@@ -1,4 +1,4 @@
-"""The transcendentals of the model: exp, expm1, tanh, sincos -- bound once, used by every path.
+"""The transcendentals of the model: exp, expm1, tanh, sincos, log -- bound once, for every path.
 
 Every equation of :mod:`.equations` calls these (never ``math.exp`` & co.), so the per-arm
 loop, the SIMD loop over a block's lanes, the nodes' stepper and ``NUMBA_DISABLE_JIT=1``
@@ -197,6 +197,39 @@ def sincos(x):
     if ((q + 1) & 2) != 0:
         cos_x = -cos_x
     return sin_x, cos_x
+
+
+_SQRT2 = 1.4142135623730951
+_MANTISSA = 0x000FFFFFFFFFFFFF
+_ONE_BITS = 0x3FF0000000000000
+
+
+@equation
+def log(x):
+    """Natural logarithm of a positive normal x (the uniforms of :mod:`.noise`): x = 2**e m
+    with m in [sqrt(2)/2, sqrt(2)), log m = 2 artanh(s), s = (m - 1)/(m + 1), |s| < 0.172."""
+    bits = _f64_bits(x)
+    e = (bits >> 52) - 1023
+    m = _bits_f64((bits & _MANTISSA) | _ONE_BITS)          # in [1, 2)
+    big = m > _SQRT2
+    m = 0.5 * m if big else m                               # exact
+    fe = float(e + 1) if big else float(e)
+    s = (m - 1.0) / (m + 1.0)                               # m - 1 exact (Sterbenz)
+    z = s * s
+    # 2 artanh(s) = 2 s (1 + z/3 + z^2/5 + ... + z^10/21)
+    q = 1.0 / 21.0
+    q = fma(q, z, 1.0 / 19.0)
+    q = fma(q, z, 1.0 / 17.0)
+    q = fma(q, z, 1.0 / 15.0)
+    q = fma(q, z, 1.0 / 13.0)
+    q = fma(q, z, 1.0 / 11.0)
+    q = fma(q, z, 1.0 / 9.0)
+    q = fma(q, z, 1.0 / 7.0)
+    q = fma(q, z, 1.0 / 5.0)
+    q = fma(q, z, 1.0 / 3.0)
+    t = 2.0 * s
+    log_m = fma(t * z, q, t)
+    return fma(fe, _LN2_HI, fma(fe, _LN2_LO, log_m))
 
 
 @equation

@@ -120,8 +120,8 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
     Spec('integrator', '', 'time stepping scheme', 'Parameters (explicit Euler); rk4: '
          'docs/CHOICES.md', 'str', choices=INTEGRATORS),
     _f('dt', 's', 'integration time step', 'Parameters', 0.0, 1.0, True),
-    Spec('seed', '', 'seed of the numpy Generator (PCG64) of the objects', 'docs/CHOICES.md',
-         'int', 0, 2**63 - 1),
+    Spec('seed', '', 'seed of the numpy Generator (PCG64) of the objects; with noise_seed, '
+         'of the noise', 'docs/CHOICES.md', 'int', 0, 2**63 - 1),
     # --- arm, Eqs. (1)-(2) ------------------------------------------------------------------
     _f('l1', 'm', 'upper arm length', 'Parameters', 0.0, 100.0, True),
     _f('l2', 'm', 'forearm length', 'Parameters', 0.0, 100.0, True),
@@ -140,6 +140,13 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
     _f('beta0', 'rad', 'initial angle beta', 'docs/CHOICES.md', -1e3, 1e3),
     _f('v_alpha0', 'rad/s', 'initial v_alpha', 'docs/CHOICES.md', -1e3, 1e3),
     _f('v_beta0', 'rad/s', 'initial v_beta', 'docs/CHOICES.md', -1e3, 1e3),
+    # --- noise (the paper has none; core/noise.py) ------------------------------------------
+    _f('sigma_v', 'rad/s/sqrt(s)', 'Langevin noise on v_alpha, v_beta of Eq. (5): sigma_v '
+       'sqrt(dt) N(0, 1) per step (Euler-Maruyama)', 'docs/CHOICES.md (Noise)', 0.0, 1e3),
+    _f('sigma_x', 'm', 'noise on the sensed object positions: sigma_x N(0, 1) per coordinate '
+       'and step', 'docs/CHOICES.md (Noise)', 0.0, 100.0),
+    Spec('noise_seed', '', 'seed of the noise (with seed: runs of different seeds get '
+         'independent noise)', 'docs/CHOICES.md (Noise)', 'int', 0, 2**63 - 1),
     # --- moving objects -----------------------------------------------------------------------
     Spec('n_targets', '', 'number of objects n', 'Parameters', 'int', 1, 64),
     Spec('target_motion', '', 'object motion: polar (M-PV) or Cartesian (M-CV) velocity '
@@ -271,17 +278,18 @@ _NO = Spec('', '', '', '')
 
 def kernel_fields(variant) -> tuple[str, ...]:
     """Names of a kernel's parameter tuple ``p``: every floating-point parameter (common, then
-    the variant's), the derived E_t (J), then the variant's derived quantities (its
-    ``derived``, e.g. ED's mu = mu_U_m / U_m)."""
+    the variant's), the derived E_t (J) and noise key (:func:`.noise.noise_key`), then the
+    variant's derived quantities (its ``derived``, e.g. ED's mu = mu_U_m / U_m)."""
     specs = {**COMMON, **variant.parameters}
-    return tuple(n for n, s in specs.items() if s.kind == 'float') + ('E_t',) + \
+    return tuple(n for n, s in specs.items() if s.kind == 'float') + ('E_t', 'noise_key') + \
         tuple(variant.derived_names)
 
 
 def kernel_vector(params: Params):
     """The values of :func:`kernel_fields` for ``params``, as floats."""
+    from .noise import noise_key
     variant = params.variant_module
-    extra = variant.derived(params)
+    extra = {'E_t': params.E_t, 'noise_key': noise_key(params.noise_seed, params.seed),
+             **variant.derived(params)}
     fields = kernel_fields(variant)
-    return [float(params.E_t if n == 'E_t' else extra[n] if n in extra else params[n])
-            for n in fields]
+    return [float(extra[n] if n in extra else params[n]) for n in fields]

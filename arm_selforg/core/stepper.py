@@ -89,7 +89,8 @@ class Stepper:
         self._kernels.step(self._p, self._method, self.arm, self.state,
                            np.ascontiguousarray(tx, float), np.ascontiguousarray(ty, float),
                            np.ascontiguousarray(vx, float), np.ascontiguousarray(vy, float),
-                           self.bias, self._weights, *self._scratch, self._obs, self._R)
+                           self.bias, self._weights, *self._scratch, self._obs, self._R,
+                           self.step)
         U, f, v_arm, nearest, follow = self._obs
         if not (np.isfinite(self.arm).all() and np.isfinite(self.state).all() and
                 np.isfinite(self.bias).all() and math.isfinite(U) and math.isfinite(f) and

@@ -144,13 +144,14 @@ ALL_SETTINGS: dict[str, Spec] = {
 TARGETS_MODEL = ('seed', 'dt', 'n_targets', 'target_motion', 'v_max', 't_max', 'r_area',
                  'target_positions')
 CONTROLLER_MODEL = tuple(k for k in COMMON if k not in (
-    'seed', 'target_motion', 'v_max', 't_max', 'target_positions'))
-"""The model parameters each node declares (the controller: also its variant's own)."""
+    'target_motion', 'v_max', 't_max', 'target_positions'))
+"""The model parameters each node declares (the controller: also its variant's own; seed with
+noise_seed keys its noise, core/noise.py)."""
 
 LIVE = {
     'controller': {'U_m', 'E_t_over_U_m', 'kappa_R', 's_R', 'kappa_v', 's_v', 'integrator',
                    'v_tar_max', 'joint_states_timeout', 'wait_for_subscribers', 'max_steps',
-                   '*variant*'},
+                   'sigma_v', 'sigma_x', '*variant*'},
     'targets': {'t_max', 'marker_rate'},
     'metrics': {'publish_rate'},
     'mock_arm_driver': {'max_velocity', 'command_timeout'},
