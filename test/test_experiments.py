@@ -32,6 +32,7 @@ OUTPUTS = {
     'fixed': ['fixed.png', 'fixed.json'],
     'convergence': ['convergence.png', 'convergence.csv', 'convergence.json'],
     'distinguishable': ['distinguishable.png', 'distinguishable.json'],
+    'noise': ['noise.png', 'noise.csv', 'noise.json'],
 }
 
 
@@ -90,6 +91,35 @@ def test_report_table_has_paper_and_our_values(full_quick):
         mean = float(cells[2].split('±')[0])
         assert mean == pytest.approx(np.mean(ours[v]), abs=6e-4)
         assert 0.05 < mean < 0.95        # a working arm follows part of the time
+
+
+def test_noise_breaks_following_and_fragments_episodes(full_quick):
+    """The noise experiment at --quick (2 seeds x 150 s per point): every point present; its
+    noise-free point is the engine's noise-free run; strong velocity noise breaks Eq. (9)'s
+    following (P_close below half) while the hand stays near its objects more than half as
+    much; strong sensing noise drives the hand away (near below half); moderate velocity
+    noise cuts the stays into more episodes. Margins from the full run (8 seeds x 5000 s):
+    ED P_close 0.44 -> 0.01, near 0.72 -> 0.55 (sigma_v = 1) and 0.18 (sigma_x = 0.3),
+    episodes x6 at sigma_v = 0.03."""
+    from arm_selforg.core.engine import run_many
+    from arm_selforg.experiments import noise
+    out, _ = full_quick
+    rows = read_csv(os.path.join(out, 'noise.csv'))
+    assert len(rows) == len(noise.VARIANTS) * (len(noise.SIGMA_V) + len(noise.SIGMA_X))
+    by = {(r['variant'], r['noise'], float(r['sigma'])): r for r in rows}
+    ed0 = by[('ED', 'sigma_v', 0.0)]
+    steps = int(ed0['steps'])
+    free = run_many([preset('ED', seed=s) for s in (0, 1)], steps)
+    assert float(ed0['p_close']) == pytest.approx(np.mean([r.p_close for r in free]),
+                                                  abs=1e-6)
+    assert float(by[('ED', 'sigma_v', 1.0)]['p_close']) < 0.5 * float(ed0['p_close'])
+    assert float(by[('ED', 'sigma_v', 1.0)]['near']) > 0.5 * float(ed0['near'])
+    assert float(by[('ED', 'sigma_x', 0.3)]['near']) < 0.5 * float(ed0['near'])
+    assert float(by[('ED', 'sigma_v', 0.03)]['episodes_mean']) > \
+        2 * float(ed0['episodes_mean'])
+    with open(os.path.join(out, 'REPORT.md'), encoding='utf-8') as fh:
+        report = fh.read()
+    assert '## Noise' in report and 'halves at' in report
 
 
 def test_second_run_recomputes_nothing_and_resumes_after_loss(full_quick):

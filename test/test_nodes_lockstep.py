@@ -81,6 +81,22 @@ def test_lockstep_is_bit_identical_and_equals_the_engine(ros_env, tmp_path):
         assert summary['final'] is True
 
 
+def test_lockstep_with_noise_equals_the_engine(ros_env, tmp_path):
+    """Noise on (velocities and sensed objects): the controller draws the engine's numbers
+    (core/noise.py: a counter hash of the run's key and the step), so the graph still gives
+    the engine's joint angles bit for bit, and they differ from the noise-free run."""
+    noise = dict(sigma_v=0.3, sigma_x=0.02, noise_seed=3)
+    js, summary = lockstep_run(ros_env, tmp_path / 'n', 'n', **noise)
+    assert len(js) == STEPS
+    ref = engine_run(preset('ED', **noise), STEPS, trace_every=1, trace_rows=STEPS)
+    col = ref.columns
+    assert [p[0] for _, p, _ in js] == list(ref.trace[:, col['alpha']])
+    assert [p[1] for _, p, _ in js] == [math.pi - b for b in ref.trace[:, col['beta']]]
+    assert summary['p_close'] == ref.p_close
+    free = engine_run(preset('ED'), STEPS, trace_every=1, trace_rows=STEPS)
+    assert js[-1][1][0] != free.trace[-1, col['alpha']]
+
+
 def test_a_live_runaway_is_flagged_where_the_engine_flags_it(ros_env, tmp_path):
     """TP with s_v = 0.01 (f_limit -0.47 1/s) runs away within the run: metrics reports the
     engine's first step and count, latches metrics/runaway true, sends the event once, and the

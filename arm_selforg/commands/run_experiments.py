@@ -26,6 +26,13 @@ def add_arguments(p) -> None:
                    help='local worker processes (default: all cores)')
     p.add_argument('--cache', metavar='DIR', help='task cache folder (default OUT/cache)')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
+    p.add_argument('--integrator', choices=('euler', 'rk4'),
+                   help='the scheme of the sweeps (sweep-global, sweep-ed: Figs. 4-5; default '
+                        "the paper's euler); with another scheme than Euler dt = 0.01 the "
+                        'report says which of their trends survive')
+    p.add_argument('--dt', type=finite, metavar='S',
+                   help='the time step (s) of the sweeps (default 0.01); the same physical '
+                        'time is run')
     p.add_argument('--scale', type=finite, default=1.0, help=argparse.SUPPRESS)
 
 
@@ -36,6 +43,11 @@ def run(args) -> int:
         raise UserError(f'--workers {args.workers}: allowed 1 or more')
     if not 0 < args.scale <= 10:
         raise UserError(f'--scale {args.scale}: allowed (0, 10]')
+    if args.dt is not None:
+        from ..core.params import COMMON
+        spec = COMMON['dt']
+        if not spec.lo < args.dt <= spec.hi:
+            raise UserError(f'--dt {args.dt}: allowed {spec.range_text()}')
     for opt, folder in (('--out', args.out), ('--cache', args.cache)):
         if folder and os.path.exists(folder) and not os.path.isdir(folder):
             raise UserError(f'{opt} {folder}: exists and is not a folder')
@@ -44,7 +56,8 @@ def run(args) -> int:
         summary = run_experiments(args.out, args.only, quick=args.quick,
                                   scheduler=args.scheduler, workers=args.workers,
                                   scale=args.scale, progress=not args.no_progress,
-                                  cache_dir=args.cache, log=lambda s: print(s, flush=True))
+                                  cache_dir=args.cache, log=lambda s: print(s, flush=True),
+                                  integrator=args.integrator, dt=args.dt)
     except ExecutorError as exc:
         raise UserError(str(exc)) from None
     print(f"total: {summary['wall_s']:.1f} s wall, {summary['tasks_computed']} tasks computed, "

@@ -22,6 +22,7 @@ EXPERIMENTS = {
     'trap': 'trap',
     'distinguishable': 'distinguishable',
     'plant': 'plant',
+    'noise': 'noise',
 }
 """Experiment name -> module in this package, in report order."""
 
@@ -33,8 +34,9 @@ def load(name: str):
 def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = False,
                     scheduler: str | None = None, workers: int | None = None,
                     scale: float = 1.0, progress: bool = True, cache_dir: str | None = None,
-                    log=print) -> dict:
-    """Run the experiments ``names`` (default: all), write their files and DIR/REPORT.md.
+                    log=print, integrator: str | None = None, dt: float | None = None) -> dict:
+    """Run the experiments ``names`` (default: all), write their files and DIR/REPORT.md;
+    ``integrator``, ``dt``: the scheme of the sweeps (Figs. 4-5), default the paper's.
 
     Returns a summary: per experiment wall time, tasks computed/cached, arm-steps, and totals.
     """
@@ -45,8 +47,10 @@ def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = F
     os.makedirs(out, exist_ok=True)
     cache = Cache(cache_dir or os.path.join(out, 'cache'))
     runner = Runner(make_executor(scheduler, workers), cache, progress=progress)
-    ctx = Context(out=out, runner=runner, quick=quick, scale=scale)
+    ctx = Context(out=out, runner=runner, quick=quick, scale=scale, integrator=integrator,
+                  dt=dt)
     summary = {'experiments': {}, 'mode': 'quick' if quick else 'full', 'scale': scale,
+               'sweep_scheme': list(ctx.scheme),
                'executor': runner.executor.name, 'workers': runner.executor.workers,
                'code_version': code_version()}
     t_all = time.perf_counter()
@@ -76,6 +80,7 @@ def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = F
                     'arm_steps_per_s': runner.arm_steps / wall if wall > 0 else 0.0})
     header = [
         f'Mode: **{summary["mode"]}**' + (f' (step scale {scale:g})' if scale != 1 else '') +
+        f'; sweeps (Figs. 4-5) with {ctx.scheme[0]} dt = {ctx.scheme[1]:g} s' +
         f'; executor {summary["executor"]} with {summary["workers"]} workers; code version '
         f'`{summary["code_version"]}`.',
         f'This invocation ({", ".join(names)}): wall time {wall:.1f} s, '

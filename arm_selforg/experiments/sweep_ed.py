@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..core.config import preset
 from .machinery.sweep import Sweep, run_sweeps
+from .sweep_global import scheme_part
 
 NAME = 'sweep-ed'
 TITLE = 'ED parameters E_t, mu, tau_f and the number of objects (Fig. 5)'
@@ -13,19 +14,22 @@ def sweeps() -> list[Sweep]:
     ref = preset('ED')                       # the references: the ED preset's values
     return [
         Sweep('E_t', '$E_t / U_m$', [0.01, 0.02, 0.03, 0.05, 0.07, 0.1, 0.15, 0.2],
-              ref.E_t_over_U_m, lambda v: preset('ED', E_t_over_U_m=v)),
+              ref.E_t_over_U_m, lambda v: preset('ED', E_t_over_U_m=v),
+              claims=('moderate', 'moderate')),
         Sweep('mu', r'$\mu U_m$', [5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0], ref.mu_U_m,
-              lambda v: preset('ED', mu_U_m=v)),
+              lambda v: preset('ED', mu_U_m=v),
+              claims=('moderate', 'moderate')),
         Sweep('tau_f', r'$\tau_f$ (s)', [0.3, 0.6, 0.9, 1.2, 1.8, 2.4, 3.6, 5.0], ref.tau_f,
-              lambda v: preset('ED', tau_f=v)),
+              lambda v: preset('ED', tau_f=v),
+              claims=('moderate', 'moderate')),
         Sweep('n', 'n (objects), $s_R = \\sqrt{3/n}\\,L/2$', [1, 2, 3, 4, 5, 6, 7, 8],
-              ref.n_targets, lambda v: preset('ED', n_targets=int(v))),
+              ref.n_targets, lambda v: preset('ED', n_targets=int(v)), claims=('flat', 'up')),
     ]
 
 
 def run(ctx) -> str:
     sw = sweeps()
-    _, (md_table, steps, seeds, res) = run_sweeps(ctx, 'sweep-ed', sw, 'ED')
+    _, (md_table, steps, seeds, res, trend_md) = run_sweeps(ctx, 'sweep-ed', sw, 'ED')
     n_data = res[(3, 'main')]
     p_new_n1 = n_data[0][2][0]
     return '\n'.join([
@@ -42,7 +46,7 @@ def run(ctx) -> str:
         '**Where we disagree** ("moderate" read as less than a factor 1.5 between the '
         'smallest and the largest mean over the range): ' + '; '.join(
             spread_text(sw[k], res[(k, 'main')]) for k in range(3)) + '. Runaway points '
-        '(table) are included in these means.'])
+        '(table) are included in these means.'] + scheme_part(ctx, trend_md, 'Fig. 5'))
 
 
 def spread_text(sweep, data) -> str:

@@ -16,19 +16,19 @@ def sweeps() -> list[Sweep]:
         Sweep('U_m', '$U_m$ (J)', [5.0, 8.0, 11.0, 14.0, 17.0, 20.0, 25.0, 30.0, 40.0], ref.U_m,
               lambda v: preset('ED', U_m=v),
               alt=('E_t, mu fixed', lambda v: preset('ED', U_m=v, E_t_over_U_m=e_t / v,
-                                                     mu_U_m=mu * v))),
+                                                     mu_U_m=mu * v)), claims=('up', 'down')),
         Sweep('s_R', '$s_R$ (m)', [0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.7, 2.0], ref.s_R,
-              lambda v: preset('ED', s_R=v)),
+              lambda v: preset('ED', s_R=v), claims=('down', 'up')),
         Sweep('kappa_v', r'$\kappa_v$ (rad/s)', [1.0, 1.5, 2.0, 2.8, 3.5, 4.5, 6.0], ref.kappa_v,
-              lambda v: preset('ED', kappa_v=v)),
+              lambda v: preset('ED', kappa_v=v), claims=('flat', 'flat')),
         Sweep('s_v', '$s_v$ (rad/s)', [0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0], ref.s_v,
-              lambda v: preset('ED', s_v=v)),
+              lambda v: preset('ED', s_v=v), claims=('flat', 'flat')),
     ]
 
 
 def run(ctx) -> str:
     sw = sweeps()
-    _, (md_table, steps, seeds, res) = run_sweeps(ctx, 'sweep-global', sw, 'ED, n = 3')
+    _, (md_table, steps, seeds, res, trend_md) = run_sweeps(ctx, 'sweep-global', sw, 'ED, n = 3')
     um = res[(0, 'main')]
     um_alt = res[(0, 'alt')]
     mono = all(b[1][0] >= a[1][0] - 0.02 for a, b in zip(um, um[1:]))
@@ -59,7 +59,24 @@ def run(ctx) -> str:
         'kappa_v and s_v can be changed considerably without affecting either. Compare the '
         'first -> last columns above and the figure.', '',
         '**Where we disagree**: ' +
-        '; '.join(flat_claim(sw[k], res[(k, 'main')], seeds) for k in (2, 3)) + '.'])
+        '; '.join(flat_claim(sw[k], res[(k, 'main')], seeds) for k in (2, 3)) + '.'] +
+        scheme_part(ctx, trend_md, 'Fig. 4'))
+
+
+def scheme_part(ctx, trend_md: str, figure: str) -> list[str]:
+    """The report's lines on the scheme: which of the paper's trends survive (when the sweeps
+    ran with another scheme than the paper's, beside it)."""
+    from .machinery.sweep import scheme_label
+    here = scheme_label(*ctx.scheme)
+    if not trend_md:
+        return ['', f'Scheme: {here} (the paper\'s).']
+    return ['', f'### {figure}: which trends survive with {here}', '',
+            f'The sweeps above and the figure are {here}; the paper\'s scheme (Euler dt = 0.01, '
+            'grey in the figure) is run beside it over the same physical time and the same '
+            'seeds. A trend is the change from the first to the last swept value with 2 '
+            'standard errors of the two points combined (batch means, 20 batches per run; '
+            'the seed spread where the batches are shorter than 200 s); "flat" and "moderate" '
+            'as in the paragraph above. ✓: the paper\'s trend holds.', '', trend_md]
 
 
 def flat_claim(sweep, data, seeds) -> str:

@@ -12,6 +12,8 @@ from .tasks import mean_sd
 
 SEEDS_PER_TASK = 2
 """Seeds run together in one task (a small ensemble through engine.run_many)."""
+REFERENCE_SCHEME = ('euler', 0.01)
+"""The paper's scheme (section "Parameters"): the experiments' default."""
 
 
 @dataclass
@@ -19,7 +21,8 @@ class Context:
     """Where outputs go, how tasks run and how much statistics to use.
 
     ``quick`` selects the reduced statistics; ``scale`` multiplies every step count on top of
-    that (1 normally; the tests use a smaller one).
+    that (1 normally; the tests use a smaller one). ``integrator`` / ``dt``: the scheme of the
+    sweeps (Figs. 4-5) when given (``experiments --integrator --dt``); the others keep theirs.
     """
 
     out: str
@@ -27,6 +30,13 @@ class Context:
     quick: bool = False
     scale: float = 1.0
     notes: dict = field(default_factory=dict)
+    integrator: str | None = None
+    dt: float | None = None
+
+    @property
+    def scheme(self) -> tuple[str, float]:
+        """(integrator, dt) of the sweeps: the given ones, else the paper's."""
+        return (self.integrator or REFERENCE_SCHEME[0], self.dt or REFERENCE_SCHEME[1])
 
     def steps(self, full: int, quick: int) -> int:
         return max(500, int(round((quick if self.quick else full) * self.scale)))
