@@ -97,10 +97,9 @@ def test_noise_breaks_following_and_fragments_episodes(full_quick):
     """The noise experiment at --quick (2 seeds x 150 s per point): every point present; its
     noise-free point is the engine's noise-free run; strong velocity noise breaks Eq. (9)'s
     following (P_close below half) while the hand stays near its objects more than half as
-    much; strong sensing noise drives the hand away (near below half); moderate velocity
-    noise cuts the stays into more episodes. Margins from the full run (8 seeds x 5000 s):
-    ED P_close 0.44 -> 0.01, near 0.72 -> 0.55 (sigma_v = 1) and 0.18 (sigma_x = 0.3),
-    episodes x6 at sigma_v = 0.03."""
+    much; moderate noise of either kind cuts the stays into more episodes. Margins from the
+    full run (8 seeds x 5000 s): ED P_close 0.44 -> 0.01, near 0.72 -> 0.55 (sigma_v = 1),
+    episodes x6 at sigma_v = 0.03, x7 at sigma_x = 0.01 m."""
     from arm_selforg.core.engine import run_many
     from arm_selforg.experiments import noise
     out, _ = full_quick
@@ -114,9 +113,9 @@ def test_noise_breaks_following_and_fragments_episodes(full_quick):
                                                   abs=1e-6)
     assert float(by[('ED', 'sigma_v', 1.0)]['p_close']) < 0.5 * float(ed0['p_close'])
     assert float(by[('ED', 'sigma_v', 1.0)]['near']) > 0.5 * float(ed0['near'])
-    assert float(by[('ED', 'sigma_x', 0.3)]['near']) < 0.5 * float(ed0['near'])
-    assert float(by[('ED', 'sigma_v', 0.03)]['episodes_mean']) > \
-        2 * float(ed0['episodes_mean'])
+    for kind, sigma in (('sigma_v', 0.03), ('sigma_x', 0.01)):
+        assert float(by[('ED', kind, sigma)]['episodes_mean']) > \
+            2 * float(ed0['episodes_mean']), kind
     with open(os.path.join(out, 'REPORT.md'), encoding='utf-8') as fh:
         report = fh.read()
     assert '## Noise' in report and 'halves at' in report

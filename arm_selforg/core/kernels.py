@@ -14,11 +14,13 @@ loops run with FTZ/DAZ set on the thread that advances an arm (a thread's floati
 is its own), so the two loops give the same bits (``test/test_core_kernels.py``)
 and an arm's numbers do not depend on the arms beside it.
 
-Order within a step (docs/CHOICES.md): the observables of Eq. (9) (U, f, |v_arm|, the object
-nearest to the hand) at the start of the step; the arm and the dissipation state advanced with
-the objects where they are at the start of the step (RK4's stages see them moved along their
-current velocity); the tracker; the biases of Eq. (10) (a variant's ``bias_rate``, Euler); then
-the objects move and new segments are drawn, three uniform numbers each, in object order.
+Order within a step (docs/CHOICES.md): the objects as the arm senses them (:mod:`.noise`,
+exactly the objects without sensing noise); the observables of Eq. (9) (U, f, |v_arm|, the
+object nearest to the hand) at the start of the step; the arm and the dissipation state
+advanced with the sensed objects (RK4's stages see them moved along their current velocity),
+then the velocity noise's Euler-Maruyama increment; the tracker; the biases of Eq. (10) (a
+variant's ``bias_rate``, Euler); then the objects move and new segments are drawn, three
+uniform numbers each, in object order.
 """
 from __future__ import annotations
 

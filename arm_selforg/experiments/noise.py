@@ -77,7 +77,9 @@ def summarise(runs, params) -> dict:
             'switch_rate': rate, 'switch_rate_se': rate_se,
             'near': near_share(runs, params), 'episodes': stat(runs, 'episodes')[0],
             'residence_s': stat(runs, 'residence_mean_s')[0],
-            'runaway': sum(1 for r in runs if r['runaway']), 'runs': len(runs)}
+            'runaway': sum(1 for r in runs if r['runaway']),
+            'runaway_share': float(np.mean([r['runaway_share'] for r in runs])),
+            'runs': len(runs)}
 
 
 def _value(row, key):
@@ -135,7 +137,8 @@ def run(ctx) -> str:
                 csv.append([v, kind, s, r['p_close'], r['p_close_se'], r['p_close_seed_se'],
                             r['p_new'], r['p_new_se'], r['p_new_seed_se'], r['switch_rate'],
                             r['switch_rate_se'], r['near'][0], r['near'][1], r['episodes'],
-                            r['residence_s'], r['runaway'], r['runs'], steps])
+                            r['residence_s'], r['runaway'], r['runaway_share'], r['runs'],
+                            steps])
                 out['points'].append({'variant': v, 'kind': kind, 'sigma': s, **r})
             out.setdefault('breakdown', {})[f'{v} {kind}'] = {k: b[1] for k, b in brk.items()}
         for col, name in enumerate(('$P_{close}$', '$P_{new}$', 'switches per 100 s')):
@@ -152,8 +155,8 @@ def run(ctx) -> str:
     ctx.write_csv('noise.csv', ['variant', 'noise', 'sigma', 'p_close', 'p_close_se',
                                 'p_close_seed_se', 'p_new', 'p_new_se', 'p_new_seed_se',
                                 'switch_rate', 'switch_rate_se', 'near', 'near_sd',
-                                'episodes_mean', 'residence_mean_s', 'runaway_runs', 'seeds',
-                                'steps'], csv)
+                                'episodes_mean', 'residence_mean_s', 'runaway_runs',
+                                'runaway_share', 'seeds', 'steps'], csv)
     ctx.write_json('noise.json', out)
     return '\n'.join([
         '## Noise: is the switching "resistant to external noise"?', '',
@@ -209,4 +212,16 @@ def finding(got) -> str:
         'Eq. (9) episodes (U or |v_arm| flickers across its threshold), so most episode pairs '
         'repeat the object: Eq. (9)\'s P_new measures that fragmentation, not fewer switches. '
         'Where P_close halves long before *near*, the arm still stays at its objects but its '
-        'hand moves faster than v_tar_max: Eq. (9)\'s speed clause fails, not the following.'])
+        'hand moves faster than v_tar_max: Eq. (9)\'s speed clause fails, not the following. '
+        'Where *near* halves, check the runaway runs: ' + runaway_text(got) + '.'])
+
+
+def runaway_text(got) -> str:
+    """The points where most runs ran away, with the share of their time below f_limit."""
+    bad = [f'{v} {kind} = {s:g} ({r["runaway"]} of {r["runs"]} runs, '
+           f'{100 * r["runaway_share"]:.0f} % of the time below f_limit)'
+           for (v, kind, s), r in sorted(got.items()) if r['runaway'] > r['runs'] / 2 and
+           not (kind == 'sigma_x' and s == 0.0)]
+    return ('most runs ran away (f below the scheme\'s stability limit, core/stability.py: '
+            'the arm jitters, a breakdown the exact model need not share) at ' +
+            '; '.join(bad)) if bad else 'no point has a majority of runaway runs'

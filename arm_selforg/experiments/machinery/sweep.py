@@ -162,6 +162,11 @@ def trend(data, claim: str | None, col: int) -> tuple[str, bool | None]:
     return text, None
 
 
+VERDICTS = {(True, True): 'survives', (True, False): 'does not survive',
+            (False, True): 'holds only here', (False, False): 'holds with neither'}
+"""(the trend holds at the reference scheme, at the new one) -> the verdict."""
+
+
 def trends(sweeps: list[Sweep], res: dict, scheme: tuple) -> str:
     """Per sweep and statistic: the paper's trend, ours at the reference scheme and at
     ``scheme``, and whether it survives there."""
@@ -176,8 +181,7 @@ def trends(sweeps: list[Sweep], res: dict, scheme: tuple) -> str:
             for col, (stat_name, claim) in enumerate(zip(('P_close', 'P_new'), sw.claims), 1):
                 ref_text, ref_ok = trend(res[(j, ref_key)], claim, col)
                 new_text, new_ok = trend(res[(j, series)], claim, col)
-                verdict = 'no claim' if claim is None else \
-                    'survives' if new_ok else 'does not survive'
+                verdict = VERDICTS[(ref_ok, new_ok)] if claim else 'no claim'
                 rows.append([label, stat_name, claim or '-', ref_text + mark(ref_ok),
                              new_text + mark(new_ok), verdict])
     return table(['sweep', 'statistic', 'paper', scheme_label(*REFERENCE_SCHEME),
