@@ -121,6 +121,27 @@ def test_noise_breaks_following_and_fragments_episodes(full_quick):
     assert '## Noise' in report and 'halves at' in report
 
 
+def test_sweeps_with_rk4_run_euler_beside_and_say_which_trends_survive(tmp_path):
+    """experiments --integrator rk4 (quick, tiny scale): the sweep's CSV holds the RK4 points
+    and the Euler dt = 0.01 reference over the same physical time, and the section has the
+    per-figure table of the paper's trends with both schemes."""
+    out = str(tmp_path / 'rk4')
+    run_experiments(out, ['sweep-ed'], quick=True, scale=0.05, workers=1, progress=False,
+                    log=lambda s: None, integrator='rk4', dt=0.01)
+    rows = read_csv(os.path.join(out, 'sweep-ed.csv'))
+    schemes = {(r['integrator'], float(r['dt']), r['series'] == 'main') for r in rows}
+    assert schemes == {('rk4', 0.01, True), ('euler', 0.01, False)}
+    assert len({r['steps'] for r in rows}) == 1       # the same dt: the same steps
+    with open(os.path.join(out, 'sections', '04_sweep-ed.md'), encoding='utf-8') as fh:
+        md = fh.read()
+    assert 'Fig. 5: which trends survive with RK4 dt = 0.01' in md
+    trend_rows = [ln for ln in md.splitlines() if ln.startswith('| n (objects)') and
+                  ('| P_close |' in ln or '| P_new |' in ln)]
+    assert len(trend_rows) == 2                # P_close flat, P_new up: both judged
+    assert all(ln.rstrip(' |').endswith(('survives', 'does not survive', 'holds only here',
+                                         'holds with neither')) for ln in trend_rows)
+
+
 def test_second_run_recomputes_nothing_and_resumes_after_loss(full_quick):
     out, first = full_quick
     before = open(os.path.join(out, 'table.csv')).read()
@@ -132,11 +153,12 @@ def test_second_run_recomputes_nothing_and_resumes_after_loss(full_quick):
     files = sorted(glob.glob(os.path.join(out, 'cache', '*', '*.pkl')))
     sweep_keys = set()
     from arm_selforg.experiments import sweep_ed
+    from arm_selforg.experiments.machinery.sweep import BATCHES
     ctx = Context(out=out, runner=None, quick=True, scale=SCALE)
     steps = ctx.steps(1_000_000, 100_000)
     for sw in sweep_ed.sweeps():
         for v in sw.values:
-            for t in point_tasks(sw.build(v), steps, ctx.seeds(4, 2)):
+            for t in point_tasks(sw.build(v), steps, ctx.seeds(4, 2), {'batches': BATCHES}):
                 sweep_keys.add(task_key(t))
     lost = [f for f in files if os.path.basename(f)[:-4] in sweep_keys][:3]
     assert len(lost) == 3
