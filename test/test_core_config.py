@@ -12,7 +12,8 @@ import yaml
 from arm_selforg.core import variants
 from arm_selforg.core.config import (Layer, command_line, config_dir, preset, preset_file,
                                      read_parameter_file, resolve, with_variant)
-from arm_selforg.core.params import COMMON, ParameterError, kernel_fields
+from arm_selforg.core.noise import noise_key
+from arm_selforg.core.params import COMMON, ParameterError, kernel_fields, kernel_vector
 from arm_selforg.experiments.paper import PAPER_RESULTS
 from arm_selforg.graph.parameters import ALL_SETTINGS
 
@@ -63,7 +64,11 @@ def test_the_kernel_parameter_tuple_follows_the_spec_tables():
         v = variants.load(name)
         fields = kernel_fields(v)
         floats = [k for k, s in {**COMMON, **v.parameters}.items() if s.kind == 'float']
-        assert fields == tuple(floats) + ('E_t',) + v.derived_names
+        assert fields == tuple(floats) + ('E_t', 'noise_key') + v.derived_names
+    params = preset('ED', seed=5, noise_seed=2)
+    vector = dict(zip(kernel_fields(params.variant_module), kernel_vector(params)))
+    assert vector['noise_key'] == noise_key(2, 5) and vector['noise_key'] < 2 ** 53
+    assert vector['noise_key'] == float(int(vector['noise_key']))       # exact in a double
 
 
 def test_mu_is_given_in_units_of_one_over_Um():
