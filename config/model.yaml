@@ -22,3 +22,4 @@
     target_motion: M-PV     # section "Moving objects"
     v_max: 0.1              # m/s: the paper's a = b = 0.001 per step at dt = 0.01 (S1 Video)
     t_max: 10.0             # s, section "Moving objects"
+    criterion: eq9          # Eq. (9) for the metrics; hysteresis, gap: docs/CHOICES.md

@@ -8,10 +8,8 @@ import pytest
 
 from arm_selforg.core.config import preset
 from arm_selforg.core.engine import run as engine_run
-from arm_selforg.core.objects import ObjectStream
 from arm_selforg.core.params import COMMON
 from arm_selforg.core.stability import limit_of
-from arm_selforg.core.stepper import Stepper
 from arm_selforg.core.variants import all_parameters
 from arm_selforg.graph import internals
 from arm_selforg.graph.inputs import InputError, joint_angles, target_positions
@@ -19,23 +17,7 @@ from arm_selforg.graph.monitor import FollowingMonitor, format_summary
 from arm_selforg.graph.pacing import LockstepQueue, RealtimePacer
 from arm_selforg.graph.parameters import SETTINGS, check_suite, model_names
 
-
-def internals_stream(params, steps):
-    """(data, label) per step, built as the controller builds them, from the core's stepper
-    and object stream (no ROS)."""
-    arm, objs = Stepper(params), ObjectStream(params)
-    label = ','.join(internals.labels(arm.state_names, params.n_targets))
-    out = []
-    zero = np.zeros(params.n_targets)
-    for k in range(steps):
-        state = arm.state.copy()
-        obs = arm.advance(objs.tx, objs.ty, zero, zero)
-        out.append((internals.encode(k * params.dt, k, obs.U, obs.f, obs.v_arm, params.E_t,
-                                     params.v_tar_max, obs.nearest, state, obs.distances,
-                                     f_limit=obs.f_limit),
-                    label))
-        objs.advance()
-    return out
+from common import internals_stream
 
 
 def test_the_row_reads_back_what_was_written():
@@ -168,8 +150,8 @@ def test_each_node_declares_only_what_it_uses():
                                               'v_max', 't_max', 'r_area', 'target_positions'}
     ctrl = set(model_names('controller', v))
     assert {'kappa_v', 'tau_f', 'tau_T', 'U_m', 'v_tar_max', 'r_area'} <= ctrl
-    assert not ctrl & {'v_max', 'seed', 'mu_U_m'}
-    assert model_names('metrics', v) == ()
+    assert not ctrl & {'v_max', 'seed', 'mu_U_m', 'criterion', 'criterion_band', 'tau_gap'}
+    assert model_names('metrics', v) == ('dt', 'criterion', 'criterion_band', 'tau_gap')
 
 
 def test_every_parameter_has_a_descriptor_with_unit_and_range():

@@ -110,3 +110,15 @@ def test_a_live_runaway_is_flagged_where_the_engine_flags_it(ros_env, tmp_path):
     logs = {name: log_text(p) for name, p in zip(('metrics', 'targets', 'controller'), procs)}
     assert 'below the stability limit' in logs['controller']
     assert 'runaway since t =' in logs['metrics'] and 'RUNAWAY from t =' in logs['metrics']
+
+
+def test_live_metrics_with_the_gap_criterion_equal_the_engine(ros_env, tmp_path):
+    """criterion gap (tau_gap 0.5 s) in the file: the metrics node merges the gaps as the
+    engine does, from the same rows."""
+    _, summary = lockstep_run(ros_env, tmp_path / 'g', 'g', criterion='gap', tau_gap=0.5)
+    ref = engine_run(preset('ED', criterion='gap', tau_gap=0.5), STEPS)
+    plain = engine_run(preset('ED'), STEPS)
+    assert summary['steps'] == STEPS and summary['gap_steps'] == 50
+    assert summary['p_close'] == ref.p_close and summary['episodes'] == ref.n_episodes >= 1
+    assert summary['following_steps'] > plain.stats[1] and \
+        ref.n_episodes < plain.n_episodes       # a gap of 0.33 s was merged

@@ -11,6 +11,8 @@ import os
 
 import numpy as np
 
+from ..core.following import criterion_of
+from ..core.params import CRITERION_PARAMETERS
 from ..graph import topics as T
 from ..graph.monitor import FollowingMonitor
 from .decode import DecodeError, deserialize
@@ -28,10 +30,12 @@ def _topic(reader: BagReader, name: str) -> str | None:
     return None
 
 
-def analyze(reader: BagReader, *, keep_series: bool = True) -> dict:
+def analyze(reader: BagReader, *, keep_series: bool = True, sets=()) -> dict:
     """Summary (keys of the metrics node: p_close, p_new, episodes, steps, ...), the episode
     list and, with ``keep_series``, the arrays the figures need. Eq. (9)'s thresholds come
-    from the rows (the controller's values at each step)."""
+    from the rows (the controller's values at each step); the criterion (``criterion``,
+    ``criterion_band``, ``tau_gap``, with dt) from the bag's stored parameters (the live
+    metrics node's), changed by ``sets`` (``NAME=VALUE`` items; ParameterError)."""
     internals = _topic(reader, T.TOPIC_INTERNALS)
     if internals is None:
         raise BagError(f'{reader.path}: no {T.absolute(T.TOPIC_INTERNALS)} topic: nothing to '
@@ -45,7 +49,8 @@ def analyze(reader: BagReader, *, keep_series: bool = True) -> dict:
         joints = None
     stored = stored_configuration(reader.custom_data().get('arm_selforg.params') or '')
     joint_names = (stored.extra.get('joints') if stored else None) or list(T.JOINT_NAMES)
-    mon = FollowingMonitor()
+    params = criterion_params(stored, sets)
+    mon = FollowingMonitor(criterion=criterion_of(params))
     rows, follow, js = [], [], []
     undecodable = 0
     for m in reader.messages(topics={internals} | ({joints} if joints else set())):
@@ -73,10 +78,27 @@ def analyze(reader: BagReader, *, keep_series: bool = True) -> dict:
     summary['reject_reason'] = mon.last_reject_reason
     summary['problems'] = list(reader.problems)
     summary['bag'] = reader.path
+    summary['criterion'] = {k: params[k] for k in ('dt',) + CRITERION_PARAMETERS}
     if keep_series:
         summary['_series'] = {'rows': rows, 'following': np.array(follow, bool),
                               'joint_states': np.array(js) if js else np.zeros((0, 4))}
     return summary
+
+
+def criterion_params(stored, sets=()):
+    """The parameters the criterion is taken from: the stored configuration's (else the
+    model's defaults) with ``sets`` (``NAME=VALUE``: only dt and the criterion's names)."""
+    from ..core.config import Layer, resolve, set_layer
+    from ..core.params import ParameterError
+    layer = set_layer(sets)
+    for name in layer.values:
+        if name not in ('dt',) + CRITERION_PARAMETERS:
+            raise ParameterError(f'--set {name}: analyze takes only the criterion\'s '
+                                 f'parameters: {", ".join(("dt",) + CRITERION_PARAMETERS)}')
+    base = {k: stored.params[k] for k in ('dt',) + CRITERION_PARAMETERS} if stored else {}
+    if 'criterion' in layer.values:      # a new criterion derives its own band and tau_gap
+        base = {k: v for k, v in base.items() if k == 'dt'}
+    return resolve([Layer("the bag's stored parameters", base), layer]).params
 
 
 def stored_variant(params_file: str) -> str | None:

@@ -8,6 +8,9 @@ def add_arguments(p) -> None:
     p.add_argument('bag', help='bag directory (or a single .mcap file)')
     p.add_argument('--json', metavar='FILE', help='write the results as JSON')
     p.add_argument('--plots', metavar='DIR', help='write fig3_timeseries.png and fig2_rho_R.png')
+    p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                   help='the following criterion instead of the recorded one: criterion '
+                        '(eq9, hysteresis, gap), criterion_band, tau_gap, dt (repeatable)')
 
 
 def run(args) -> int:
@@ -18,10 +21,11 @@ def run(args) -> int:
     from ..bag.analysis import analyze, json_summary, plot, stored_variant
     from ..bag.reader import BagError, BagReader
     from ..cli import UserError
+    from ..core.params import ParameterError
     try:
         reader = BagReader(args.bag)
-        summary = analyze(reader, keep_series=bool(args.plots))
-    except BagError as exc:
+        summary = analyze(reader, keep_series=bool(args.plots), sets=args.set)
+    except (BagError, ParameterError) as exc:
         raise UserError(str(exc)) from None
     for line in summary['problems']:
         print(f'warning: {line}', file=sys.stderr)
@@ -33,6 +37,11 @@ def run(args) -> int:
         return 'undefined' if isinstance(v, float) and math.isnan(v) else f'{v:.4f}'
     print(f'Eq. (9) thresholds from the rows: E_t {num(summary["E_t"])} J, v_tar_max '
           f'{num(summary["v_tar_max"])} m/s')
+    c = summary['criterion']
+    print(f"criterion {c['criterion']}" + (f", criterion_band {c['criterion_band']}"
+                                           if c['criterion'] == 'hysteresis' else '') +
+          (f", tau_gap {c['tau_gap']} s = {summary['gap_steps']} steps of {c['dt']} s"
+           if c['criterion'] == 'gap' else ''))
     print(f'steps {summary["steps"]}  P_close {num(summary["p_close"])}  '
           f'P_new {num(summary["p_new"])}  episodes {summary["episodes"]}  '
           f'missed steps {summary["missed_steps"]}')

@@ -112,6 +112,15 @@ def is_following(U, f, v_arm, E_t, v_tar_max):
     return U < E_t and f < 0.0 and v_arm < v_tar_max
 
 
+@equation
+def criterion_holds(U, f, v_arm, E_t, v_tar_max, band, held):
+    """The following criterion of the metrics (docs/CHOICES.md, "Following criterion"):
+    Eq. (9) with its thresholds E_t and v_tar_max widened by the factor (1 + band) while it
+    held at the step before (``held``): hysteresis. band = 0 is Eq. (9) itself."""
+    w = 1.0 + band if held else 1.0
+    return is_following(U, f, v_arm, E_t * w, v_tar_max * w)
+
+
 # --- the moving objects (section "Moving objects") --------------------------------------------
 @equation
 def move_object(x, y, vx, vy, left, h):

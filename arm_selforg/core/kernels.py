@@ -17,7 +17,8 @@ and an arm's numbers do not depend on the arms beside it.
 Order within a step (docs/CHOICES.md): the observables of Eq. (9) (U, f, |v_arm|, the object
 nearest to the hand) at the start of the step; the arm and the dissipation state advanced with
 the objects where they are at the start of the step (RK4's stages see them moved along their
-current velocity); the tracker; the biases of Eq. (10) (a variant's ``bias_rate``, Euler); then
+current velocity); the tracker (the metrics' criterion, :mod:`.following`; Eq. (10)'s biases
+see Eq. (9) itself); the biases of Eq. (10) (a variant's ``bias_rate``, Euler); then
 the objects move and new segments are drawn, three uniform numbers each, in object order.
 """
 from __future__ import annotations
@@ -30,9 +31,9 @@ import numpy as np
 from numba import prange
 
 from . import following as fl
-from .equations import (arm_rates, closer, draw_segment, elbow, gradient_term, hand,
-                        hand_velocity, is_following, M_CV, M_PV, move_object, norm, potential,
-                        reflect, well)
+from .equations import (arm_rates, closer, criterion_holds, draw_segment, elbow,
+                        gradient_term, hand, hand_velocity, is_following, M_CV, M_PV,
+                        move_object, norm, potential, reflect, well)
 from .jit import entry, equation, helper
 from .layout import loader, storer
 from .mathfn import flush_subnormals_on, restore
@@ -233,6 +234,7 @@ def build(variant) -> Kernels:
         nrow, nbins = trace.shape[1], hist.shape[1]
         need = DRAWS_PER_SEGMENT * n
         flim = limit(p, method)
+        gap = fl.gap_steps(p.tau_gap, p.dt)
         x, sv, ox, oy, ovx, ovy, olf, ob = arm[k], S[k], tx[k], ty[k], vx[k], vy[k], \
             left[k], bias[k]
         while done[k] < target:
@@ -251,12 +253,15 @@ def build(variant) -> Kernels:
             follow = is_following(U, f, speed, p.E_t, p.v_tar_max)
             stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS] = runaway_step(
                 stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS], step, f, flim)
-            ts = stats[k, fl.N_STEPS]        # the tracker (core/following.py), its scalars
-            stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], change = \
-                fl.tracker_step(ts, stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], follow)
+            held = criterion_holds(U, f, speed, p.E_t, p.v_tar_max, p.criterion_band,
+                                   fl.held_before(stats[k, fl.IN_EPISODE], stats[k, fl.GAP]))
+            stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], \
+                stats[k, fl.GAP], change, at = fl.tracker_step(   # the tracker, its scalars
+                    stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE],
+                    stats[k, fl.GAP], held, gap)
             if change != 0:
-                fl.episode_event(stats, counts, episodes, k, ts, change)
-            counts[k, nearest] += 1 if follow else 0
+                fl.episode_event(stats, counts, episodes, k, at, change)
+            counts[k, nearest] += 1 if held else 0
             if HAS_BIAS:
                 bias_step(p, ob, weights[k], n, nearest, follow)
             if tr:
@@ -479,12 +484,17 @@ def build(variant) -> Kernels:
                 follow = B[FOL + j] == 1.0
                 nearest = int(B[OBS + 3 * W + j])
                 p = load_p(B, PB + j, W)
-                ts = stats[k, fl.N_STEPS]    # the tracker, as in advance_arm
-                stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], change = \
-                    fl.tracker_step(ts, stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], follow)
+                held = criterion_holds(B[OBS + j], B[OBS + W + j], B[OBS + 2 * W + j], p.E_t,
+                                       p.v_tar_max, p.criterion_band,
+                                       fl.held_before(stats[k, fl.IN_EPISODE],
+                                                      stats[k, fl.GAP]))
+                stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], \
+                    stats[k, fl.GAP], change, at = fl.tracker_step(   # as in advance_arm
+                        stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE],
+                        stats[k, fl.GAP], held, fl.gap_steps(p.tau_gap, p.dt))
                 if change != 0:
-                    fl.episode_event(stats, counts, episodes, k, ts, change)
-                counts[k, nearest] += 1 if follow else 0
+                    fl.episode_event(stats, counts, episodes, k, at, change)
+                counts[k, nearest] += 1 if held else 0
                 if HAS_BIAS:
                     for i in range(n):
                         q = i * W + j

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from .equations import MOTIONS
+from .following import CRITERIA
 
 INTEGRATORS = ('euler', 'rk4')
 KINDS = ('float', 'int', 'str', 'bool', 'floats', 'names')
@@ -108,6 +109,14 @@ class Spec:
         return value
 
 
+HYSTERESIS_BAND = 0.5
+"""criterion_band of criterion hysteresis unless given (docs/CHOICES.md)."""
+TAU_GAP = 1.0
+"""tau_gap (s) of criterion gap unless given (docs/CHOICES.md)."""
+CRITERION_PARAMETERS = ('criterion', 'criterion_band', 'tau_gap')
+"""The metrics' parameters (with dt, which G = tau_gap / dt needs)."""
+
+
 def _f(name, unit, description, source, lo=None, hi=None, lo_open=False, derived=''):
     return Spec(name, unit, description, source, 'float', lo, hi, lo_open, derived=derived)
 
@@ -155,6 +164,17 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
     # --- following criterion, Eq. (9) ---------------------------------------------------------
     _f('v_tar_max', 'm/s', 'maximal object speed in the criterion |v_arm| < v_tar_max',
        'Eq. (9)', 0.0, 1e3, derived='v_max (M-PV), sqrt(2) v_max (M-CV), 0 (fixed)'),
+    # --- the metrics' following criterion (docs/CHOICES.md, "Following criterion") --------
+    Spec('criterion', '', "the following criterion of P_close, P_new and the episodes: eq9 "
+         "(the paper's), hysteresis (Eq. (9)'s thresholds widened by 1 + criterion_band while "
+         'it holds) or gap (gaps shorter than tau_gap merged into the episode)',
+         'Eq. (9); hysteresis, gap: docs/CHOICES.md', 'str', choices=CRITERIA),
+    _f('criterion_band', '1', 'hysteresis: E_t and v_tar_max are widened by the factor '
+       '1 + criterion_band while the criterion holds', 'docs/CHOICES.md', 0.0, 10.0,
+       derived=f'{HYSTERESIS_BAND} for criterion hysteresis, else 0'),
+    _f('tau_gap', 's', 'gap: gaps shorter than this (in steps: tau_gap / dt rounded) are '
+       'merged into the episode', 'docs/CHOICES.md', 0.0, 100.0,
+       derived=f'{TAU_GAP} s for criterion gap, else 0'),
 ]}
 """The parameters every variant shares, in the order of a parameter file."""
 
@@ -179,6 +199,11 @@ def derive(values: dict) -> dict:
     if out.get('v_tar_max') is None:
         speed = {'M-PV': 1.0, 'M-CV': math.sqrt(2.0), 'fixed': 0.0}[out['target_motion']]
         out['v_tar_max'] = speed * out['v_max']
+    crit = out.get('criterion')
+    if out.get('criterion_band') is None:
+        out['criterion_band'] = HYSTERESIS_BAND if crit == 'hysteresis' else 0.0
+    if out.get('tau_gap') is None:
+        out['tau_gap'] = TAU_GAP if crit == 'gap' else 0.0
     return out
 
 
@@ -194,6 +219,14 @@ def check_common(values: Mapping) -> None:
                 raise ParameterError(
                     f"parameter 'target_positions': object {i} at ({pos[2 * i]}, "
                     f"{pos[2 * i + 1]}) lies outside the disc r_area = {values['r_area']} m")
+    crit = values.get('criterion', 'eq9')
+    for name, owner in (('criterion_band', 'hysteresis'), ('tau_gap', 'gap')):
+        if values.get(name) and crit != owner:
+            raise ParameterError(f'parameter {name!r} = {values[name]!r} needs '
+                                 f"'criterion' = {owner!r} (it is {crit!r}); allowed 0.0")
+        if crit == owner and not values.get(name):
+            raise ParameterError(f"parameter {name!r} = 0.0 with 'criterion' = {owner!r}: "
+                                 f'allowed > 0 (0 is eq9)')
     if values['target_motion'] == 'fixed' and not pos:
         raise ParameterError("parameter 'target_motion' = 'fixed' needs 'target_positions' "
                              '(x1, y1, ...)')

@@ -19,6 +19,8 @@ EXPERIMENTS = {
     'targets': 'many_targets',
     'fixed': 'fixed',
     'convergence': 'convergence',
+    'criterion': 'criterion',
+    'residence': 'residence',
     'trap': 'trap',
     'distinguishable': 'distinguishable',
     'plant': 'plant',

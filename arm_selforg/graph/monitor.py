@@ -2,9 +2,11 @@
 
 The metrics node and the bag analyser feed the rows' ``data`` and label in arrival order into
 :class:`FollowingMonitor`. The criterion is the core's :func:`~arm_selforg.core.equations.
-is_following` with the thresholds the row carries (E_t, v_tar_max: the controller's values at
-that step), the bookkeeping the core's :class:`~arm_selforg.core.following.FollowingTracker`,
-so a lockstep run through the graph gives exactly the numbers of the engine for the same steps.
+criterion_holds` with the thresholds the row carries (E_t, v_tar_max: the controller's values at
+that step) and the metrics' own criterion (``criterion``, ``criterion_band``, ``tau_gap``:
+:func:`~arm_selforg.core.following.criterion_of`), the bookkeeping the core's
+:class:`~arm_selforg.core.following.FollowingTracker`, so a lockstep run through the graph gives
+exactly the numbers of the engine for the same steps and criterion.
 
 The runaway check (:mod:`arm_selforg.core.stability`) uses the row's f_limit: the first
 accepted row with f < f_limit marks the run runaway (``runaway_step``, ``runaway_t``; the rows
@@ -23,7 +25,6 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from ..core.equations import is_following
 from ..core.following import N_CLOSE, N_STEPS, FollowingTracker
 from ..core.stability import runaway_step
 from .internals import Decoder, InternalsError, encode, labels
@@ -49,8 +50,9 @@ class StepResult:
 class FollowingMonitor:
     """Online Eq. (9): P_close, P_new, the phase, the current target and episode events."""
 
-    def __init__(self, capacity: int = 100_000):
+    def __init__(self, capacity: int = 100_000, criterion: tuple = (0.0, 0)):
         self.capacity = capacity
+        self.criterion = criterion       # (band, G): core.following.criterion_of; Eq. (9)
         self.decoder = Decoder()
         self.tracker: FollowingTracker | None = None
         self.last_step: int | None = None
@@ -81,7 +83,7 @@ class FollowingMonitor:
             self.last_reject_reason = str(exc)
             return None
         if self.tracker is None:
-            self.tracker = FollowingTracker(self.decoder.n, self.capacity)
+            self.tracker = FollowingTracker(self.decoder.n, self.capacity, *self.criterion)
         elif self.decoder.n != self.tracker._counts.shape[1]:
             self.rejected += 1
             self.last_reject_reason = (f'internals row with {self.decoder.n} objects, the run '
@@ -114,14 +116,15 @@ class FollowingMonitor:
         self.last_t = row.t
         self.last_row = row
         self.E_t, self.v_tar_max = row.E_t, row.v_tar_max
-        follow = bool(is_following(row.U, row.f, row.v_arm, row.E_t, row.v_tar_max))
         before = self.runaway_rows               # f < NaN is false: rows without f_limit
         self.runaway_at, self.runaway_rows = runaway_step(
             self.runaway_at, self.runaway_rows, row.step, row.f, row.f_limit)
         beyond = self.runaway_rows > before
         if beyond and math.isnan(self.runaway_t):
             self.runaway_t = row.t
-        change = self.tracker.update(follow, row.nearest)
+        change, _ = self.tracker.observe(row.U, row.f, row.v_arm, row.nearest, row.E_t,
+                                         row.v_tar_max)
+        follow = self.tracker.following        # in an episode (a short gap included)
         episode = None
         if change == -1:
             episode = tuple(int(v) for v in self.tracker.episodes[-1]) if \
@@ -183,6 +186,8 @@ class FollowingMonitor:
             'rejected': self.rejected,
             'E_t': self.E_t,
             'v_tar_max': self.v_tar_max,
+            'criterion_band': self.criterion[0],
+            'gap_steps': self.criterion[1],
             'variant_state': list(self.decoder.state_names),
             'segments': 1 + self.guard.segments,
             'stray_rows': self.stray_rows,

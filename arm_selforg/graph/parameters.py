@@ -1,15 +1,17 @@
 """Who declares what: each node's own settings and the model parameters it uses (no ROS).
 
 A node declares only what it uses: ``targets`` the objects' parameters, ``controller`` the
-arm's and its variant's, ``metrics`` nothing of the model (Eq. (9)'s thresholds E_t and
-v_tar_max come with every internals row, so a live change on the controller reaches it).
+arm's and its variant's, ``metrics`` its following criterion (``criterion``,
+``criterion_band``, ``tau_gap``, and ``dt`` for tau_gap in steps) and nothing else of the
+model (Eq. (9)'s thresholds E_t and v_tar_max come with every internals row, so a live change
+on the controller reaches it).
 Live (``LIVE``) parameters take effect on the node's next step; all others are read-only.
 :func:`check_suite` holds the rules that tie the nodes' settings together; ``arm_selforg up``
 runs it before anything starts, each node at its own start.
 """
 from __future__ import annotations
 
-from ..core.params import COMMON, ParameterError, Spec
+from ..core.params import COMMON, CRITERION_PARAMETERS, ParameterError, Spec
 from .topics import JOINT_NAMES, joint_positions_from_angles
 
 TIME_MODES = ('realtime', 'lockstep')
@@ -144,7 +146,8 @@ ALL_SETTINGS: dict[str, Spec] = {
 TARGETS_MODEL = ('seed', 'dt', 'n_targets', 'target_motion', 'v_max', 't_max', 'r_area',
                  'target_positions')
 CONTROLLER_MODEL = tuple(k for k in COMMON if k not in (
-    'seed', 'target_motion', 'v_max', 't_max', 'target_positions'))
+    'seed', 'target_motion', 'v_max', 't_max', 'target_positions') + CRITERION_PARAMETERS)
+METRICS_MODEL = ('dt',) + CRITERION_PARAMETERS
 """The model parameters each node declares (the controller: also its variant's own)."""
 
 LIVE = {
@@ -166,6 +169,8 @@ def model_names(node: str, variant) -> tuple[str, ...]:
         return TARGETS_MODEL
     if node == 'controller':
         return CONTROLLER_MODEL + tuple(variant.parameters)
+    if node == 'metrics':
+        return METRICS_MODEL
     return ()
 
 

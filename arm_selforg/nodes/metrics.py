@@ -17,6 +17,7 @@ import os
 
 from std_msgs.msg import Bool, Float64, Float64MultiArray, Int32, String
 
+from ..core.following import criterion_of
 from ..graph import topics as T
 from ..graph.monitor import FollowingMonitor, format_summary, warm_up
 from . import base
@@ -25,7 +26,7 @@ from . import base
 class Metrics(base.SuiteNode):
     def __init__(self):
         super().__init__('metrics')
-        self.monitor = FollowingMonitor()
+        self.monitor = FollowingMonitor(criterion=criterion_of(self.params))
         warm_up()
         # keep all: in lockstep the controller waits for us rather than dropping rows
         self.create_subscription(Float64MultiArray, T.TOPIC_INTERNALS, self.on_internals,

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from ..core.following import FollowingTracker
+from ..core.following import FollowingTracker, criterion_of
 from ..core.objects import ObjectStream
 from ..core.params import Params
 from ..core.stability import limit_of, runaway_step
@@ -32,7 +32,7 @@ def run_plant(params: Params, cfg: PlantConfig, steps: int, capacity: int = 0,
     objects = ObjectStream(params)
     plant = MujocoArm(cfg, joint_positions_from_angles(params.alpha0, params.beta0),
                       params.dt, seed=params.seed)
-    tracker = FollowingTracker(params.n_targets, capacity=max(capacity, 1))
+    tracker = FollowingTracker(params.n_targets, max(capacity, 1), *criterion_of(params))
     f_lim = limit_of(params)
     runaway_at, beyond, failure = 0, 0, ''
     angles = np.zeros((steps if keep_angles else 0, 2))
@@ -48,7 +48,7 @@ def run_plant(params: Params, cfg: PlantConfig, steps: int, capacity: int = 0,
         if obs is None:
             failure = f'step {k}: the model gave non-finite numbers'
             break
-        tracker.update(obs.following, obs.nearest)
+        tracker.observe(obs.U, obs.f, obs.v_arm, obs.nearest, params.E_t, params.v_tar_max)
         runaway_at, beyond = runaway_step(runaway_at, beyond, k, obs.f, f_lim)
         try:
             plant.step(joint_velocities_from_rates(*rates))

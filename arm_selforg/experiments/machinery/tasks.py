@@ -73,8 +73,10 @@ def series(trace: np.ndarray, col: dict, n: int, E_t=None):
 
 
 def episode_stats(eps: np.ndarray, n: int, dt_sample: float, total: float) -> dict:
-    """P_new, mean residence time and each object's share of the total time from episodes."""
+    """P_new, mean residence time and each object's share of the total time from episodes;
+    the episodes' durations, start times and the exploration times between them (s)."""
     dur = (eps[:, 1] - eps[:, 0]) * dt_sample if len(eps) else np.zeros(0)
+    explore = (eps[1:, 0] - eps[:-1, 1]) * dt_sample if len(eps) > 1 else np.zeros(0)
     share = np.zeros(n)
     for (a, b, tgt), d in zip(eps, dur):
         share[tgt] += d
@@ -82,6 +84,8 @@ def episode_stats(eps: np.ndarray, n: int, dt_sample: float, total: float) -> di
     return {'p_new': p_new, 'episodes': int(len(eps)),
             'residence_mean_s': float(dur.mean()) if len(dur) else float('nan'),
             'durations_s': dur.astype(np.float32),
+            'starts_s': (eps[:, 0] * dt_sample if len(eps) else np.zeros(0)).astype(np.float32),
+            'explore_s': explore.astype(np.float32),
             'share': (share / total).tolist(),
             'targets': eps[:, 2].astype(np.int8) if len(eps) else np.zeros(0, np.int8)}
 
@@ -200,6 +204,7 @@ def compute_pack(tasks: list[dict]) -> list[dict]:
             row['batch_stats'] = res.batch_stats
         st = episode_stats(eps, n, prm.dt, steps * prm.dt)
         row.update({'residence_mean_s': st['residence_mean_s'], 'durations_s': st['durations_s'],
+                    'starts_s': st['starts_s'], 'explore_s': st['explore_s'],
                     'share': st['share'], 'targets': st['targets'],
                     'longest_s': float(st['durations_s'].max()) if len(eps) else 0.0})
         if res.hist is not None:
