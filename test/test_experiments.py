@@ -31,6 +31,8 @@ OUTPUTS = {
     'targets': ['targets.png', 'targets.json'],
     'fixed': ['fixed.png', 'fixed.json'],
     'convergence': ['convergence.png', 'convergence.csv', 'convergence.json'],
+    'criterion': ['criterion.png', 'criterion.csv', 'criterion.json'],
+    'residence': ['residence.png', 'residence.csv', 'residence.json'],
     'distinguishable': ['distinguishable.png', 'distinguishable.json'],
 }
 
@@ -63,7 +65,8 @@ def test_every_experiment_writes_its_files_and_section(full_quick):
     report = open(os.path.join(out, 'REPORT.md'), encoding='utf-8').read()
     for heading in ('## Table', '## Distance', '## Time series', '## Global parameter sweep',
                     '## ED parameter', '## Faster and more objects', '## A single resting',
-                    '## Time-step convergence', '## One step past the paper'):
+                    '## Time-step convergence', '## One step past the paper',
+                    '## A following criterion that converges', '## Residence and exploration'):
         assert heading in report
     assert summary['arm_steps'] > 0 and summary['tasks_computed'] > 0
 
@@ -90,6 +93,56 @@ def test_report_table_has_paper_and_our_values(full_quick):
         mean = float(cells[2].split('±')[0])
         assert mean == pytest.approx(np.mean(ours[v]), abs=6e-4)
         assert 0.05 < mean < 0.95        # a working arm follows part of the time
+
+
+def test_criterion_scores_the_convergence_runs_and_merges_the_flicker(full_quick):
+    """criterion: eq9 is the convergence experiment's runs (pooled = their mean); at every
+    setting gap has fewer episodes, no same-object re-entry after < 1 s, and at least eq9's
+    P_close (the same trajectories, gaps counted); hysteresis lies in between in episodes."""
+    out, _ = full_quick
+    rows = read_csv(os.path.join(out, 'criterion.csv'))
+    conv = read_csv(os.path.join(out, 'convergence.csv'))
+    by = {(r['criterion'], r['variant'], r['integrator'], r['dt']): r for r in rows}
+    assert len(rows) == 3 * 3 * 5
+    for (c, v, m, dt), r in by.items():
+        mine = [float(x['p_close']) for x in conv if (x['variant'], x['integrator'], x['dt'])
+                == (v, m, dt)]
+        if c == 'eq9':
+            assert float(r['p_close']) == pytest.approx(np.mean(mine), abs=2e-6)
+            continue
+        e = by[('eq9', v, m, dt)]
+        assert float(r['episodes_per_1e4_s']) < float(e['episodes_per_1e4_s'])
+        if c == 'gap':
+            assert float(r['flicker_per_1e4_s']) == 0.0 < float(e['flicker_per_1e4_s'])
+            assert float(r['p_close']) >= float(e['p_close'])
+            h = by[('hysteresis', v, m, dt)]
+            assert float(r['episodes_per_1e4_s']) < float(h['episodes_per_1e4_s'])
+    report = open(os.path.join(out, 'REPORT.md'), encoding='utf-8').read()
+    assert report.count('all five settings agree (p > 0.05) for') == 3
+
+
+def test_residence_times_and_transitions_add_up(full_quick):
+    """residence: the transition matrix's rows are distributions, its off-diagonal share is
+    the criterion experiment's P_new of the same runs (ED: no runaway), gap merges eq9's
+    episodes (fewer, longer), and the means are the durations' means."""
+    import json
+    out, _ = full_quick
+    doc = json.load(open(os.path.join(out, 'residence.json'), encoding='utf-8'))
+    res = {(r['criterion'], r['variant']): r for r in doc['results']}
+    crit = {(r['criterion'], r['variant'], r['integrator'], r['dt']): r
+            for r in json.load(open(os.path.join(out, 'criterion.json')))['results']}
+    for v in ('ED', 'TP', 'AT'):
+        g, e = res[('gap', v)], res[('eq9', v)]
+        assert g['residence']['count'] < e['residence']['count']
+        assert g['residence']['mean'] > e['residence']['mean']
+        for r in (g, e):
+            P = np.array(r['transition_matrix'])
+            assert np.allclose(P.sum(axis=1)[np.array(r['transitions']).sum(axis=1) > 0], 1.0)
+            assert r['exploration']['count'] <= r['residence']['count'] - 1
+    ed = np.array(res[('gap', 'ED')]['transitions'])
+    assert res[('gap', 'ED')]['runaway_runs'] == 0
+    p_new = crit[('gap', 'ED', 'euler', 0.01)]['p_new']
+    assert 1 - np.trace(ed) / ed.sum() == pytest.approx(p_new, abs=1e-12)
 
 
 def test_second_run_recomputes_nothing_and_resumes_after_loss(full_quick):

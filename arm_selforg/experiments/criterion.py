@@ -77,6 +77,18 @@ def consistency(values, errors) -> dict:
     return {'mean': m, 'chi2': chi2, 'dof': dof, 'p': float(p)}
 
 
+def extrapolate(dts, values, errors) -> tuple[float, float]:
+    """Euler's first-order limit: the intercept at dt = 0 (and its standard error) of the
+    weighted straight line through (dt, value) (weights 1 / s.e.^2)."""
+    x, y, e = (np.asarray(a, float) for a in (dts, values, errors))
+    if not (np.isfinite(y).all() and np.isfinite(e).all() and (e > 0).all()) or len(x) < 3:
+        return math.nan, math.nan
+    A = np.stack([np.ones_like(x), x], 1) / e[:, None]
+    cov = np.linalg.inv(A.T @ A)
+    a = cov @ (A.T @ (y / e))
+    return float(a[0]), float(math.sqrt(cov[0, 0]))
+
+
 def ordering(stats: dict) -> dict:
     """The paper's qualitative ordering at one setting (stats: variant -> (P_close, P_new)):
     TP follows most and switches least; ED switches more often than AT."""
@@ -115,10 +127,15 @@ def run(ctx) -> str:
                 errs = [res[(c, v, *s)][key + '_se'] for s in SETTINGS]
                 k = consistency(vals, errs)
                 fine = consistency(vals[2:], errs[2:])     # Euler 0.0025, 0.001, RK4
+                a, ae = extrapolate([d for m, d in SETTINGS if m == 'euler'], vals[:-1],
+                                    errs[:-1])
+                z = (a - vals[-1]) / math.hypot(ae, errs[-1])
+                k['limit'], k['limit_se'], k['limit_z'] = a, ae, z
                 summary[(c, v, key)] = (k, fine)
                 cells += [f"{min(vals):.3f} - {max(vals):.3f}",
                           f"{k['chi2']:.1f} / {k['dof']} (p = {k['p']:.2g})",
-                          f"{fine['chi2']:.1f} / {fine['dof']} (p = {fine['p']:.2g})"]
+                          f"{fine['chi2']:.1f} / {fine['dof']} (p = {fine['p']:.2g})",
+                          f'{a:.3f} ± {ae:.3f} vs {vals[-1]:.3f} ({z:+.1f} s.e.)']
             conv_rows.append(cells)
     rows, csv = [], []
     for c in CRITERIA:
@@ -143,12 +160,16 @@ def run(ctx) -> str:
         fine = [f"{v} {'P_close' if key == 'p_close' else 'P_new'}"
                 for v in VARIANTS for key in ('p_close', 'p_new')
                 if summary[(c, v, key)][1]['p'] > AGREE_P]
+        limit = [f"{v} {'P_close' if key == 'p_close' else 'P_new'}"
+                 for v in VARIANTS for key in ('p_close', 'p_new')
+                 if abs(summary[(c, v, key)][0]['limit_z']) <= 2]
         kept = {name: sum(o[name] for o in order[c].values()) for name in
                 next(iter(order[c].values()))}
         verdict.append(
             f"- **{c}**: all five settings agree (p > {AGREE_P}) for "
             f"{', '.join(conv) or 'none'}; Euler 0.0025, 0.001 and RK4 agree for "
-            f"{', '.join(fine) or 'none'}. Flicker (same-object re-entries after < "
+            f"{', '.join(fine) or 'none'}; Euler's straight line to dt = 0 meets RK4 within 2 "
+            f"s.e. for {', '.join(limit) or 'none'}. Flicker (same-object re-entries after < "
             f"{FLICKER_S:g} s) per 10^4 s: " + ', '.join(
                 f"{v} {min(res[(c, v, *s)]['flicker'] for s in SETTINGS):.0f}-"
                 f"{max(res[(c, v, *s)]['flicker'] for s in SETTINGS):.0f}" for v in VARIANTS) +
@@ -200,9 +221,12 @@ def run(ctx) -> str:
                'episodes per 10^4 s', 'flicker per 10^4 s', 'runaway runs'], rows), '',
         'Convergence: the range over the five settings and chi-square / dof (p) about the '
         'weighted mean, for all five settings and for the three finest (Euler 0.0025, 0.001, '
-        'RK4 0.01):', '',
+        'RK4 0.01); and, since explicit Euler converges at first order, the intercept at dt = 0 '
+        'of a weighted straight line through the four Euler values against RK4 0.01 (which '
+        '`convergence` finds converged at half its step):', '',
         table(['criterion', 'variant', 'P_close range', 'chi2 all', 'chi2 fine',
-               'P_new range', 'chi2 all', 'chi2 fine'], conv_rows), '',
+               'Euler at dt -> 0 vs RK4', 'P_new range', 'chi2 all', 'chi2 fine',
+               'Euler at dt -> 0 vs RK4'], conv_rows), '',
         '**Which criterion converges?**', '', *verdict, '',
         'The criterion is bookkeeping: at one setting every criterion scores the same '
         'trajectories. Where even the merged criterion does not converge across all five '

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from ..core.params import TAU_GAP
 from ..core.uncertainty import seed_spread
 from .. import figures as pl
 from .machinery.context import run_points
@@ -56,6 +57,20 @@ def times(runs: list[dict]) -> tuple[list[np.ndarray], list[np.ndarray], np.ndar
     return res, exp, counts
 
 
+def fast_switches(runs: list[dict], below: float) -> tuple[int, int]:
+    """(gaps shorter than ``below`` s, of those followed by another object): the switches a
+    gap criterion with tau_gap = ``below`` would merge away."""
+    short = other = 0
+    for r in runs:
+        keep = untrapped(r)
+        t = np.asarray(r['targets'], int)[keep]
+        g = np.asarray(r['explore_s'], float)[keep[1:]][:max(len(t) - 1, 0)]
+        s = g < below
+        short += int(s.sum())
+        other += int((s & (t[1:] != t[:-1])).sum())
+    return short, other
+
+
 def mean_excess(x: np.ndarray, q: float) -> tuple[float, float, int]:
     """e(u) at u = the q-quantile of x: mean and standard error of X - u over X > u, count."""
     if len(x) < 10:
@@ -73,7 +88,8 @@ def describe(per_run: list[np.ndarray]) -> dict:
     means = seed_spread([float(a.mean()) for a in per_run if len(a)])
     out = {'count': int(len(x)), 'mean': float(x.mean()) if len(x) else math.nan,
            'mean_se': means['se'], 'median': float(np.median(x)) if len(x) else math.nan,
-           'cv': float(x.std() / x.mean()) if len(x) and x.mean() > 0 else math.nan}
+           'cv': float(x.std() / x.mean()) if len(x) and x.mean() > 0 else math.nan,
+           'below_1s': float(np.mean(x < 1.0)) if len(x) else math.nan}
     for q in QUANTILES:
         e, se, k = mean_excess(x, q)
         out[f'excess_q{int(q * 100)}'] = (e, se, k)
@@ -82,8 +98,9 @@ def describe(per_run: list[np.ndarray]) -> dict:
     diff = e2 - e1
     err = math.hypot(s1, s2)
     out['tail'] = ('n/a' if not math.isfinite(diff) else
-                   'exponential-like' if abs(diff) <= 2 * err else
-                   'heavier than exponential' if diff > 0 else 'lighter than exponential')
+                   'e(u) constant: exponential-like' if abs(diff) <= 2 * err else
+                   'e(u) grows: heavier than exponential' if diff > 0 else
+                   'e(u) falls: lighter than exponential')
     return out
 
 
@@ -113,7 +130,9 @@ def run(ctx) -> str:
     for (c, v), rr in zip(owner, runs):
         res, exp, counts = times(rr)
         P = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
+        tau = TAU_GAP
         out[(c, v)] = {'residence': describe(res), 'exploration': describe(exp),
+                       'short_gaps': fast_switches(rr, tau),
                        'transitions': counts.tolist(), 'transition_matrix': P.tolist(),
                        'runaway_runs': sum(1 for r in rr if r['runaway']),
                        '_res': np.concatenate(res), '_exp': np.concatenate(exp)}
@@ -176,13 +195,17 @@ def run(ctx) -> str:
         g, e = out[('gap', v)], out[('eq9', v)]
         finding.append(
             f"- {v}: with gap, {g['residence']['count']} residences of mean "
-            f"{g['residence']['mean']:.2f} ± {g['residence']['mean_se']:.2f} s (CV "
+            f"{g['residence']['mean']:.2f} ± {g['residence']['mean_se']:.2f} s "
+            f"({g['residence']['below_1s']:.0%} of them shorter than 1 s; CV "
             f"{g['residence']['cv']:.2f}, tail {g['residence']['tail']}) and explorations of "
             f"mean {g['exploration']['mean']:.2f} ± {g['exploration']['mean_se']:.2f} s (CV "
             f"{g['exploration']['cv']:.2f}, tail {g['exploration']['tail']}); eq9 cuts the "
             f"same runs into {e['residence']['count']} residences of mean "
             f"{e['residence']['mean']:.2f} s with median exploration "
-            f"{e['exploration']['median']:.2f} s (flicker).")
+            f"{e['exploration']['median']:.2f} s (flicker); of eq9's "
+            f"{e['short_gaps'][0]} gaps shorter than {TAU_GAP:g} s, {e['short_gaps'][1]} "
+            f"({e['short_gaps'][1] / max(e['short_gaps'][0], 1):.1%}) lead to another object "
+            '(switches the gap criterion merges away).')
     return '\n'.join([
         '## Residence and exploration times', '',
         f'ED, TP, AT presets at Euler dt = 0.01 (n = 3, M-PV), {len(seeds)} seeds x '
