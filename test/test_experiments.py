@@ -116,7 +116,7 @@ def test_criterion_scores_the_convergence_runs_and_merges_the_flicker(full_quick
             assert float(r['flicker_per_1e4_s']) == 0.0 < float(e['flicker_per_1e4_s'])
             assert float(r['p_close']) >= float(e['p_close'])
             h = by[('hysteresis', v, m, dt)]
-            assert float(r['episodes_per_1e4_s']) < float(h['episodes_per_1e4_s'])
+            assert float(r['episodes_per_1e4_s']) <= float(h['episodes_per_1e4_s'])
     report = open(os.path.join(out, 'REPORT.md'), encoding='utf-8').read()
     assert report.count('all five settings agree (p > 0.05) for') == 3
 

@@ -204,6 +204,7 @@ def run(ctx) -> str:
                  'batch-means standard errors', fontsize=10)
     pl.save(fig, ctx.path('criterion.png'))
     runaway = sum(r['runaway'] for r in res.values())
+    trapped = sorted({f'{v} {label(m, d)}' for (c, v, m, d), r in res.items() if r['runaway']})
     return '\n'.join([
         '## A following criterion that converges in dt', '',
         'Eq. (9) scored three ways (docs/CHOICES.md, "Following criterion"): **eq9** (the '
@@ -215,7 +216,8 @@ def run(ctx) -> str:
         'errors (20 batches per run, `core/uncertainty.py`). "Agree": the chi-square of the '
         f'five settings about their weighted mean has p > {AGREE_P}. "Flicker": re-entries of '
         f'the same object after a gap shorter than {FLICKER_S:g} s, per 10^4 s. Runaway runs '
-        f'among all points: {runaway} (TP; their time counts as it is). Files: '
+        f'among all points: {runaway} (their time counts as it is, which pulls P_close down '
+        f"where they occur: {', '.join(trapped) or 'nowhere'}; `trap`). Files: "
         '`criterion.png`, `criterion.csv`, `criterion.json`.', '',
         table(['criterion', 'variant', 'setting', 'P_close ± s.e.', 'P_new ± s.e.',
                'episodes per 10^4 s', 'flicker per 10^4 s', 'runaway runs'], rows), '',
