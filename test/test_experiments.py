@@ -122,9 +122,9 @@ def test_criterion_scores_the_convergence_runs_and_merges_the_flicker(full_quick
 
 
 def test_residence_times_and_transitions_add_up(full_quick):
-    """residence: the transition matrix's rows are distributions, its off-diagonal share is
-    the criterion experiment's P_new of the same runs (ED: no runaway), gap merges eq9's
-    episodes (fewer, longer), and the means are the durations' means."""
+    """residence: the transition matrix's rows are distributions over every pair of
+    consecutive episodes, its off-diagonal share is the criterion experiment's P_new of the
+    same runs (ED: no runaway), and gap merges eq9's episodes (fewer, longer)."""
     import json
     out, _ = full_quick
     doc = json.load(open(os.path.join(out, 'residence.json'), encoding='utf-8'))
@@ -140,9 +140,12 @@ def test_residence_times_and_transitions_add_up(full_quick):
             assert np.allclose(P.sum(axis=1)[np.array(r['transitions']).sum(axis=1) > 0], 1.0)
             assert r['exploration']['count'] <= r['residence']['count'] - 1
     ed = np.array(res[('gap', 'ED')]['transitions'])
+    runs = len(doc['seeds'])
     assert res[('gap', 'ED')]['runaway_runs'] == 0
+    assert ed.sum() == res[('gap', 'ED')]['residence']['count'] - runs   # every pair once
+    # criterion's P_new pools the batches, which end before each run's last (open) episode
     p_new = crit[('gap', 'ED', 'euler', 0.01)]['p_new']
-    assert 1 - np.trace(ed) / ed.sum() == pytest.approx(p_new, abs=1e-12)
+    assert abs(1 - np.trace(ed) / ed.sum() - p_new) <= 2 * runs / (ed.sum() - runs)
 
 
 def test_second_run_recomputes_nothing_and_resumes_after_loss(full_quick):
