@@ -13,3 +13,5 @@
     tau_b_down: 30.0        # s
     b_max: 0.6              # m
     b_weights: []           # empty: all 1; else one weight per object, e.g. [1.0, 0.6, 0.3]
+    b_sequence: free        # free (self-organised order) or cyclic (0 -> 1 -> ... -> n-1 -> 0)
+    b_shares: []            # empty: off; else a share per object, > 0, sum 1, e.g. [0.5, 0.3, 0.2]

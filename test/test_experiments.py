@@ -32,6 +32,8 @@ OUTPUTS = {
     'fixed': ['fixed.png', 'fixed.json'],
     'convergence': ['convergence.png', 'convergence.csv', 'convergence.json'],
     'distinguishable': ['distinguishable.png', 'distinguishable.json'],
+    'lyapunov': ['lyapunov.png', 'lyapunov.csv', 'lyapunov.json'],
+    'order': ['order.png', 'order.json', 'order.csv'],
 }
 
 
@@ -63,7 +65,8 @@ def test_every_experiment_writes_its_files_and_section(full_quick):
     report = open(os.path.join(out, 'REPORT.md'), encoding='utf-8').read()
     for heading in ('## Table', '## Distance', '## Time series', '## Global parameter sweep',
                     '## ED parameter', '## Faster and more objects', '## A single resting',
-                    '## Time-step convergence', '## One step past the paper'):
+                    '## Time-step convergence', '## One step past the paper',
+                    '## Is the exploration chaotic', '## Ordered and weighted sequences'):
         assert heading in report
     assert summary['arm_steps'] > 0 and summary['tasks_computed'] > 0
 
@@ -90,6 +93,43 @@ def test_report_table_has_paper_and_our_values(full_quick):
         mean = float(cells[2].split('±')[0])
         assert mean == pytest.approx(np.mean(ours[v]), abs=6e-4)
         assert 0.05 < mean < 0.95        # a working arm follows part of the time
+
+
+def test_lyapunov_quick_checks_its_method(full_quick):
+    """--quick lyapunov (2 seeds x 75 s at the test scale): the resting constant-f arm gives
+    the linearised exponent (negative, to 0.02 1/s) at both RK4 steps; the three
+    renormalisation intervals agree to 5 %; every cell is finite."""
+    out, _ = full_quick
+    import json
+    data = json.load(open(os.path.join(out, 'lyapunov.json'), encoding='utf-8'))
+    theory = data['fixpoint_theory']
+    assert theory < -0.1
+    res = data['results']
+    for dt in ('0.01', '0.005'):
+        assert res[f'fixpoint rk4 {dt}']['mean'] == pytest.approx(theory, abs=0.02)
+    tr = [res[f'renorm {x}']['mean'] for x in ('0.25', '1.0', '4.0')]
+    assert max(tr) - min(tr) < 0.05 * abs(np.mean(tr))
+    rows = read_csv(os.path.join(out, 'lyapunov.csv'))
+    assert len(rows) == 4 * 3 + 2 + 2
+    assert all(np.isfinite(float(r['exponent'])) for r in rows)
+
+
+def test_order_quick_reports_order_shares_and_geometries(full_quick):
+    """--quick order: every prescribed share vector has achieved shares summing to 1 and a
+    finite KL; the resting geometries keep their objects >= 0.5 m apart; every part has its
+    rows (the mechanism itself: test/test_order.py)."""
+    out, _ = full_quick
+    import json
+    data = json.load(open(os.path.join(out, 'order.json'), encoding='utf-8'))
+    for key, d in data['shares'].items():
+        assert sum(d['achieved_mean']) == pytest.approx(1.0, abs=1e-6), key
+        assert np.isfinite(d['kl_of_mean']) and d['kl_of_mean'] >= 0
+        assert len(d['achieved_mean']) == len(d['prescribed'])
+    for g in data['geometries']:
+        xy = np.asarray(g).reshape(-1, 2)
+        d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))
+        assert d[np.triu_indices(3, 1)].min() >= 0.5
+    assert len(data['cycle']) == 9 and len(data['shares']) == 8 and len(data['resting']) == 7
 
 
 def test_second_run_recomputes_nothing_and_resumes_after_loss(full_quick):

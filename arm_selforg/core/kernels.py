@@ -63,7 +63,7 @@ def trace_columns(variant, n: int) -> tuple[str, ...]:
 
 
 @equation
-def _no_bias(b, w, nearest, following, p):
+def _no_bias(b, w, nearest, following, next_up, p):
     return 0.0
 
 
@@ -220,7 +220,8 @@ def build(variant) -> Kernels:
         """Eq. (10)'s biases b_i, one Euler step of the variant's bias_rate."""
         for i in range(n):
             b = bias[i]
-            bias[i] = b + p.dt * bias_rate(b, weights[i], i == nearest, follow, p)
+            bias[i] = b + p.dt * bias_rate(b, weights[i], i == nearest, follow,
+                                           (i + n - 1) % n == nearest, p)
 
     @equation       # called once, by ``reference``: inlined there
     def advance_arm(k, target, done, motion, method, P, arm, S, tx, ty, vx, vy, left, bias,
@@ -490,7 +491,8 @@ def build(variant) -> Kernels:
                         q = i * W + j
                         b = B[BIAS + q]
                         B[BIAS + q] = b + p.dt * bias_rate(b, weights[k, i], i == nearest,
-                                                           follow, p)
+                                                           follow, (i + n - 1) % n == nearest,
+                                                           p)
                 if tr:
                     trace_after(trace[k, step // every], p, B[OBS + j], B[OBS + W + j],
                                 B[OBS + 2 * W + j], follow, nearest, n, B, TX + j, B, TY + j,

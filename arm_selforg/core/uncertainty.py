@@ -119,3 +119,17 @@ def range_quantile(k: int, level: float = 0.95, draws: int = 200_000, seed: int 
     freedom): k means that do not depend on a parameter spread this much, in standard errors."""
     z = np.random.default_rng(seed).standard_normal((draws, k))
     return float(np.quantile(z.max(axis=1) - z.min(axis=1), level))
+
+
+def series_mean(values, batches: int = 20) -> dict:
+    """Mean of a correlated series (e.g. the local growth rates of a Lyapunov run) with its
+    batch-means standard error: the series cut into ``batches`` equal batches, sd(batch means)
+    / sqrt(batches); NaN with fewer than 2 batches of at least 2 values."""
+    v = np.asarray(values, float)
+    out = {'mean': float(v.mean()) if len(v) else math.nan, 'se': math.nan,
+           'batches': 0, 'n': len(v)}
+    size = len(v) // batches if batches > 0 else 0
+    if batches < 2 or size < 2:
+        return out
+    means = v[:size * batches].reshape(batches, size).mean(axis=1)
+    return dict(out, se=float(means.std(ddof=1) / math.sqrt(batches)), batches=batches)

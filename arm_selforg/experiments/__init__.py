@@ -22,6 +22,8 @@ EXPERIMENTS = {
     'trap': 'trap',
     'distinguishable': 'distinguishable',
     'plant': 'plant',
+    'lyapunov': 'lyapunov',
+    'order': 'order',
 }
 """Experiment name -> module in this package, in report order."""
 

@@ -11,7 +11,8 @@ A variant module defines (see ``ed.py``; ``README.md``, "Adding a variant"):
   ``p`` the kernel's parameter tuple (``p.tau_f``, ``p.E_t``, ...);
 * optionally ``DERIVED`` (names) with ``derived(params) -> {name: value}``: quantities the
   equations use, computed once per run (ED's mu = mu_U_m / U_m); ``bias_rate(b, w, nearest,
-  following, p) -> db/dt`` (per-object biases of Eq. (10)), ``object_weights(params) ->
+  following, next_up, p) -> db/dt`` (per-object biases of Eq. (10); ``next_up``: the object
+  before this one, index i - 1 mod n, is the nearest), ``object_weights(params) ->
   [w_i]`` and ``check(values)`` (cross-parameter rules).
 
 Its preset values are a parameter file: ``config/<name>.yaml`` for the built-in ones, the file

@@ -18,6 +18,10 @@ Options (all optional):
 * ``plant``: the fields of :class:`arm_selforg.plant.mujoco_arm.PlantConfig`: each seed runs
   on the physical arm through the seam's loop (:func:`arm_selforg.plant.loop.run_plant`)
   instead of the engine (P_close, P_new, episodes, the runaway record, the plant's failure).
+* ``lyapunov``: ``{'renorm_s', 'transient_s', 'd0'}``: each seed's largest Lyapunov exponent
+  by two-trajectory renormalisation (:func:`arm_selforg.core.lyapunov.largest_exponent`): the
+  exponent (1/s), the growth ln(d / d0) per interval, the interval (s); ``steps`` after the
+  transient.
 * ``section``: ``{'column', 'level', 'from_t', 'every'}``: a Poincare section of the trace
   (taken every ``every`` steps, then dropped) where ``column`` crosses ``level`` upwards after
   ``from_t`` s: the crossing times and the state there (:func:`poincare`).
@@ -82,6 +86,8 @@ def episode_stats(eps: np.ndarray, n: int, dt_sample: float, total: float) -> di
     return {'p_new': p_new, 'episodes': int(len(eps)),
             'residence_mean_s': float(dur.mean()) if len(dur) else float('nan'),
             'durations_s': dur.astype(np.float32),
+            'starts_s': (eps[:, 0] * dt_sample).astype(np.float32) if len(eps) else
+            np.zeros(0, np.float32),
             'share': (share / total).tolist(),
             'targets': eps[:, 2].astype(np.int8) if len(eps) else np.zeros(0, np.int8)}
 
@@ -155,6 +161,28 @@ def compute_plant(task: dict) -> dict:
     return {'runs': runs, 'arm_steps': int(task['steps']) * len(runs), 'wall_s': wall}
 
 
+def compute_lyapunov(tasks: list[dict]) -> list[dict]:
+    """Tasks with the ``lyapunov`` option, as one ensemble of pairs."""
+    from ...core.lyapunov import largest_exponent
+    opts = tasks[0]['options']['lyapunov']
+    plists = [[resolve_values(t['params']).replace(seed=int(s)) for s in t['seeds']]
+              for t in tasks]
+    plist = [p for pl in plists for p in pl]
+    dt, steps = plist[0].dt, int(tasks[0]['steps'])
+    renorm = max(1, int(round(float(opts['renorm_s']) / dt)))
+    transient = int(round(float(opts.get('transient_s', 0.0)) / dt))
+    t0 = time.perf_counter()
+    runs = largest_exponent(plist, steps, d0=float(opts.get('d0', 1e-8)), renorm_steps=renorm,
+                            transient_steps=transient)
+    wall = time.perf_counter() - t0
+    out, k = [], 0
+    for pl in plists:
+        out.append({'runs': runs[k:k + len(pl)], 'arm_steps': 2 * (steps + transient) * len(pl),
+                    'wall_s': wall * len(pl) / len(plist)})
+        k += len(pl)
+    return out
+
+
 def compute_pack(tasks: list[dict]) -> list[dict]:
     """Run tasks of one :func:`pack_key` as one ensemble; their results, in order (each as
     :func:`compute` gives it alone: an arm's numbers do not depend on its neighbours).
@@ -165,6 +193,8 @@ def compute_pack(tasks: list[dict]) -> list[dict]:
     opts = dict(task.get('options', {}))
     if opts.get('plant'):
         return [compute_plant(t) for t in tasks]
+    if opts.get('lyapunov'):
+        return compute_lyapunov(tasks)
     plists = []
     for t in tasks:
         base = resolve_values(t['params'])
