@@ -223,6 +223,27 @@ def run(ctx) -> str:
         'results': {' '.join(str(x) for x in k): v for k, v in res.items()}})
     ed = res[('case', 'ED', 'moving', 'rk4', 0.01)]
     ed2 = res[('case', 'ED', 'moving', 'rk4', 0.005)]
+
+    def gap(x, y):
+        return abs(x['mean'] - y['mean']) / float(np.hypot(x['se_seeds'], y['se_seeds']))
+    converged, unconverged, euler_gap = [], [], []
+    for v, w in CASES:
+        a, b, e = (res[('case', v, w, m, d)] for m, d in SCHEMES)
+        (converged if gap(a, b) <= 2 else unconverged).append(f'{v} ({w}, {gap(a, b):.1f})')
+        euler_gap.append(f'{v} ({w}) {gap(e, b):.1f}')
+    fx = res[('case', 'ED', 'fixed', 'rk4', 0.005)]
+    if fx['mean'] > 3 * fx['se_seeds']:
+        fixed_text = ('The ED arm on the resting object (Fig. 7) has a positive exponent, '
+                      f"{fx['mean']:.3f} ± {fx['se_seeds']:.3f} 1/s (RK4 0.005, {fx['seeds']} "
+                      'start states): its motion near the object is chaotic, not a closed limit '
+                      'cycle -- the `fixed` section\'s return map finds no period for some '
+                      'schemes.')
+    else:
+        fixed_text = ('The ED arm on the resting object (Fig. 7): '
+                      f"{fx['mean']:.3f} ± {fx['se_seeds']:.3f} 1/s (RK4 0.005), not positive "
+                      'by 3 standard errors: consistent with a limit cycle (exponent 0).')
+    efold = f" (a separation e-folds in about {1 / ed2['mean']:.0f} s)" if ed2['mean'] > 0 \
+        else ''
     chaotic = [f'{v} ({w})' for v, w in CASES
                if res[('case', v, w, 'rk4', 0.005)]['mean'] >
                3 * max(res[('case', v, w, 'rk4', 0.005)]['se_seeds'], 1e-12)]
@@ -246,14 +267,12 @@ def run(ctx) -> str:
         table(['scheme', 'measured (1/s)', 'linearised (1/s)', 'difference'], fp_rows), '',
         'Renormalisation interval (ED, moving objects, RK4 0.01, the same seeds):', '',
         table(['T_r (s)', 'lambda (1/s)'], tr_rows), '',
-        f"**Finding.** ED's exploration with moving objects is chaotic: lambda = "
-        f"{ed['mean']:.3f} ± {ed['se_seeds']:.3f} 1/s (RK4 0.01) and {ed2['mean']:.3f} ± "
-        f"{ed2['se_seeds']:.3f} 1/s (RK4 0.005), a separation e-folding in about "
-        f"{1 / ed2['mean']:.0f} s, shorter than a residence-plus-exploration cycle. "
-        'Positive by more than 3 standard errors over the seeds at RK4 0.005: ' +
-        (', '.join(chaotic) or 'none') + '. The other columns say whether the exponent is '
-        'converged in dt (RK4 0.01 against 0.005) and how far the paper\'s Euler 0.01 is from '
-        'the continuous model. The fixed-object ED attractor (Fig. 7) has a positive exponent '
-        'too: the motion near the resting object is chaotic, not a closed limit cycle, which '
-        'is why the `fixed` section finds no period for some schemes.']
+        f"**Finding.** With moving objects ED's lambda is {ed['mean']:.3f} ± "
+        f"{ed['se_seeds']:.3f} 1/s at RK4 0.01 and {ed2['mean']:.3f} ± {ed2['se_seeds']:.3f} "
+        f"1/s at RK4 0.005" + efold + '. Positive by more than 3 standard errors over the '
+        'seeds at RK4 0.005 (chaotic): ' + (', '.join(chaotic) or 'none') +
+        '. Converged in dt (RK4 0.01 against 0.005 within 2 combined standard errors): ' +
+        (', '.join(converged) or 'none') + '; not: ' + (', '.join(unconverged) or 'none') +
+        '. The paper\'s Euler 0.01 against RK4 0.005, difference in combined standard '
+        'errors: ' + ', '.join(euler_gap) + '. ' + fixed_text]
     return '\n'.join(lines)

@@ -257,6 +257,14 @@ def run(ctx) -> str:
     kl_free = [b_json[f'free {s}']['kl_of_mean'] for s in SHARES]
     kl_cyc = [b_json[f'cyclic {s}']['kl_of_mean'] for s in SHARES]
     kl_seed_free = [b_json[f'free {s}']['kl_per_seed']['mean'] for s in SHARES]
+
+    def entropy(p):
+        p = np.asarray(p, float)
+        return float(-np.sum(p[p > 0] * np.log(p[p > 0])))
+    flatter = all(entropy(b_json[f'cyclic {s}']['achieved_mean']) > entropy(s)
+                  for s in SHARES)
+    hopeless = sum(1 for g in range(n_geo)
+                   if not any(o[g]['late_objects'] == 3 for o in c_json.values()))
     best_c = max(range(len(c_rows)), key=lambda j: int(c_rows[j][5].split(' of ')[0]))
     free_rest = c_rows[0]
     return '\n'.join([
@@ -297,11 +305,14 @@ def run(ctx) -> str:
         f'In free order the achieved shares follow the prescribed ones: KL of the seed-mean '
         f'shares {min(kl_free):.4f} to {max(kl_free):.4f} nats over these {len(SHARES)} '
         f'prescriptions (largest: {SHARES[int(np.argmax(kl_free))]}; per seed up to '
-        f'{max(kl_seed_free):.3f}). In the cyclic order they are pulled towards 1/n (KL '
-        f'{min(kl_cyc):.3f} to {max(kl_cyc):.3f}): there the next object is open while the '
-        'current one charges, so the arm can leave before its charging time is used (our '
-        'reading; not isolated by a separate run). Shares and a prescribed cycle together '
-        'therefore do not work in this form; shares alone do.', '',
+        f'{max(kl_seed_free):.3f}). In the cyclic order they are further off (KL '
+        f'{min(kl_cyc):.3f} to {max(kl_cyc):.3f})' +
+        (', pulled towards 1/n (higher entropy than the prescribed ones in every case)'
+         if flatter else '') + ': there the next object is open while the current one '
+        'charges, so the arm can leave before its charging time is used (our reading; not '
+        'isolated by a separate run). With moving objects, shares and the prescribed cycle '
+        'together therefore do not work in this form; shares alone do (on three resting '
+        'objects on a triangle the two together do: `test/test_order.py`).', '',
         '**(c) Resting objects** (`target_motion: fixed`, v_tar_max = 0.1 m/s, n = 3, '
         f'{n_geo} random geometries with objects at least {MIN_SEPARATION:g} m apart, one run '
         f'of {steps_rest * base.dt:g} s each, deterministic):', '',
@@ -316,5 +327,6 @@ def run(ctx) -> str:
         'the gradient of U in the joint angles vanishes; the bias flattens a well (R_i -> '
         'sqrt(R_i^2 + b_i^2) >= R_i) but never makes it repelling, so the arm leaves a charged '
         'object only where another well pulls harder than the flattened one holds, and '
-        'resting objects never come closer to help. In the remaining geometries no setting '
-        'of the table keeps the arm switching.'])
+        f'resting objects never come closer to help. In {hopeless} of the {n_geo} '
+        'geometries no setting of the table has all three objects visited in the second '
+        'half.'])
