@@ -230,5 +230,5 @@ def run(ctx) -> str:
                      'none') + '); ' + (', '.join(k for k, p in periods.items()
                                                   if not p['period_crossings']) or 'none') +
         f' shows no period up to {K_MAX} crossings: there the motion near the object is not one '
-        'closed cycle (quasi-periodic or chaotic; issue 10\'s Lyapunov study would tell). Eq. '
-        '(9) does not apply here (v_tar_max = 0), as the paper notes.'])
+        'closed cycle (quasi-periodic or chaotic; the `lyapunov` section measures its '
+        'exponent). Eq. (9) does not apply here (v_tar_max = 0), as the paper notes.'])

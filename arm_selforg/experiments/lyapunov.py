@@ -236,8 +236,7 @@ def run(ctx) -> str:
         fixed_text = ('The ED arm on the resting object (Fig. 7) has a positive exponent, '
                       f"{fx['mean']:.3f} ± {fx['se_seeds']:.3f} 1/s (RK4 0.005, {fx['seeds']} "
                       'start states): its motion near the object is chaotic, not a closed limit '
-                      'cycle -- the `fixed` section\'s return map finds no period for some '
-                      'schemes.')
+                      'cycle (compare the `fixed` section\'s return map).')
     else:
         fixed_text = ('The ED arm on the resting object (Fig. 7): '
                       f"{fx['mean']:.3f} ± {fx['se_seeds']:.3f} 1/s (RK4 0.005), not positive "
