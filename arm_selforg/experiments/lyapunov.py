@@ -182,6 +182,7 @@ def run(ctx) -> str:
     e = [2 * res[('renorm', tr)]['se_seeds'] for tr in trs]
     ax.errorbar(trs, m, yerr=e, fmt='s-', color=pl.BLUE, capsize=3)
     ax.set_xscale('log')
+    ax.minorticks_off()
     ax.set_xticks(trs, [f'{x:g}' for x in trs])
     ax.set_xlabel('renormalisation interval $T_r$ (s)')
     ax.set_ylabel(r'$\lambda$ (1/s), ED moving, RK4 0.01')
