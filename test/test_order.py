@@ -22,6 +22,7 @@ ORDERED = dict(b_sequence='cyclic', b_shares=[0.5, 0.3, 0.2], b_max=0.8, tau_b_d
     ({'b_shares': [0.5, 0.6, -0.1]}, 'each > 0'),
     ({'b_shares': [0.5, 0.3, 0.3]}, 'sum to 1'),
     ({'b_shares': [0.5, 0.3, 0.2], 'b_weights': [1.0, 1.0, 1.0]}, 'cannot be combined'),
+    ({'b_shares': [0.9998, 0.0001, 0.0001]}, 'below dt'),
     ({'b_sequence': 'backwards'}, 'one of free, cyclic')])
 def test_bad_order_parameters_are_one_line_naming_them(bad, word):
     with pytest.raises(ParameterError) as exc:

@@ -81,6 +81,12 @@ def check(values) -> None:
     if min(s) <= 0.0 or abs(math.fsum(s) - 1.0) > 1e-6:
         raise ParameterError(f"parameter 'b_shares' = {s!r}: allowed shares each > 0 that sum "
                              f'to 1 (sum {math.fsum(s):.6g})')
+    fastest = n * min(s) * values['tau_b_up']
+    if fastest < values['dt']:
+        raise ParameterError(f"parameter 'b_shares' = {s!r}: the smallest share gives a charging "
+                             f"time n s_i tau_b_up = {fastest:.3g} s below dt = {values['dt']} s "
+                             f"(the bias step would overshoot): allowed shares each >= "
+                             f"{values['dt'] / (n * values['tau_b_up']):.3g}")
     if w:
         raise ParameterError("parameter 'b_shares' cannot be combined with 'b_weights': "
                              'allowed one of them (b_shares sets the charging times, b_weights '
