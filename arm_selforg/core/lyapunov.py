@@ -8,8 +8,11 @@ Euclidean norm, mixed units: the exponent does not depend on the norm). Every
 ``renorm_steps`` steps the distance d is measured, ln(d / d0) kept, and the second arm moved
 back to distance d0 along the same direction. The exponent is the mean of ln(d / d0) over the
 elapsed time (1/s). Both arms are advanced by the engine's own loops: the equations are not
-written a second time. With moving objects the system is driven (non-autonomous) and the
-exponent is that of the arm given the objects' paths.
+written a second time. A third arm, an unperturbed copy of the first, checks the engine: it
+must stay equal to the first bit for bit (an arm's numbers do not depend on its neighbours);
+a run where it does not is flagged ``engine_fault`` and gets no exponent. With moving
+objects the system is driven (non-autonomous) and the exponent is that of the arm given the
+objects' paths.
 """
 from __future__ import annotations
 
@@ -40,13 +43,15 @@ def largest_exponent(params_list: list[Params], steps: int, *, d0: float = 1e-8,
     of the first perturbation). ``steps`` after ``transient_steps``, renormalised every
     ``renorm_steps`` steps. Returns per run: ``exponent`` (1/s), ``growth`` (ln(d / d0) of each
     interval), ``interval_s`` (the renormalisation interval, s), ``finite`` (False when a
-    distance was not finite or zero: the exponent is then NaN) and ``runaway`` (the first arm's
-    f passed the scheme's stability limit, :mod:`.stability`)."""
-    pairs = [p for p in params_list for _ in (0, 1)]
-    ens = Ensemble(pairs, episode_capacity=16, kernel=kernel)
+    distance was not finite or zero: the exponent is then NaN), ``runaway`` (the first arm's
+    f passed the scheme's stability limit, :mod:`.stability`) and ``engine_fault`` (the
+    unperturbed copy left the first arm: no exponent)."""
+    arms = [p for p in params_list for _ in range(3)]
+    ens = Ensemble(arms, episode_capacity=16, kernel=kernel)
     if transient_steps > 0:
-        ens.advance(transient_steps)        # both arms of a pair stay equal, bit for bit
-    a, b = np.arange(0, len(pairs), 2), np.arange(1, len(pairs), 2)
+        ens.advance(transient_steps)        # the three arms of a run stay equal, bit for bit
+    a, c, b = (np.arange(j, len(arms), 3) for j in range(3))
+    fault = np.zeros(len(params_list), bool)
     x = _state(ens, a)
     direction = np.stack([np.random.Generator(np.random.PCG64([int(p.seed), 1])).standard_normal(
         x.shape[1]) for p in params_list])
@@ -58,6 +63,7 @@ def largest_exponent(params_list: list[Params], steps: int, *, d0: float = 1e-8,
     for k in range(m):
         ens.advance(renorm_steps)
         xa, xb = _state(ens, a), _state(ens, b)
+        fault |= ~np.all(xa == _state(ens, c), axis=1)
         diff = xb - xa
         d = np.linalg.norm(diff, axis=1)
         ok = np.isfinite(d) & (d > 0)
@@ -71,7 +77,9 @@ def largest_exponent(params_list: list[Params], steps: int, *, d0: float = 1e-8,
     for j, p in enumerate(params_list):
         T = renorm_steps * p.dt
         g = growth[:, j]
-        out.append({'seed': int(p.seed), 'exponent': float(g.mean() / T) if finite[j]
-                    else math.nan, 'growth': g.astype(np.float32), 'interval_s': T,
-                    'finite': bool(finite[j]), 'runaway': bool(runaway[j])})
+        ok = finite[j] and not fault[j]
+        out.append({'seed': int(p.seed), 'exponent': float(g.mean() / T) if ok else math.nan,
+                    'growth': g.astype(np.float32), 'interval_s': T,
+                    'finite': bool(finite[j]), 'runaway': bool(runaway[j]),
+                    'engine_fault': bool(fault[j])})
     return out

@@ -14,6 +14,8 @@ depend on T_r (0.25, 1, 4 s).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..core.config import preset
@@ -81,14 +83,16 @@ def fixpoint_exponent(params, arm) -> float:
 
 def summary(runs: list[dict]) -> dict:
     """Mean and seed s.e. of the exponents; the batch-means s.e. of the pooled growth."""
-    ex = [r['exponent'] for r in runs]
+    ex = [r['exponent'] for r in runs if not r.get('engine_fault')]
     sp = seed_spread(ex)
     T = runs[0]['interval_s']
-    pooled = [series_mean(np.asarray(r['growth'], float) / T) for r in runs]
+    pooled = [series_mean(np.asarray(r['growth'], float) / T) for r in runs
+              if not r.get('engine_fault')] or [{'se': math.nan}]
     se_b = float(np.sqrt(np.nansum([p['se'] ** 2 for p in pooled])) / len(pooled))
     return {'mean': sp['mean'], 'sd': sp['sd'], 'se_seeds': sp['se'], 'se_batches': se_b,
             'seeds': sp['n'], 'finite': sum(1 for r in runs if r['finite']),
-            'runaway': sum(1 for r in runs if r.get('runaway')), 'exponents': ex}
+            'runaway': sum(1 for r in runs if r.get('runaway')), 'exponents': ex,
+            'engine_faults': sum(1 for r in runs if r.get('engine_fault'))}
 
 
 def fmt(s: dict, digits: int = 3) -> str:
@@ -96,7 +100,9 @@ def fmt(s: dict, digits: int = 3) -> str:
         return 'n/a'
     return (f"{s['mean']:.{digits}f} ± {s['se_seeds']:.{digits}f} "
             f"({s['se_batches']:.{digits}f})" +
-            (f" [{s['runaway']} of {s['seeds']} runaway]" if s['runaway'] else ''))
+            (f" [{s['runaway']} of {s['seeds']} runaway]" if s['runaway'] else '') +
+            (f" [{s['engine_faults']} run(s) dropped: engine fault]" if s['engine_faults']
+             else ''))
 
 
 def run(ctx) -> str:
@@ -222,6 +228,10 @@ def run(ctx) -> str:
         'seconds': seconds, 'seeds': seeds, 'renorm_s': RENORM_S, 'transient_s': TRANSIENT_S,
         'd0': D0, 'fixpoint_theory': theory, 'fixpoint_rest_state': rest,
         'results': {' '.join(str(x) for x in k): v for k, v in res.items()}})
+    faults = sum(v['engine_faults'] for k, v in res.items()
+                 if not (k[0] == 'renorm' and k[1] == RENORM_S))
+    total = sum(v['seeds'] + v['engine_faults'] for k, v in res.items()
+                if not (k[0] == 'renorm' and k[1] == RENORM_S))
     ed = res[('case', 'ED', 'moving', 'rk4', 0.01)]
     ed2 = res[('case', 'ED', 'moving', 'rk4', 0.005)]
 
@@ -257,7 +267,10 @@ def run(ctx) -> str:
         'driven: lambda is the exponent of the arm given the object paths. '
         f'{len(seeds)} seeds x {seconds:g} s per cell; cells: mean ± standard error over the '
         'seeds (in brackets: the batch-means standard error of the pooled growth series, 20 '
-        'batches per run). Files: `lyapunov.png`, `lyapunov.csv`, `lyapunov.json`.', '',
+        'batches per run). A third arm per run, an unperturbed copy of the first, must stay '
+        'equal to it bit for bit; runs where the engine broke that are dropped and counted: '
+        f'{faults} of {total} here. Files: `lyapunov.png`, `lyapunov.csv`, `lyapunov.json`.',
+        '',
         table(['case', 'RK4 dt = 0.01 (1/s)', 'RK4 dt = 0.005 (1/s)',
                'Euler dt = 0.01 (1/s), the paper\'s'], rows), '',
         '**Method checks.** The known system: the constant-dissipation arm on Fig. 7\'s object '

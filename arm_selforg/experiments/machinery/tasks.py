@@ -177,7 +177,7 @@ def compute_lyapunov(tasks: list[dict]) -> list[dict]:
     wall = time.perf_counter() - t0
     out, k = [], 0
     for pl in plists:
-        out.append({'runs': runs[k:k + len(pl)], 'arm_steps': 2 * (steps + transient) * len(pl),
+        out.append({'runs': runs[k:k + len(pl)], 'arm_steps': 3 * (steps + transient) * len(pl),
                     'wall_s': wall * len(pl) / len(plist)})
         k += len(pl)
     return out
