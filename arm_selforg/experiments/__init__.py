@@ -25,6 +25,8 @@ EXPERIMENTS = {
     'distinguishable': 'distinguishable',
     'plant': 'plant',
     'noise': 'noise',
+    'lyapunov': 'lyapunov',
+    'order': 'order',
 }
 """Experiment name -> module in this package, in report order."""
 
