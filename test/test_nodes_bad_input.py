@@ -65,6 +65,15 @@ def test_bad_targets_and_internals(ros_env, tmp_path):
         assert wait_for(lambda: 'NaN/inf' in log_text(controller) and
                         'expected n_targets = 3' in log_text(controller), timeout=30)
         assert probe.messages(TOPIC_JOINT_STATES) == []    # no valid targets: no step
+        # good positions in another frame or none (issue 11: accepted silently): ignored
+        for frame in ('world', ''):
+            msg = pose_array([(0.5, 0.5), (-1.0, 0.2), (0.3, -1.2)])
+            msg.header.frame_id = frame
+            pub.publish(msg)
+        assert wait_for(lambda: "targets in frame 'world' (header.frame_id): ignored" in
+                        log_text(controller) and "targets in frame ''" in log_text(controller),
+                        timeout=30), log_text(controller)[-2000:]
+        assert probe.messages(TOPIC_JOINT_STATES) == []
         # far outside the workspace: used (the arm cannot reach them), warned, finite
         pub.publish(pose_array([(1e6, 0.0), (0.0, -1e6), (-1e6, 1e6)]))
         assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= 50, timeout=30)

@@ -89,7 +89,8 @@ class Controller(base.SuiteNode):
     # --- inputs -----------------------------------------------------------------------------
     def on_targets(self, msg):
         if msg.header.frame_id != self.frame:
-            return self.warn('targets frame', f'targets in frame {msg.header.frame_id!r} '
+            return self.warn('targets frame ' + msg.header.frame_id, f'targets in frame '
+                             f'{msg.header.frame_id!r} '
                              f'(header.frame_id): ignored, allowed only {self.frame!r} (the '
                              'arm has no TF lookup)')
         try:
