@@ -113,11 +113,15 @@ def test_a_time_base_the_suite_cannot_have_is_refused_before_start(tmp_path):
         with pytest.raises(ParameterError) as exc:
             plan(*args, **kw)
         assert all(w in str(exc.value) for w in words), str(exc.value)
-    # agreeing explicit values are taken as given, for every node
-    nodes = by_name(plan('ed.yaml', sim))
-    assert {overrides(n)['use_sim_time'] for n in nodes.values()} == {True}
-    # so is the launch argument (ros2 launch ... use_sim_time:=true), checked the same way
-    nodes = by_name(plan('ed.yaml', use_sim_time='true'))
+    # agreeing explicit values are taken as given, by every node but a controller that
+    # publishes /clock (its node clock stays on wall time; it stamps step * dt)
+    for p in (plan('ed.yaml', sim), plan('ed.yaml', use_sim_time='true')):
+        nodes = by_name(p)
+        assert {n: overrides(v)['use_sim_time'] for n, v in nodes.items()} == {
+            **dict.fromkeys(nodes, True), 'controller': False}
+    # an external arm with no driver of ours, in a simulator that owns /clock: every node,
+    # robot_state_publisher too, on that clock (it used to stay on wall time)
+    nodes = by_name(plan('ed.yaml', 'external.yaml', use_sim_time='true'))
     assert {overrides(n)['use_sim_time'] for n in nodes.values()} == {True}
     with pytest.raises(ParameterError, match='nothing publishes /clock'):
         plan('ed.yaml', 'external.yaml', arm_driver='mock', use_sim_time='true')

@@ -158,7 +158,7 @@ def run(args) -> int:
 def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
     """Start the nodes, watch them, stop them; the summary (temporary files in ``tmp``)."""
     from ..graph.monitor import format_summary
-    from ..graph.parameters import SUITE_NODES, use_sim_time
+    from ..graph.parameters import SUITE_NODES, node_use_sim_time
     params_file = os.path.join(tmp, 'params.yaml')
     with open(params_file, 'w', encoding='utf-8') as fh:
         fh.write(params_text)
@@ -179,7 +179,7 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
             cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args',
                    '--params-file', params_file]
             if name in SUITE_NODES:     # one time base: /clock iff the controller owns it
-                sim_time = settings.get('use_sim_time', use_sim_time(name, settings))
+                sim_time = node_use_sim_time(name, settings, settings.get('use_sim_time'))
                 cmd += ['-p', f'use_sim_time:={str(sim_time).lower()}']
             if name == 'metrics':
                 cmd += ['-p', f'summary_file:={summary_file}']

@@ -12,7 +12,8 @@ Definitions (docs/CHOICES.md):
   ends, G steps late, at the first step of a gap of G steps (eq9: G = 0, no merging).
 * P_close = following steps / all steps.
 * *The target of an episode* is the object that was nearest to the hand (Euclidean R_i) in
-  the largest number of the episode's steps; ties go to the lower index.
+  the largest number of the episode's following steps (a merged gap's steps do not vote);
+  ties go to the lower index.
 * P_new = (consecutive episode pairs whose targets differ) / (episodes - 1); undefined (NaN)
   with fewer than two episodes.
 * An episode still open when a run ends is closed after its last following step

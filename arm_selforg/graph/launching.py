@@ -19,8 +19,7 @@ from dataclasses import dataclass, field
 from ..core.config import command_line, read_parameter_file
 from ..core.params import ParameterError
 from .parameters import (ALL_SETTINGS, DRIVER_NODES, DRIVERS, check_suite,
-                         explicit_use_sim_time, publishes_clock)
-from .parameters import use_sim_time as suite_sim_time
+                         explicit_use_sim_time, node_use_sim_time)
 
 PACKAGE = 'arm_selforg'
 RSP = 'robot_state_publisher'
@@ -110,7 +109,7 @@ def plan(config: str, overlay: str = '', arm_driver: str = '',
     if driver != 'none':
         names.append(DRIVER_NODES[driver])
     for name in names:
-        sim_time = suite_sim_time(name, settings) if given is None else given
+        sim_time = node_use_sim_time(name, settings, given)
         out.nodes.append(NodeLaunch(PACKAGE, name, name, (*files, {
             **overrides, 'use_sim_time': sim_time})))
     if flag(robot_state_publisher, 'robot_state_publisher'):
@@ -118,7 +117,8 @@ def plan(config: str, overlay: str = '', arm_driver: str = '',
             with open(os.path.join(share, 'urdf', 'arm.urdf'), encoding='utf-8') as fh:
                 urdf = fh.read()
             out.nodes.append(NodeLaunch(RSP, RSP, RSP, ({
-                'robot_description': urdf, 'use_sim_time': publishes_clock(settings)},)))
+                'robot_description': urdf,
+                'use_sim_time': node_use_sim_time(RSP, settings, given)},)))
         else:
             out.notes.append(
                 f'{RSP} is not installed (sudo apt install ros-$ROS_DISTRO-robot-state-'

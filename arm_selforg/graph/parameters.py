@@ -198,6 +198,16 @@ def use_sim_time(node: str, settings: dict) -> bool:
     return publishes_clock(settings) and node != 'controller'
 
 
+def node_use_sim_time(node: str, settings: dict, given: bool | None) -> bool:
+    """The use_sim_time ``up`` and the launch file give ``node`` (a suite node or
+    robot_state_publisher): the one time base (:func:`use_sim_time`) unless the files or the
+    command line give one (``given``), which every node then takes, but for a controller that
+    publishes /clock: its node clock stays on wall time."""
+    if given is None or (node == 'controller' and publishes_clock(settings)):
+        return use_sim_time(node, settings)
+    return given
+
+
 def time_base_problem(node: str, settings: dict, sim_time: bool) -> str | None:
     """Why an explicit ``use_sim_time`` = ``sim_time`` on ``node`` mixes time bases (None when
     it does not, or may not: an external arm with no driver of ours may run in a simulator

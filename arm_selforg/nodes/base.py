@@ -51,6 +51,10 @@ ROS_TYPES = {'float': ParameterType.PARAMETER_DOUBLE, 'int': ParameterType.PARAM
              'names': ParameterType.PARAMETER_STRING_ARRAY}
 
 
+_ARGV: list[str] | None = None
+"""The command line :func:`run` started the node with (its namespace is read from it)."""
+
+
 class StartupError(Exception):
     """A problem found at start: printed as one line, exit status 2."""
 
@@ -124,9 +128,10 @@ class SuiteNode(QuietNode):
     def __init__(self, name: str):
         # in a namespace /a the suite's clock is /a/clock: rclpy's time source subscribes to
         # /clock, remapped here; the controller publishes the relative 'clock'
-        ns = topics.namespace_from_args(sys.argv, name)
+        ns = topics.namespace_from_args(_ARGV or sys.argv, name)
+        self._clock_topic = '/clock' if ns == '/' else f'{ns}/clock'
         super().__init__(name, cli_args=None if ns == '/' else [
-            '--ros-args', '-r', f'/clock:={ns}/clock'])
+            '--ros-args', '-r', f'/clock:={self._clock_topic}'])
         self.frame = topics.frame(self.get_namespace())
         """The suite's base frame in this node's namespace (frame_id of targets, hand)."""
         self._table = gp.SETTINGS.get(name, {})
@@ -178,7 +183,8 @@ class SuiteNode(QuietNode):
         if self.get_parameter('use_sim_time').value:
             def check():
                 timer.cancel()
-                if self.get_clock().now().nanoseconds == 0:
+                if self.get_clock().now().nanoseconds == 0 and \
+                        self.count_publishers(self._clock_topic) == 0:
                     self.get_logger().warning(
                         f'use_sim_time is true but no /clock came in {CLOCK_WAIT_S:g} s: '
                         'stamps are 0 (publish_clock true on the controller, or use_sim_time '
@@ -381,7 +387,8 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
     """Init, build the node, spin until Ctrl-C/SIGTERM/shutdown, clean up in the order that
     leaves no shared-memory segments behind. Returns the exit status: 0, or 2 for a start-up
     error (StartupError, ParameterError or one of ``user_errors``, printed as one line)."""
-    argv = sys.argv if args is None else args
+    global _ARGV
+    argv = _ARGV = sys.argv if args is None else args
     if answer_help(name, sys.modules[factory.__module__].__doc__, argv):
         return 0
     # rclpy's handler shuts the context down and then chains to the Python handler; ours only

@@ -111,11 +111,13 @@ def geometric_score(trace: np.ndarray, col: dict, params, every: int) -> dict:
 
 def pack_key(task: dict) -> str:
     """Tasks with equal keys can run in one ensemble: the same steps and options, variant,
-    number of objects and integrator (what core.engine.Ensemble requires)."""
+    number of objects and integrator (what core.engine.Ensemble requires), and dt (a pack's
+    Lyapunov renormalisation interval in steps is taken from its first task's dt)."""
     import json
     p = task['params']
     return json.dumps([task['steps'], task.get('options', {}), p.get('variant'),
-                       p.get('n_targets'), p.get('integrator')], sort_keys=True, default=float)
+                       p.get('n_targets'), p.get('integrator'), p.get('dt')], sort_keys=True,
+                      default=float)
 
 
 SECTION_STATE = ('cos alpha', 'sin alpha', 'cos beta', 'sin beta', 'v_alpha', 'v_beta')
