@@ -31,7 +31,8 @@ def test_history_depth_holds_stall_seconds_at_the_topic_rate():
 @pytest.mark.timeout(240)
 def test_a_recorder_stopped_for_3_s_at_100_hz_loses_nothing(ros_env, tmp_path):
     """SIGSTOP the recorder for 3 s mid-run: with keep-last 100 (1 s) this lost about 200
-    messages per 100 Hz topic (bench_loss.py, medians of 3); with STALL_S seconds of history every message arrives after it resumes."""
+    messages per 100 Hz topic (bench_loss.py, medians of 3); with STALL_S seconds of history
+    every message arrives after it resumes."""
     bag, logs = tmp_path / 'run', tmp_path / 'logs'
     up = subprocess.Popen([sys.executable, '-m', 'arm_selforg', 'up', '--config',
                            os.path.join(REPO, 'config', 'ed.yaml'), '--duration', '14',
