@@ -217,6 +217,22 @@ def test_an_arm_gives_the_same_bits_in_any_block_and_lane():
                 assert np.array_equal(getattr(a, name), getattr(other, name)), name
 
 
+@pytest.mark.parametrize('kernel', ['reference', 'fast'])
+def test_a_non_finite_arm_counts_in_its_own_histogram_only(kernel):
+    """A distance R_i that is NaN (an arm state gone non-finite, e.g. written by a caller as
+    the Lyapunov runs do) falls in the last bin of its own arm's rho(R_i): int(NaN) is
+    INT64_MIN, which (wrapped around) once indexed the next arm's row, and past the end of the
+    histogram for the last arm (a heap write). Arm 0 NaN, arm 1 healthy; 200 steps."""
+    p = preset('ED', seed=3)
+    n, steps, bins = p.n_targets, 200, 6
+    ens = Ensemble([p, p], hist_bins=bins, kernel=kernel)
+    ens.arm[0] = np.nan
+    ens.advance(steps)
+    healthy = run(p, steps, hist_bins=bins).hist
+    assert np.array_equal(ens.hist[1], healthy)
+    assert ens.hist[0, -1] == steps * n and ens.hist[0, :-1].sum() == 0
+
+
 def test_the_nodes_stepper_gives_the_engines_bits():
     """Stepper (one entry call per step, as the controller) with the objects of ObjectStream
     (as the targets node) equals the engine's run, step by step for RK4 too."""

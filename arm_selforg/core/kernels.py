@@ -143,9 +143,11 @@ def build(variant) -> Kernels:
     @equation
     def hist_bin(R, p, nb):
         """The bin of a distance R (m) in rho(R_i)'s histogram of nb bins over [0, r_area + L]
-        (scalars only: see following.tracker_step)."""
-        hb = int(R / (p.r_area + p.l1 + p.l2) * nb)
-        return hb if hb < nb else nb - 1
+        (scalars only: see following.tracker_step). Clamped before the conversion: a NaN R
+        (a non-finite state) goes to the last bin, as R beyond the range; int(NaN) would be
+        INT64_MIN, an index outside the histogram (numba checks no bounds)."""
+        x = R / (p.r_area + p.l1 + p.l2) * nb
+        return int(x) if x < nb else nb - 1
 
     # --- the readable loop: one arm ---------------------------------------------------------
     @helper
