@@ -301,6 +301,19 @@ class McapScan:
     def _problem(self, text: str) -> None:
         self.problems.append(f'{self.path}: {text}')
 
+    def _chunk_messages(self, chunk, contents):
+        """A good chunk's records: count it, note its schemas and channels, yield its
+        (offset, Message) pairs."""
+        self.chunks_ok += 1
+        self.compression = chunk.compression or self.compression
+        for offset, rec in contents:
+            if isinstance(rec, Schema):
+                self._note_schema(rec)
+            elif isinstance(rec, Channel):
+                self._note_channel(rec)
+            elif isinstance(rec, Message):
+                yield offset, rec
+
     def _note_channel(self, ch: Channel) -> None:
         """A channel record from the data section; it overrides a summary that disagrees."""
         known = self.channels.get(ch.id)
@@ -347,15 +360,8 @@ class McapScan:
                     self._problem(f'corrupt chunk at byte {off} ({why}); its messages are '
                                   f'skipped')
                     continue
-                self.chunks_ok += 1
-                self.compression = chunk.compression or self.compression
-                for _, rec in contents:
-                    if isinstance(rec, Schema):
-                        self._note_schema(rec)
-                    elif isinstance(rec, Channel):
-                        self._note_channel(rec)
-                    elif isinstance(rec, Message):
-                        yield rec
+                for _, rec in self._chunk_messages(chunk, contents):
+                    yield rec
             for mi in (self.summary.metadata_indexes or []):
                 try:
                     rec, _ = _record(mm, mi.offset)
@@ -496,16 +502,9 @@ class McapScan:
                 self.damage.append(d)
                 self._problem(d.what)
             seen = ChunkSeen(pos, end)
-            self.chunks_ok += 1
-            self.compression = chunk.compression or self.compression
-            for offset, rec in contents:
-                if isinstance(rec, Schema):
-                    self._note_schema(rec)
-                elif isinstance(rec, Channel):
-                    self._note_channel(rec)
-                elif isinstance(rec, Message):
-                    seen.messages.setdefault(rec.channel_id, set()).add((rec.log_time, offset))
-                    yield rec
+            for offset, rec in self._chunk_messages(chunk, contents):
+                seen.messages.setdefault(rec.channel_id, set()).add((rec.log_time, offset))
+                yield rec
             self.chunks.append(seen)
             return seen, end
         # every reading fails: the chunk is lost; go on after it if a record starts there

@@ -57,27 +57,39 @@ def lockstep_verdict(step: int, current: int) -> str:
     return 'ahead' if step > current + MAX_AHEAD else 'ok'
 
 
-class LockstepQueue:
-    """Targets by step; the object velocity for RK4 from the positions of step k - 1."""
+class StepBuffer:
+    """Lockstep inputs by step: a pair of values per step, from messages stamped step * dt,
+    held until the controller takes that step."""
 
-    def __init__(self, dt: float):
-        self.dt = dt
+    def __init__(self):
         self.buf: dict[int, tuple] = {}
-        self.prev = None          # (step, tx, ty) of the last step taken
 
-    def put(self, step: int, tx, ty, current: int) -> str:
-        """Keep the targets of ``step`` unless taken already or too far ahead (the verdict)."""
+    def put(self, step: int, a, b, current: int) -> str:
+        """Keep (a, b) for ``step`` unless taken already or too far ahead (the verdict)."""
         verdict = lockstep_verdict(step, current)
         if verdict == 'ok':
-            self.buf[step] = (tx, ty)
+            self.buf[step] = (a, b)
         return verdict
 
     def ready(self, step: int) -> bool:
         return step in self.buf
 
+    def take(self, step: int) -> tuple:
+        return self.buf.pop(step)
+
+
+class LockstepQueue(StepBuffer):
+    """Targets (tx, ty) by step; the object velocity for RK4 from the positions of step
+    k - 1."""
+
+    def __init__(self, dt: float):
+        super().__init__()
+        self.dt = dt
+        self.prev = None          # (step, tx, ty) of the last step taken
+
     def take(self, step: int):
         """(tx, ty, vx, vy) for ``step``."""
-        tx, ty = self.buf.pop(step)
+        tx, ty = super().take(step)
         if self.prev is not None and self.prev[0] == step - 1:
             vx, vy = (tx - self.prev[1]) / self.dt, (ty - self.prev[2]) / self.dt
         else:
@@ -86,24 +98,9 @@ class LockstepQueue:
         return tx, ty, vx, vy
 
 
-class LockstepArm:
-    """External arm in lockstep: the measured joint angles (rad) by step, from joint_states
-    stamped step * dt (a lockstep driver publishes them after each command)."""
-
-    def __init__(self):
-        self.buf: dict[int, tuple[float, float]] = {}
-
-    def put(self, step: int, alpha: float, beta: float, current: int) -> str:
-        verdict = lockstep_verdict(step, current)
-        if verdict == 'ok':
-            self.buf[step] = (alpha, beta)
-        return verdict
-
-    def ready(self, step: int) -> bool:
-        return step in self.buf
-
-    def take(self, step: int) -> tuple[float, float]:
-        return self.buf.pop(step)
+class LockstepArm(StepBuffer):
+    """External arm in lockstep: the measured joint angles (alpha, beta) (rad) by step, from
+    joint_states stamped step * dt (a lockstep driver publishes them after each command)."""
 
 
 class LatestTargets:
