@@ -19,6 +19,7 @@ import math
 import os
 import signal
 import sys
+import threading
 import time
 from typing import Any, Callable
 
@@ -43,6 +44,8 @@ from ..graph import topics
 RCLError = _rclpy.RCLError
 
 BIG = 1e300
+DESTROY_WAIT_S = 5.0
+"""The longest a node's exit waits for rclpy to release its handle (:func:`destroy_bounded`)."""
 CLOCK_WAIT_S = 30.0
 """A node on sim time warns when no /clock came within this many seconds of its start."""
 ROS_TYPES = {'float': ParameterType.PARAMETER_DOUBLE, 'int': ParameterType.PARAMETER_INTEGER,
@@ -440,6 +443,19 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
         if executor is not None:
             executor.shutdown()
         if node is not None:
-            node.destroy_node()
+            destroy_bounded(name, node)
         rclpy.try_shutdown()
     return status
+
+
+def destroy_bounded(name: str, node) -> None:
+    """``node.destroy_node()``, waiting at most DESTROY_WAIT_S: once its publishers and
+    subscriptions are gone, rclpy waits for the node handle to be out of use, and we saw that
+    wait never end after a lockstep run (stack: rclpy destroy_when_not_in_use), so the node
+    was killed. The DDS participant belongs to the context, shut down next either way."""
+    worker = threading.Thread(target=node.destroy_node, daemon=True)
+    worker.start()
+    worker.join(DESTROY_WAIT_S)
+    if worker.is_alive():
+        print(f'{name}: the node handle was still in use {DESTROY_WAIT_S:g} s after the '
+              'executor shut down; exiting without it', file=sys.stderr, flush=True)
