@@ -25,6 +25,7 @@ COMMANDS = {
     'analyze': 'arm_selforg.commands.analyze',
     'experiments': 'arm_selforg.commands.run_experiments',
     'animate': 'arm_selforg.commands.animate',
+    'cache': 'arm_selforg.commands.cache',
 }
 
 

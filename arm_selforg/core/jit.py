@@ -14,6 +14,12 @@ Three kinds of compiled functions:
   variant defined outside the package, can never run stale compiled code. numba's own cache
   checks only the time stamp of the file that defines the entry point.
 
+Compiled closures (a kernel family: the kernels of one variant, built by ``kernels.build``)
+are named by :class:`Family`: every function compiled from a closure carries the family's
+label and the digest of its key in its symbol, so that two families never define one symbol
+with different code, whichever process compiled them and in whichever order
+(docs/CHOICES.md, "compiled closures"). The decorators refuse a closure without a family.
+
 ``NUMBA_DISABLE_JIT=1`` runs all of it as plain Python (the transcendentals of
 :mod:`.mathfn` included), bit for bit the same arithmetic except that subnormals are not
 flushed to zero there (no FTZ/DAZ), only slower; caching is then off.
@@ -59,17 +65,18 @@ CORE_KEY = source_hash(_core_sources())
 class _KeyedCache(FunctionCache):
     """numba's FunctionCache keyed on ``key`` instead of the file's time stamp and bytecode.
 
-    The key is part of the file names (``<function>-<tag>-<key>.nbi/.nbc``): two processes
+    The key is part of the file names (``<function>-<key digest>.nbi/.nbc``): two processes
     compiling the same entry from different sources (an edit while a run goes on) can never
-    pair one's index with the other's code, a race numba's shared file names allow. ``tag``
-    separates entry points built from one template (one per variant). When one is saved, the
-    same entry's files under other keys (or from another line of its file) are removed."""
+    pair one's index with the other's code, a race numba's shared file names allow. When one
+    is saved, the files matching ``stale`` (a glob: the same entry under other keys, or from
+    another line of its file) other than its own are removed."""
 
-    def __init__(self, py_func, key: str, tag: str):
+    def __init__(self, py_func, key: str, mark: str = ''):
         self._key = key
         super().__init__(py_func)
-        self._prefix = self._impl.filename_base + (f'-{tag}' if tag else '')
-        self._digest = hashlib.sha256(key.encode()).hexdigest()[:16]
+        self._prefix = self._impl.filename_base
+        self._digest = digest(key)
+        self._stale = _stale_glob(self._prefix, mark)
         self._cache_file = IndexDataCacheFile(cache_path=self._cache_path,
                                               filename_base=f'{self._prefix}-{self._digest}',
                                               source_stamp=key)
@@ -79,11 +86,8 @@ class _KeyedCache(FunctionCache):
 
     def save_overload(self, sig, data):
         super().save_overload(sig, data)
-        # the same entry under other keys, or at another line of its file: stale
         mine = f'{self._prefix}-{self._digest}.'
-        pattern = re.sub(r'-\d+(\.py\d+)', r'-*\1', glob.escape(self._prefix), count=1)
-        for path in glob.glob(os.path.join(glob.escape(self._cache_path),
-                                           pattern + '-' + '[0-9a-f]' * 16 + '.*nb[ic]')):
+        for path in glob.glob(os.path.join(glob.escape(self._cache_path), self._stale)):
             if not os.path.basename(path).startswith(mine):
                 try:
                     os.remove(path)
@@ -91,8 +95,38 @@ class _KeyedCache(FunctionCache):
                     pass
 
 
+def digest(key: str) -> str:
+    """The first 16 hex digits of SHA-256(key): a key's mark in file and symbol names."""
+    return hashlib.sha256(key.encode()).hexdigest()[:16]
+
+
+def _stale_glob(filename_base: str, mark: str = '') -> str:
+    """The glob of an entry's cache files under any key and line: ``filename_base`` is
+    ``<module>.<qualname>-<line>.py<ver>``; ``mark`` (a family's digest inside the qualname)
+    and the line become wildcards."""
+    base = glob.escape(filename_base)      # a mark is hex digits: escaping leaves it alone
+    if mark:
+        base = base.replace(mark, '*')
+    return re.sub(r'-\d+(\.py\d+)$', r'-*\1', base) + '-' + '[0-9a-f]' * 16 + '.*nb[ic]'
+
+
+def _unnamed_closure(fn) -> bool:
+    """A function numba cannot tell apart from another built by the same code: a closure
+    (``<locals>`` in its qualified name) or one made by exec (no module)."""
+    return '<locals>' in fn.__qualname__ or getattr(fn, '__module__', None) is None
+
+
+def _refuse_unnamed(fn):
+    if _unnamed_closure(fn) and not getattr(fn, '_family', None):
+        raise TypeError(
+            f'{fn.__qualname__}: a compiled closure needs a jit.Family (numba names compiled '
+            'functions by module, name and a per-process counter, so two closures of one '
+            'template would share a symbol in the cache)')
+
+
 def equation(fn):
     """Decorator: a scalar equation, inlined into its callers (numba IR)."""
+    _refuse_unnamed(fn)
     return numba.njit(inline='always', **OPTIONS)(fn)
 
 
@@ -100,15 +134,57 @@ def helper(fn):
     """Decorator: a compiled piece of a kernel's loops, compiled once and called (LLVM
     inlines the small ones); inlining these at numba's IR level multiplied compile times
     by ten (each RK4 stage copies the right-hand side)."""
+    _refuse_unnamed(fn)
     return numba.njit(**OPTIONS)(fn)
 
 
-def entry(fn=None, *, parallel: bool = False, key: str = CORE_KEY, tag: str = ''):
+def entry(fn=None, *, parallel: bool = False, key: str = CORE_KEY):
     """Decorator: a compiled entry point, cached under ``key`` (default: the core's hash); it
     releases the GIL, so serial entries can run side by side in Python threads."""
     def wrap(f):
+        _refuse_unnamed(f)
         disp = numba.njit(parallel=parallel, nogil=True, **OPTIONS)(f)
         if not DISABLED:
-            disp._cache = _KeyedCache(disp.py_func, key, tag)
+            fam = getattr(f, '_family', None)
+            disp._cache = _KeyedCache(disp.py_func, key, fam.mark if fam else '')
         return disp
     return wrap(fn) if fn is not None else wrap
+
+
+class Family:
+    """The compiled closures of one kernel family (one variant's kernels), named apart.
+
+    numba names a compiled function by its module, qualified name, argument types and a
+    counter of the process that compiled it (``build.<locals>.rates_block`` + ``v67``). The
+    closures that one template builds for two families share all of that but the counter, and
+    two processes' counters coincide: a cached TP kernel and a cached ED kernel then both
+    define and call ``rates_block v67``, and once both are loaded into one process the JIT
+    links every call to the first definition loaded (issue 19: TP stepped with ED's
+    equations). So every closure of a family gets ``__<label>_<digest of key>`` appended to
+    its qualified name before it is compiled: a symbol is then unique to the code it holds
+    whenever ``key`` is (``Variant.key``: the core's source and the variant module's).
+    The decorators mirror the module's: ``fam.equation``, ``fam.helper``, ``fam.entry``."""
+
+    def __init__(self, label: str, key: str):
+        self.key = key
+        self.mark = digest(key)
+        self.suffix = f"__{re.sub(r'[^0-9A-Za-z]', '_', label)}_{self.mark}"
+
+    def name(self, fn):
+        """``fn`` renamed into this family (its qualified name carries the suffix)."""
+        if not fn.__qualname__.endswith(self.suffix):
+            fn.__qualname__ += self.suffix
+            fn.__name__ += self.suffix
+        fn._family = self
+        return fn
+
+    def equation(self, fn):
+        return equation(self.name(fn))
+
+    def helper(self, fn):
+        return helper(self.name(fn))
+
+    def entry(self, fn=None, *, parallel: bool = False):
+        def wrap(f):
+            return entry(self.name(f), parallel=parallel, key=self.key)
+        return wrap(fn) if fn is not None else wrap

@@ -25,7 +25,6 @@ each, in object order.
 """
 from __future__ import annotations
 
-import re
 from collections import namedtuple
 from functools import lru_cache
 
@@ -36,7 +35,7 @@ from . import following as fl
 from .equations import (arm_rates, closer, criterion_holds, draw_segment, elbow,
                         gradient_term, hand, hand_velocity, is_following, M_CV, M_PV,
                         move_object, norm, potential, reflect, well)
-from .jit import entry, equation, helper
+from .jit import Family, entry, equation
 from .layout import loader, storer
 from .mathfn import flush_subnormals_on, restore
 from .noise import langevin_increment, normal_pair
@@ -99,8 +98,8 @@ class Kernels:
 def build(variant) -> Kernels:
     """Compile (or load from the cache) the kernels of ``variant``."""
     fields = kernel_fields(variant)
-    tag = re.sub(r'\W', '_', variant.name)
-    P = namedtuple(f'Parameters_{tag}', fields)
+    fam = Family(variant.name, variant.key)   # every closure below is named into it (.jit)
+    P = namedtuple(f'Parameters{fam.suffix}', fields)
     NP = len(fields)
     NS = len(variant.state)
     NX = 4 + NS                         # state rows: alpha, beta, v_alpha, v_beta, variant's
@@ -110,17 +109,14 @@ def build(variant) -> Kernels:
     dissipation, rates = variant.dissipation, variant.rates
     HAS_BIAS = variant.bias_rate is not None
     bias_rate = variant.bias_rate if HAS_BIAS else _no_bias
-    load_p = loader(NP, P)
-    load_s = loader(NS)
-    store_s = storer(NS)
+    load_p = loader(NP, P, fam)
+    load_s = loader(NS, None, fam)
+    store_s = storer(NS, fam)
     columns = trace_columns(variant, 1)   # where trace_after writes (trace_columns)
     C_U, C_OBJ = columns.index('U'), columns.index('x_0')
 
-    def entry_point(parallel=False, name=''):
-        return entry(parallel=parallel, key=variant.key, tag=f'{tag}-{name}')
-
     # --- observers, shared by both loops ------------------------------------------------
-    @helper
+    @fam.helper
     def trace_after(row, p, U, f, speed, follow, nearest, n, ox, oxo, oy, oyo, ob, obo,
                     stride):
         """Eq. (9)'s observables and the objects of the step whose state ``row`` holds;
@@ -135,12 +131,12 @@ def build(variant) -> Kernels:
             row[C_OBJ + 3 * i + 2] = norm(r1 - x, r2 - y)
             row[C_OBJ + 3 * n + i] = ob[obo + i * stride]
 
-    @equation
+    @fam.equation
     def limit(p, method):
         """f_limit (1/s) of the arm's parameters and scheme (:mod:`.stability`)."""
         return f_limit(p.kappa_v, p.s_v, p.dt, INTERVAL[method])
 
-    @equation
+    @fam.equation
     def hist_bin(R, p, nb):
         """The bin of a distance R (m) in rho(R_i)'s histogram of nb bins over [0, r_area + L]
         (scalars only: see following.tracker_step). Clamped before the conversion: a NaN R
@@ -150,7 +146,7 @@ def build(variant) -> Kernels:
         return int(x) if x < nb else nb - 1
 
     # --- the readable loop: one arm ---------------------------------------------------------
-    @helper
+    @fam.helper
     def arm_rhs(p, a, b, va, vb, s, tx, ty, bias, n, sc):
         """Eqs. (1)-(5) and the variant's for one arm; sc: scratch rows (SCRATCH_ROWS, n).
         Returns (da, db, dva, dvb, ds, U, f, v_arm x, v_arm y, nearest, dU/dalpha,
@@ -176,7 +172,7 @@ def build(variant) -> Kernels:
         vx, vy = hand_velocity(j0, j1, j2, j3, da, db)
         return da, db, dva, dvb, ds, U, f, vx, vy, nearest, dUa, dUb
 
-    @helper
+    @fam.helper
     def sense(p, step, tx, ty, mx, my, n):
         """The object positions the arm senses at ``step``: m_i + sigma_x (N, N) (:mod:`.noise`),
         exactly m_i when sigma_x = 0."""
@@ -189,7 +185,7 @@ def build(variant) -> Kernels:
             else:
                 mx[i], my[i] = tx[i], ty[i]
 
-    @helper
+    @fam.helper
     def kick(p, step, x):
         """Euler-Maruyama's noise term of the step: sigma_v sqrt(dt) N on v_alpha, v_beta."""
         if p.sigma_v > 0.0:
@@ -197,7 +193,7 @@ def build(variant) -> Kernels:
             x[2] = x[2] + langevin_increment(p.sigma_v, p.dt, za)
             x[3] = x[3] + langevin_increment(p.sigma_v, p.dt, zb)
 
-    @helper
+    @fam.helper
     def arm_step(p, method, x, sv, tx0, ty0, vx, vy, bias, n, sc, ks, ss, step):
         """Advance arm state ``x`` (4) and variant state ``sv`` (NS) by one step dt in place,
         with the objects at (tx0, ty0) as sensed at ``step`` (:func:`sense`) and the noise kick;
@@ -248,7 +244,7 @@ def build(variant) -> Kernels:
         kick(p, step, x)
         return out
 
-    @helper
+    @fam.helper
     def bias_step(p, bias, weights, n, nearest, follow):
         """Eq. (10)'s biases b_i, one Euler step of the variant's bias_rate."""
         for i in range(n):
@@ -256,7 +252,7 @@ def build(variant) -> Kernels:
             bias[i] = b + p.dt * bias_rate(b, weights[i], i == nearest, follow,
                                            (i + n - 1) % n == nearest, p)
 
-    @equation       # called once, by ``reference``: inlined there
+    @fam.equation       # called once, by ``reference``: inlined there
     def advance_arm(k, target, done, motion, method, P, arm, S, tx, ty, vx, vy, left, bias,
                     weights, rand, cursor, stats, counts, episodes, hist, trace, every):
         """Advance arm k until ``done[k] == target`` or its random buffer runs low."""
@@ -308,7 +304,7 @@ def build(variant) -> Kernels:
                 for i in range(n):
                     hist[k, hist_bin(norm(r1 - ox[i], r2 - oy[i]), p, nbins)] += 1
 
-    @entry_point(parallel=True, name='reference')
+    @fam.entry(parallel=True)
     def reference(target, done, motion, method, P, arm, S, tx, ty, vx, vy, left, bias,
                   weights, rand, cursor, stats, counts, episodes, hist, trace, every):
         """The arms spread over the cores (numba's parallel loop; for a single arm too: its
@@ -321,7 +317,7 @@ def build(variant) -> Kernels:
                         every)
             restore(csr)
 
-    @entry_point(name='step')
+    @fam.entry
     def step(P1, method, arm, S1, tx, ty, vx, vy, bias, weights, sc, ks, ss, obs, R, k):
         """Step k of one arm (the nodes' stepper); obs <- (U, f, |v_arm|, nearest,
         following) and R <- the distances R_i (m), at the start of the step."""
@@ -339,7 +335,7 @@ def build(variant) -> Kernels:
         obs[0], obs[1], obs[2], obs[3], obs[4] = U, f, speed, nearest, follow
         restore(csr)
 
-    @entry_point(name='rhs')
+    @fam.entry
     def rhs(P1, x, S1, tx, ty, bias, out, ds):
         """The right-hand side at one state, for inspection: out <- (d alpha/dt, d beta/dt,
         d v_alpha/dt, d v_beta/dt, U, f, v_arm x, v_arm y, nearest, dU/dalpha, dU/dbeta),
@@ -377,7 +373,7 @@ def build(variant) -> Kernels:
         (TX + N_MAX * W * (r + 1) for r in range(15))   # MX, MY: the sensed positions
     B_SIZE = MY + N_MAX * W
 
-    @helper
+    @fam.helper
     def rates_block(B, n, XB, OX, OY, K):
         """The right-hand side of every lane: :func:`arm_rhs`, the lanes innermost."""
         for j in range(W):
@@ -424,7 +420,7 @@ def build(variant) -> Kernels:
             B[K + KU * W + j], B[K + KF * W + j] = U, f
             B[K + KVX * W + j], B[K + KVY * W + j] = vx, vy
 
-    @helper
+    @fam.helper
     def sense_block(B, n, step, noisy):
         """:func:`sense` for every lane (``noisy``: some lane has sigma_x > 0)."""
         if noisy:
@@ -441,7 +437,7 @@ def build(variant) -> Kernels:
                     q = i * W + j
                     B[MX + q], B[MY + q] = B[TX + q], B[TY + q]
 
-    @helper
+    @fam.helper
     def kick_block(B, step, noisy):
         """:func:`kick` for every lane (``noisy``: some lane has sigma_v > 0)."""
         if noisy:
@@ -452,7 +448,7 @@ def build(variant) -> Kernels:
                 B[X + 2 * W + j] = va + langevin_increment(sv, h, za) if sv > 0.0 else va
                 B[X + 3 * W + j] = vb + langevin_increment(sv, h, zb) if sv > 0.0 else vb
 
-    @helper
+    @fam.helper
     def stage(B, n, c, K):
         """XS = X + c dt K and the sensed objects moved by c dt (RK4 stages)."""
         for r in range(NX):
@@ -465,7 +461,7 @@ def build(variant) -> Kernels:
                 B[SX + q] = B[MX + q] + c * B[PB + IDT * W + j] * B[VX + q]
                 B[SY + q] = B[MY + q] + c * B[PB + IDT * W + j] * B[VY + q]
 
-    @helper
+    @fam.helper
     def step_block(B, n, method, step, noisy_x, noisy_v):
         """Step ``step`` of every lane, as :func:`arm_step`; observables to the OBS rows."""
         sense_block(B, n, step, noisy_x)
@@ -495,7 +491,7 @@ def build(variant) -> Kernels:
                                            B[K4 + q])
         kick_block(B, step, noisy_v)
 
-    @helper
+    @fam.helper
     def advance_block(k0, m, target, done, motion, method, P, arm, S, tx, ty, vx, vy, left,
                       bias, weights, rand, cursor, stats, counts, episodes, hist, trace,
                       every):
@@ -631,7 +627,7 @@ def build(variant) -> Kernels:
                     B[VY + q]
                 bias[k, i], left[k, i] = B[BIAS + q], B[LEFT + q]
 
-    @entry_point(parallel=True, name='fast')
+    @fam.entry(parallel=True)
     def fast(target, done, motion, method, P, arm, S, tx, ty, vx, vy, left, bias, weights,
              rand, cursor, stats, counts, episodes, hist, trace, every):
         R = arm.shape[0]
@@ -643,7 +639,7 @@ def build(variant) -> Kernels:
                           hist, trace, every)
             restore(csr)
 
-    @entry_point(name='fast_serial')
+    @fam.entry
     def fast_serial(target, done, motion, method, P, arm, S, tx, ty, vx, vy, left, bias,
                     weights, rand, cursor, stats, counts, episodes, hist, trace, every):
         """``fast`` on the calling thread: for one block, where a parallel region only adds

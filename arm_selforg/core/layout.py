@@ -10,24 +10,25 @@ and the storer are written out for the tuple's length, once per tuple type, like
 """
 from __future__ import annotations
 
-from .jit import helper
 
-
-def loader(n: int, make=None):
+def loader(n: int, make, family):
     """``load(buf, offset, stride)`` -> ``make(buf[offset], buf[offset + stride], ...)`` for
-    ``n`` elements (``make`` a namedtuple class; None: a plain tuple)."""
+    ``n`` elements (``make`` a namedtuple class; None: a plain tuple), compiled as a closure of
+    ``family`` (a :class:`.jit.Family`): its symbol names what it loads."""
     items = ', '.join(f'buf[offset + {r} * stride]' for r in range(n))
     body = f'make({items})' if make is not None else f'({items}{"," if n == 1 else ""})'
-    src = f'def load(buf, offset, stride):\n    return {body}\n'
-    scope = {'make': make}
+    name = f'load_{n}' + (f'_{make.__name__}' if make is not None else '')
+    src = f'def {name}(buf, offset, stride):\n    return {body}\n'
+    scope = {'make': make, '__name__': __name__}
     exec(src, scope)     # noqa: S102 -- a fixed template, the only input is the length n
-    return helper(scope['load'])
+    return family.helper(scope[name])
 
 
-def storer(n: int):
-    """``store(buf, offset, stride, t)``: ``buf[offset + r * stride] = t[r]`` for r < n."""
+def storer(n: int, family):
+    """``store(buf, offset, stride, t)``: ``buf[offset + r * stride] = t[r]`` for r < n,
+    compiled as a closure of ``family``."""
     lines = [f'    buf[offset + {r} * stride] = t[{r}]' for r in range(n)] or ['    pass']
-    src = 'def store(buf, offset, stride, t):\n' + '\n'.join(lines) + '\n'
-    scope: dict = {}
+    src = f'def store_{n}(buf, offset, stride, t):\n' + '\n'.join(lines) + '\n'
+    scope: dict = {'__name__': __name__}
     exec(src, scope)     # noqa: S102 -- a fixed template, the only input is the length n
-    return helper(scope['store'])
+    return family.helper(scope[f'store_{n}'])

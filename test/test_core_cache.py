@@ -1,0 +1,126 @@
+"""Compiled kernels from one cache compute each variant's own equations, in any process order.
+
+Issue 19: numba names a compiled closure by its module, qualified name, argument types and a
+per-process counter, so the block-loop helpers that ``kernels.build`` makes for two variants
+got one symbol when two processes' counters coincided; loaded into one process from the
+cache, the second variant then called the first one's helpers (its equations). Here a fresh
+cache is filled by separate processes, one variant each, with numba's counter giving every
+function the same number (the coincidence made certain); then every order of the variants runs
+in one process, from the cache, and must give each variant's bits as computed alone; and the
+check of ``arm_selforg cache --check`` finds no symbol defined from two sources. The control
+compiles the helpers under their names before the fix and shows both checks fail.
+"""
+import itertools
+import json
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+from arm_selforg.core import jitcache
+
+PROBE = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'cache_probe.py')
+VARIANTS = ('ED', 'TP', 'AT', 'DT')
+
+pytestmark = pytest.mark.slow
+
+
+def _probe(cache: str, *args) -> dict:
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+    env.pop('NUMBA_DISABLE_JIT', None)
+    res = subprocess.run([sys.executable, PROBE, *args], env=env, capture_output=True,
+                         text=True, timeout=900)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def _fill(cache: str, names, *flags) -> dict:
+    """Each variant compiled alone in its own process (two at a time): name -> bits."""
+    with ThreadPoolExecutor(2) as pool:
+        outs = list(pool.map(lambda v: _probe(cache, 'fill', 'fast', v, *flags), names))
+    assert all(o['cache_misses'] == 1 for o in outs), 'each fill compiles its kernel'
+    return {k: v for o in outs for k, v in o['results'].items()}
+
+
+def _orders(cache: str, orders) -> list[dict]:
+    with ThreadPoolExecutor(2) as pool:
+        return list(pool.map(lambda o: _probe(cache, 'run', 'fast', *o), orders))
+
+
+def _folder(cache: str) -> str:
+    (sub,) = [os.path.join(cache, d) for d in os.listdir(cache)]
+    return sub
+
+
+@pytest.fixture(scope='module')
+def filled(tmp_path_factory):
+    cache = str(tmp_path_factory.mktemp('numba_cache'))
+    return cache, _fill(cache, VARIANTS)
+
+
+def test_every_order_of_the_variants_in_one_process_gives_each_alone_bits(filled):
+    cache, alone = filled
+    orders = list(itertools.permutations(VARIANTS))
+    for order, out in zip(orders, _orders(cache, orders)):
+        assert out['cache_misses'] == 0 and out['cache_hits'] == len(VARIANTS), \
+            f'{order}: every kernel must come from the cache'
+        wrong = [v for v in order if out['results'][v] != alone[v]]
+        assert not wrong, f'order {order}: {wrong} differ from the variant run alone'
+
+
+def test_no_symbol_of_the_filled_cache_is_defined_from_two_sources(filled):
+    cache, _ = filled
+    folder = _folder(cache)
+    libs = jitcache.libraries(folder)
+    closures = {lib.key for lib in libs for s in lib.symbols if jitcache.from_template(s)}
+    assert len(closures) == len(VARIANTS), 'each variant\'s library holds its closures'
+    assert jitcache.conflicts(folder) == {}
+
+
+def test_the_helpers_named_as_before_the_fix_fail_both_checks(tmp_path):
+    cache = str(tmp_path / 'numba_cache')
+    alone = _fill(cache, ('ED', 'TP'), '--unnamed')
+    assert jitcache.conflicts(_folder(cache)), 'the check must see the shared symbols'
+    wrong = []
+    for order, out in zip([('ED', 'TP'), ('TP', 'ED')],
+                          _orders(cache, [('ED', 'TP'), ('TP', 'ED')])):
+        wrong += [(order, v) for v in order if out['results'][v] != alone[v]]
+    assert (('ED', 'TP'), 'TP') in wrong and (('TP', 'ED'), 'ED') in wrong, wrong
+
+
+def test_a_compiled_closure_without_a_family_is_refused():
+    from arm_selforg.core import jit
+
+    def make():
+        def inner(x):
+            return x + 1.0
+        return inner
+    with pytest.raises(TypeError, match='needs a jit.Family'):
+        jit.helper(make())
+    named = jit.Family('X', 'some key').helper(make())
+    assert named.py_func.__qualname__.endswith('__X_' + jit.digest('some key'))
+    assert named(1.0) == 2.0
+
+
+def test_the_cache_command_checks_and_clears(filled, tmp_path):
+    cache, _ = filled
+    copy = tmp_path / 'copy'
+    copy.mkdir()
+    folder = _folder(cache)
+    sub = copy / os.path.basename(folder)
+    sub.mkdir()
+    for name in os.listdir(folder):
+        with open(os.path.join(folder, name), 'rb') as src, open(sub / name, 'wb') as dst:
+            dst.write(src.read())
+    (sub / 'keep.txt').write_text('not ours')
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(copy))
+    cmd = [sys.executable, '-m', 'arm_selforg', 'cache']
+    res = subprocess.run(cmd + ['--check'], env=env, capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    n_libraries = sum(name.endswith('.nbc') for name in os.listdir(sub))
+    assert f'{n_libraries} libraries' in res.stdout and 'check: 0 conflicting' in res.stdout
+    res = subprocess.run(cmd + ['--clear'], env=env, capture_output=True, text=True)
+    assert res.returncode == 0 and 'cleared:' in res.stdout
+    assert sorted(os.listdir(sub)) == ['keep.txt']
