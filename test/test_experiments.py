@@ -265,6 +265,33 @@ def test_second_run_recomputes_nothing_and_resumes_after_loss(full_quick):
     assert resumed['tasks_computed'] == 3
 
 
+def test_every_task_records_the_code_that_ran_it_and_a_foreign_one_is_refused(
+        full_quick, tmp_path):
+    from arm_selforg.core.kernels import code_name
+    from arm_selforg.core.variants import builtin_names, load
+    from arm_selforg.experiments.machinery.executor import ExecutorError
+    out, summary = full_quick
+    names = {code_name(load(v)): v for v in builtin_names()}
+    assert len(names) == len(builtin_names())       # one name per variant
+    for exp, info in summary['experiments'].items():     # as benchmark.json has it
+        assert info['code'] and set(info['code']) <= set(names), exp
+    assert {'ED', 'TP', 'AT'} <= {names[c] for c in summary['experiments']['table']['code']}
+    assert '`' + code_name(load('TP')) + '`' in open(os.path.join(out, 'REPORT.md')).read()
+    # a cached result that another variant's code computed is refused, naming both
+    cache = Cache(str(tmp_path / 'cache'))
+    task = point_tasks(preset('TP'), 2000, [0])[0]
+    runner = Runner(LocalExecutor(1), cache, progress=False)
+    try:
+        (res,) = runner.map([task])
+        assert res['code'] == [code_name(load('TP'))]
+        res['code'] = [code_name(load('ED'))]
+        cache.put(task_key(task), res)
+        with pytest.raises(ExecutorError, match='TP was computed by code .*ED_.* not TP_'):
+            runner.map([task])
+    finally:
+        runner.close()
+
+
 def test_dask_cluster_gives_the_local_numbers(tmp_path):
     distributed = pytest.importorskip('distributed')
     tasks = [point_tasks(preset(v), 20_000, [0, 1])[0] for v in ('ED', 'TP')]

@@ -42,6 +42,7 @@ class RunResult:
     final_arm: np.ndarray = field(default_factory=lambda: np.zeros(4))
     final_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
     batch_stats: np.ndarray | None = None  # stats rows at the end of each batch (cumulative)
+    code: str = ''                # the compiled code that ran it (kernels.code_name)
 
     @property
     def p_close(self) -> float:
@@ -200,7 +201,8 @@ class Ensemble:
                 rows = min(self.trace.shape[1], -(-int(self.done[k]) // self.trace_every))
                 trace = self.trace[k, :rows].copy()
             out.append(RunResult(prm, int(self.done[k]), stats[0], eps[0, :kept].copy(), hist,
-                                 edges, trace, self.arm[k].copy(), self.state[k].copy()))
+                                 edges, trace, self.arm[k].copy(), self.state[k].copy(),
+                                 code=self.kernels.code))
         return out
 
 

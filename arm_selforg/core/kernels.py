@@ -87,8 +87,15 @@ def arm_points(alpha, beta, l1: float, l2: float):
     return out[0], out[1], out[2], out[3]
 
 
+def code_name(variant) -> str:
+    """The name of ``variant``'s compiled code, as its symbols carry it (:class:`.jit.Family`):
+    the variant's name and the digest of its key, e.g. ``ED_20b1f86191119ec7``."""
+    return Family(variant.name, variant.key).suffix[2:]
+
+
 class Kernels:
-    """The entry points of one variant (see the module docstring) and their layout."""
+    """The entry points of one variant (see the module docstring), their layout and ``code``
+    (:func:`code_name`)."""
 
     def __init__(self, **kw):
         self.__dict__.update(kw)
@@ -652,8 +659,9 @@ def build(variant) -> Kernels:
                           episodes, hist, trace, every)
         restore(csr)
 
-    return Kernels(variant=variant, fields=fields, parameters=P, n_state=NS,
-                   reference=reference, fast=fast, fast_serial=fast_serial, step=step, rhs=rhs)
+    return Kernels(variant=variant, code=code_name(variant), fields=fields, parameters=P,
+                   n_state=NS, reference=reference, fast=fast, fast_serial=fast_serial,
+                   step=step, rhs=rhs)
 
 
 RHS_FIELDS = ('d_alpha', 'd_beta', 'd_v_alpha', 'd_v_beta', 'U', 'f', 'v_arm_x', 'v_arm_y',

@@ -63,6 +63,7 @@ def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = F
             mod = load(name)
             before = (runner.computed, runner.cached, runner.arm_steps, runner.runs,
                       runner.runaway)
+            runner.codes = set()
             t0 = time.perf_counter()
             md = mod.run(ctx)
             wall = time.perf_counter() - t0
@@ -70,7 +71,8 @@ def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = F
             info = {'wall_s': wall, 'tasks_computed': runner.computed - before[0],
                     'tasks_cached': runner.cached - before[1],
                     'arm_steps': runner.arm_steps - before[2],
-                    'runs': runner.runs - before[3], 'runaway_runs': runner.runaway - before[4]}
+                    'runs': runner.runs - before[3], 'runaway_runs': runner.runaway - before[4],
+                    'code': sorted(runner.codes)}
             summary['experiments'][name] = info
             log(f'{name}: {wall:.1f} s, {info["tasks_computed"]} tasks computed, '
                 f'{info["tasks_cached"]} from the cache, {info["arm_steps"]:.3g} arm-steps' +
@@ -93,7 +95,11 @@ def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = F
         f'{summary["arm_steps_per_s"]:.3g} arm-steps/s over the wall time.',
         'Runaway runs (f below the scheme\'s stability limit, `core/stability.py`), per '
         'experiment: ' + '; '.join(f'{n} {i["runaway_runs"]} of {i["runs"]}'
-                                   for n, i in summary['experiments'].items()) + '.']
+                                   for n, i in summary['experiments'].items()) + '.',
+        'Compiled code that ran the tasks (variant and digest of its key, checked per task; '
+        'benchmark.json lists it per experiment): ' +
+        ', '.join(f'`{c}`' for c in sorted({c for i in summary['experiments'].values()
+                                            for c in i['code']})) + '.']
     assemble(out, header)
     import json
     with open(os.path.join(out, 'benchmark.json'), 'w', encoding='utf-8') as fh:

@@ -59,6 +59,13 @@ def plant_version() -> str:
     return source_hash(files) + '-' + mujoco.__version__
 
 
+def expected_code(task: dict) -> str:
+    """The name of the compiled code that must run ``task`` (its variant's, kernels.code_name)."""
+    from ...core.kernels import code_name
+    from ...core.variants import load
+    return code_name(load(task['params']['variant']))
+
+
 def task_key(task: dict) -> str:
     """Cache key of a task (includes the code version)."""
     from ...core.variants import load
@@ -181,10 +188,16 @@ class Runner:
         self.runs = 0              # runs returned (computed or cached)
         self.runaway = 0           # of those, runs flagged runaway (core.stability)
         self.busy_s = 0.0          # wall time spent waiting for computed tasks
+        self.codes: set[str] = set()   # the compiled code of every result returned
 
     def map(self, tasks: list[dict], desc: str = 'tasks') -> list[dict]:
         out = self._map(tasks, desc)
-        for res in out:
+        for task, res in zip(tasks, out):
+            if res.get('code') != [expected_code(task)]:
+                raise ExecutorError(f"a task of variant {task['params']['variant']} was "
+                                    f"computed by code {res.get('code')}, not "
+                                    f"{expected_code(task)} (arm_selforg cache --check)")
+            self.codes.update(res['code'])
             self.runs += len(res['runs'])
             self.runaway += sum(1 for r in res['runs'] if r.get('runaway'))
         return out

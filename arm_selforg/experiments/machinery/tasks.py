@@ -27,8 +27,10 @@ Options (all optional):
   ``from_t`` s: the crossing times and the state there (:func:`poincare`).
 
 The result is a dict with one entry per seed under ``runs`` (P_close, P_new, episodes, episode
-durations, time share per object, final state, the runaway record) plus ``arm_steps`` and
-``wall_s`` (a packed task's share of its pack's wall time).
+durations, time share per object, final state, the runaway record) plus ``arm_steps``,
+``wall_s`` (a packed task's share of its pack's wall time) and ``code``: the compiled code
+that ran it (:func:`arm_selforg.core.kernels.code_name`, the variant's name and key), which
+the runner checks against the task's variant.
 
 Geometric criterion (``geometric``): a sample is *close* when the Euclidean distance to the
 nearest object is below r_c = s_R artanh(sqrt(E_t / U_m) / kappa_R) -- the radius inside which
@@ -45,6 +47,7 @@ import numpy as np
 
 from ...core.config import resolve_values
 from ...core.engine import run_many
+from ...core.kernels import build
 from ...core.following import FollowingTracker
 
 
@@ -162,7 +165,8 @@ def compute_plant(task: dict) -> dict:
         runs.append({k: r[k] for k in ('seed', 'p_close', 'p_new', 'episodes', 'steps',
                                        'runaway', 'runaway_t', 'runaway_share',
                                        'plant_failure', 'steps_per_s')})
-    return {'runs': runs, 'arm_steps': int(task['steps']) * len(runs), 'wall_s': wall}
+    return {'runs': runs, 'arm_steps': int(task['steps']) * len(runs), 'wall_s': wall,
+            'code': [build(base.variant_module).code]}
 
 
 def compute_lyapunov(tasks: list[dict]) -> list[dict]:
@@ -182,7 +186,8 @@ def compute_lyapunov(tasks: list[dict]) -> list[dict]:
     out, k = [], 0
     for pl in plists:
         out.append({'runs': runs[k:k + len(pl)], 'arm_steps': 3 * (steps + transient) * len(pl),
-                    'wall_s': wall * len(pl) / len(plist)})
+                    'wall_s': wall * len(pl) / len(plist),
+                    'code': [build(plist[0].variant_module).code]})
         k += len(pl)
     return out
 
@@ -253,7 +258,8 @@ def compute_pack(tasks: list[dict]) -> list[dict]:
     out, k = [], 0
     for pl in plists:
         out.append({'runs': runs[k:k + len(pl)], 'arm_steps': steps * len(pl),
-                    'wall_s': wall * len(pl) / len(plist)})
+                    'wall_s': wall * len(pl) / len(plist),
+                    'code': sorted({r.code for r in results[k:k + len(pl)]})})
         k += len(pl)
     return out
 
