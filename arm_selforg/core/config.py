@@ -46,6 +46,28 @@ YamlLoader.add_implicit_resolver(
     list('-+0123456789.'))
 
 
+class DuplicateKey(yaml.YAMLError):
+    """A mapping sets one key twice: refused with both line numbers, as ROS 2's parser
+    refuses it (PyYAML would keep the last value)."""
+
+
+def _construct_mapping(loader, node, deep=False):
+    seen: dict = {}
+    for key_node, _ in node.value:
+        key, line = loader.construct_object(key_node, deep=True), key_node.start_mark.line + 1
+        try:
+            if key in seen:
+                raise DuplicateKey(f'{key!r} is set twice (lines {seen[key]} and {line}): '
+                                   'keep one')
+            seen[key] = line
+        except TypeError:       # an unhashable key: PyYAML's own error follows
+            continue
+    return yaml.SafeLoader.construct_mapping(loader, node, deep)
+
+
+YamlLoader.add_constructor('tag:yaml.org,2002:map', _construct_mapping)
+
+
 def load_yaml(stream):
     """Parse YAML text or a file object with :class:`YamlLoader`."""
     return yaml.load(stream, Loader=YamlLoader)
@@ -106,6 +128,8 @@ def read_parameter_file(path: str) -> dict:
     except OSError as exc:
         raise ParameterError(f'parameter file {path!r} cannot be read: '
                              f'{exc.strerror or exc}') from None
+    except DuplicateKey as exc:
+        raise ParameterError(f'parameter file {path!r}: {exc}') from None
     except yaml.YAMLError as exc:
         raise ParameterError(f'parameter file {path!r} is not valid YAML: '
                              f'{" ".join(str(exc).split())}') from None
