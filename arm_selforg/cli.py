@@ -50,6 +50,38 @@ def finite(text: str) -> float:
     return value
 
 
+def check_output(path: str, option: str, folder: bool = False) -> None:
+    """Refuse, before any work starts, an output ``path`` that cannot be written: UserError,
+    one line naming ``option``. A file's folder must exist; a ``folder`` is created later, so
+    its nearest existing parent must take files. Checked by writing (and removing) a probe
+    file: permission bits do not show a read-only file system, nor /sys, to root."""
+    import os
+    import tempfile
+    target = os.path.abspath(path)
+    if folder:
+        if os.path.exists(target) and not os.path.isdir(target):
+            raise UserError(f'{option} {path}: exists and is not a folder')
+        where = target
+        while not os.path.isdir(where):
+            where = os.path.dirname(where)
+    else:
+        if os.path.isdir(target):
+            raise UserError(f'{option} {path}: is a folder, not a file')
+        where = os.path.dirname(target)
+        if not os.path.isdir(where):
+            raise UserError(f'{option} {path}: folder {where} does not exist')
+    try:
+        fd, probe = tempfile.mkstemp(dir=where, prefix='.arm_selforg-probe-')
+        os.close(fd)
+        os.remove(probe)
+        if not folder and os.path.exists(target):
+            with open(target, 'ab'):
+                pass
+    except OSError as exc:
+        raise UserError(f'{option} {path}: cannot be written here ({exc.strerror or exc})') \
+            from None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineParser(
         prog='arm_selforg',

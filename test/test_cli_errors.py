@@ -26,7 +26,7 @@ def cli(*args):
     (['simulate', '--set', 'U_m=[1,'], ['not valid YAML']),
     (['simulate', '--set', 'sigma_v=-0.1'], ["'sigma_v'", 'out of range', '[0.0, 1000.0]']),
     (['simulate', '--set', 'sigma_x=-1.0'], ["'sigma_x'", 'out of range']),
-    (['experiments', '--dt', '-0.01'], ['--dt -0.01', 'allowed (0.0, 1.0] s']),
+    (['experiments', '--dt', '-0.01'], ['--dt -0.01', 'allowed [1e-06, 1.0] s']),
     (['experiments', '--integrator', 'leapfrog'], ['--integrator', 'leapfrog']),
 ])
 def test_errors_are_one_line_and_exit_2(args, words):

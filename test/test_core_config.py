@@ -91,13 +91,13 @@ def test_v_tar_max_follows_the_object_motion():
 
 
 @pytest.mark.parametrize('name, value, words', [
-    ('dt', 0.0, ["'dt'", '(0.0, 1.0]']),
+    ('dt', 0.0, ["'dt'", '[1e-06, 1.0]']),
     ('dt', -0.01, ["'dt'", 'out of range']),
     ('n_targets', 0, ["'n_targets'", '[1, 64]']),
     ('n_targets', 2.5, ["'n_targets'", 'integer']),
     ('n_targets', 3.0, ["'n_targets'", 'write 3']),
     ('tau_f', -1.0, ["'tau_f'", 'out of range']),
-    ('s_R', 0.0, ["'s_R'", '(0.0, 100.0]']),
+    ('s_R', 0.0, ["'s_R'", '[0.0001, 100.0]']),
     ('variant', 'XX', ["'variant'", 'ED, ', 'import path']),
     ('kappa_v', float('nan'), ["'kappa_v'", 'finite']),
     ('U_m', 'big', ["'U_m'", 'floating-point']),
@@ -169,7 +169,7 @@ def test_simulate_bad_input_gives_one_clear_line(tmp_path):
     bad = tmp_path / 'bad.yaml'
     bad.write_text('/**:\n  ros__parameters:\n    variant: ED\n    dt: -0.5\n')
     cases = [
-        (['--config', str(bad)], ["'dt'", '(0.0, 1.0]']),
+        (['--config', str(bad)], ["'dt'", '[1e-06, 1.0]']),
         (['--config', str(tmp_path / 'missing.yaml')], ['does not exist']),
         (['--set', 'n_targets=0'], ["'n_targets'"]),
         (['--set', 'U_m=17'], ["'U_m'", 'write 17.0']),

@@ -74,8 +74,9 @@ def test_joint_states_names_units_and_yaml(suite):
     # descriptors carry unit, source and range; an exclusive bound is the next double
     d_kappa, d_variant = probe.describe('controller', 'kappa_v', 'variant')
     assert '[rad/s]' in d_kappa.description and 'Table 1' in d_kappa.description
-    assert d_kappa.floating_point_range[0].from_value == math.nextafter(0.0, 1.0)
-    assert '(0.0, 1000.0] rad/s' == d_kappa.additional_constraints
+    assert d_kappa.floating_point_range[0].from_value == 1e-3    # it stalls below
+    assert '[0.001, 1000.0] rad/s' == d_kappa.additional_constraints
+    assert 'range: the largest joint speed' in d_kappa.description
     assert d_variant.read_only and 'ED, TP, AT' in d_variant.description
 
 

@@ -31,3 +31,152 @@ def test_a_parameter_file_setting_one_name_twice_is_refused_with_both_lines(tmp_
     path.write_text('/**:\n  ros__parameters:\n    U_m: 17.0\ncontroller:\n'
                     '  ros__parameters:\n    U_m: 20.0\n')
     assert read_parameter_file(str(path))['U_m'] == 20.0
+
+
+# --- item 1: degenerate values inside the declared ranges ---------------------------------
+@pytest.mark.parametrize('variant', ['ED', 'TP', 'AT', 'DT'])
+def test_every_float_parameter_at_either_end_of_its_range_gives_finite_numbers(variant):
+    """The smallest and the largest allowed value of each floating-point parameter, one at a
+    time over the preset, is refused by a rule or runs 1000 steps with finite numbers (with
+    (0, 1e4] for U_m the smallest was 5e-324, and every step was NaN)."""
+    import math
+
+    from arm_selforg.core.config import preset
+    from arm_selforg.core.engine import run
+    base = preset(variant)
+    ran, broken = 0, []
+    for name, spec in base.specs().items():
+        if spec.kind != 'float':
+            continue
+        low = math.nextafter(spec.lo, math.inf) if spec.lo_open else spec.lo
+        for value in (low, spec.hi):
+            try:
+                params = base.replace(**{name: float(value)})
+            except ParameterError:
+                continue            # a cross-parameter rule (e.g. tau_T >= dt / 2)
+            ran += 1
+            if run(params, 1000, episode_capacity=0).nonfinite:
+                broken.append((name, value))
+    assert ran > 30 and broken == []
+
+
+@pytest.mark.parametrize('item, words', [
+    ('U_m=5e-324', "'U_m' = 5e-324 is out of range: allowed [1e-06, 10000.0] J"),
+    ('s_R=5e-324', "'s_R' = 5e-324 is out of range: allowed [0.0001, 100.0] m"),
+    ('sigma_v=1e-310', "'sigma_v' = 1e-310 is subnormal"),
+    ('kappa_R=0.001', "'kappa_R' = 0.001 is out of range: allowed [0.01, 100.0]"),
+])
+def test_degenerate_values_are_one_line_naming_parameter_and_range(item, words):
+    r = cli('simulate', '--set', item, '--steps', '10')
+    assert r.returncode == 2 and words in r.stderr and r.stderr.count('\n') == 1, r.stderr
+
+
+def test_a_relaxation_faster_than_the_step_is_refused():
+    """TP's U_T relaxes with tau_T (Eq. (7)); at tau_T < dt / 2 Euler's U_T grows without
+    bound: refused naming tau_T and dt / 2 (it used to run into inf)."""
+    r = cli('simulate', '--variant', 'TP', '--set', 'tau_T=0.001', '--steps', '10')
+    assert r.returncode == 2 and "'tau_T' = 0.001 is below dt / 2 = 0.005" in r.stderr
+
+
+def test_the_range_and_its_reason_are_written_in_the_spec_row():
+    from arm_selforg.core.config import preset
+    specs = preset('TP').specs()
+    for name in ('U_m', 's_R', 's_v', 'dt', 'kappa_R', 'tau_f', 'tau_T', 'l1', 'kappa_v'):
+        assert specs[name].lo > 0 and not specs[name].lo_open and specs[name].why, name
+
+
+OVERFLOW_VARIANT = '''
+"""OV: a test variant whose state grows by e every 10 ms: it overflows within a second."""
+from arm_selforg.core.jit import equation
+from arm_selforg.core.params import Spec
+
+NAME = 'OV'
+STATE = (('g', '1', 'a growing number'),)
+PARAMETERS = (Spec('rate', '1/s', 'growth rate', 'test', lo=0.0, hi=1e3),)
+
+
+def initial_state(params):
+    return (1.0,)
+
+
+@equation
+def dissipation(s, U, p):
+    return -1.0 + 0.0 * s[0]
+
+
+@equation
+def rates(s, U, p):
+    return (p.rate * s[0],)
+'''
+
+
+def test_a_run_whose_numbers_go_non_finite_says_so_and_fails(tmp_path):
+    (tmp_path / 'ov_variant.py').write_text(OVERFLOW_VARIANT)
+    (tmp_path / 'ov_variant.yaml').write_text(
+        '/**:\n  ros__parameters:\n    variant: ov_variant\n    kappa_v: 2.8\n    s_v: 1.0\n'
+        '    rate: 100.0\n')
+    env = dict(os.environ, PYTHONPATH=f'{tmp_path}{os.pathsep}{REPO}')
+    r = subprocess.run([sys.executable, '-m', 'arm_selforg', 'simulate', '--variant',
+                        'ov_variant', '--steps', '2000', '--runs', '2', '--json',
+                        str(tmp_path / 'ov.json')], capture_output=True, text=True, env=env,
+                       timeout=600)
+    assert r.returncode == 1, r.stderr
+    assert 'NON-FINITE' in r.stdout and 'non-finite runs: 2 of 2' in r.stdout
+    assert 'nan' not in r.stdout.lower()
+    import json
+    out = json.loads((tmp_path / 'ov.json').read_text())
+    assert out['nonfinite_runs'] == 2 and out['p_close']['per_run'] == [None, None]
+
+
+def test_no_result_is_printed_as_nan():
+    """10 steps hold no episode: P_new is undefined, printed so (it was 'nan')."""
+    r = cli('simulate', '--steps', '10')
+    assert r.returncode == 0 and 'P_new undefined' in r.stdout
+    assert 'nan' not in r.stdout.lower()
+
+
+def test_a_stalled_arm_steps_again_once_the_parameters_are_sane():
+    """A step that gives non-finite numbers keeps the state; with sane parameters the same
+    arm steps on from there. Stepper.trial (the controller's test of a live change) sees
+    such a change coming and leaves the arm alone."""
+    import numpy as np
+
+    from arm_selforg.core.config import preset
+    from arm_selforg.core.params import Params
+    from arm_selforg.core.stepper import Stepper
+    sane = preset('ED')
+    arm = Stepper(sane)
+    tx, ty, zero = np.array([0.5, -0.5, 1.0]), np.array([0.5, 0.3, -1.0]), np.zeros(3)
+    for _ in range(100):
+        arm.advance(tx, ty, zero, zero)
+    stall = Params({**sane.public(), 's_R': 5e-324}, sane.variant_module, sane.given)
+    before = arm.arm.copy()
+    assert arm.trial(stall, 10, tx, ty, zero, zero) == 0 and (arm.arm == before).all()
+    assert arm.trial(sane, 1000, tx, ty, zero, zero) is None and arm.step == 100
+    arm.set_params(stall)
+    assert all(arm.advance(tx, ty, zero, zero) is None for _ in range(5))
+    assert (arm.arm == before).all() and arm.step == 100
+    arm.set_params(sane)
+    assert all(arm.advance(tx, ty, zero, zero) is not None for _ in range(5))
+    assert arm.step == 105 and not (arm.arm == before).all()
+
+
+# --- item 2: outputs that cannot be written -----------------------------------------------
+UNWRITABLE = '/sys/arm_selforg_test'      # /sys takes no new files, even from root
+
+
+@pytest.mark.parametrize('args, words', [
+    (['simulate', '--steps', '2000000', '--json', UNWRITABLE + '.json'], '--json'),
+    (['animate', '--simulate', '--duration', '2', '--out', UNWRITABLE + '.gif'], '--out'),
+    (['experiments', '--quick', '--only', 'table', '--out', UNWRITABLE], '--out'),
+    (['up', '--duration', '1', '--record', UNWRITABLE], '--record'),
+    (['up', '--duration', '1', '--no-record', '--json', UNWRITABLE + '.json'], '--json'),
+])
+def test_an_output_that_cannot_be_written_is_one_line_before_any_work(args, words):
+    import time
+    t0 = time.monotonic()
+    r = cli(*args)
+    assert r.returncode == 2, (r.stdout[-500:], r.stderr[-2000:])
+    assert r.stderr.count('\n') == 1 and 'cannot be written' in r.stderr and words in r.stderr
+    assert 'Traceback' not in r.stderr and r.stdout == ''      # no run, no analyze hint
+    assert time.monotonic() - t0 < 60

@@ -304,7 +304,7 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
 
 
 def run(args) -> int:
-    from ..cli import UserError
+    from ..cli import UserError, check_output
     simulate = bool(args.config) or args.simulate
     if bool(args.bag) == simulate:
         raise UserError('give either a bag or --config YAML / --simulate (exactly one)')
@@ -332,14 +332,17 @@ def run(args) -> int:
     if args.bag and (args.set or args.variant or args.seed is not None):
         raise UserError('--set, --variant and --seed apply to --config/--simulate only')
     for opt, path in (('--out', args.out), ('--frame', args.frame)):
-        folder = os.path.dirname(os.path.abspath(path)) if path else None
-        if folder and not os.path.isdir(folder):
-            raise UserError(f'{opt} {path}: folder {folder} does not exist')
+        if path:
+            check_output(path, opt)
     if args.frame and os.path.splitext(args.frame)[1].lower() != '.png':
         raise UserError(f'--frame {args.frame}: the name must end in .png')
     movie = movie_from_bag(args) if args.bag else movie_from_config(args)
-    frames = render(movie, args.out, fps=args.fps, trail=args.trail, window=args.window,
-                    dpi=args.dpi, frame_png=args.frame)
+    try:
+        frames = render(movie, args.out, fps=args.fps, trail=args.trail, window=args.window,
+                        dpi=args.dpi, frame_png=args.frame)
+    except OSError as exc:      # checked before; a full disk at the end
+        raise UserError(f'cannot write {exc.filename or args.out}: {exc.strerror or exc}; '
+                        'nothing was kept (rerun with another --out)') from None
     print(f'wrote {args.out}: {frames} frames, {frames / args.fps:.1f} s of video for '
           f'{movie.t[-1] - movie.t[0]:.1f} s simulated')
     return 0

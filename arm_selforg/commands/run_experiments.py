@@ -37,7 +37,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..cli import UserError
+    from ..cli import UserError, check_output
     from ..experiments import run_experiments
     if args.workers is not None and args.workers < 1:
         raise UserError(f'--workers {args.workers}: allowed 1 or more')
@@ -45,12 +45,10 @@ def run(args) -> int:
         raise UserError(f'--scale {args.scale}: allowed (0, 10]')
     if args.dt is not None:
         from ..core.params import COMMON
-        spec = COMMON['dt']
-        if not spec.lo < args.dt <= spec.hi:
-            raise UserError(f'--dt {args.dt}: allowed {spec.range_text()}')
+        COMMON['dt'].check(float(args.dt))       # the one range of dt
     for opt, folder in (('--out', args.out), ('--cache', args.cache)):
-        if folder and os.path.exists(folder) and not os.path.isdir(folder):
-            raise UserError(f'{opt} {folder}: exists and is not a folder')
+        if folder:
+            check_output(folder, opt, folder=True)
     from ..experiments.machinery.executor import ExecutorError
     try:
         summary = run_experiments(args.out, args.only, quick=args.quick,
@@ -60,6 +58,11 @@ def run(args) -> int:
                                   integrator=args.integrator, dt=args.dt)
     except ExecutorError as exc:
         raise UserError(str(exc)) from None
+    except OSError as exc:      # the folder was checked; a full disk, a folder removed mid-run
+        cache = args.cache or os.path.join(args.out, 'cache')
+        raise UserError(f'cannot write {exc.filename or args.out}: {exc.strerror or exc}; '
+                        f'the finished points are kept in {cache} (a rerun resumes from '
+                        'them)') from None
     print(f"total: {summary['wall_s']:.1f} s wall, {summary['tasks_computed']} tasks computed, "
           f"{summary['tasks_cached']} cached, {summary['arm_steps']:.3g} arm-steps, "
           f"{summary['arm_steps_per_s']:.3g} arm-steps/s; report {args.out}/REPORT.md",

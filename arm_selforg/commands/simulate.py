@@ -85,15 +85,14 @@ def plant_results(params, plist, steps, extra):
 
 
 def run(args) -> int:
-    from ..cli import UserError
+    from ..cli import UserError, check_output
     from ..core.engine import bytes_per_arm, run_many
     if args.steps < 1:
         raise UserError(f'--steps {args.steps}: allowed 1 or more')
     if args.runs < 1:
         raise UserError(f'--runs {args.runs}: allowed 1 or more')
-    if args.json and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
-        raise UserError(f'--json {args.json}: folder '
-                        f'{os.path.dirname(os.path.abspath(args.json))} does not exist')
+    if args.json:
+        check_output(args.json, '--json')       # before the run, not after it
     res = resolve_args(args)
     params = res.params
     check_memory(args.runs, bytes_per_arm(params.n_targets, 0, batches=BATCHES))
@@ -117,13 +116,33 @@ def run(args) -> int:
                   [r.batch_stats for r in results], wall)
 
 
+def num(v) -> str:
+    """A P value as printed: 'undefined' where there is none (NaN: P_new of fewer than two
+    episodes, the batch error of one batch), never 'nan'."""
+    return 'undefined' if v is None or v != v else f'{v:.4f}'
+
+
 def report(args, params, rows, batch_stats, wall, more=None) -> int:
     """Print the runs and their means, write --json (``batch_stats`` None: no batch means;
-    ``more``: further JSON fields)."""
+    ``more``: further JSON fields). Exit status 1 when a run's numbers went non-finite: its
+    P_close and P_new are no results (printed as such, null in the JSON, left out of the
+    means)."""
     from ..core.uncertainty import batch_means, seed_spread
+    bad = [r for r in rows if r.get('nonfinite')]
+    for r in bad:
+        r['p_close'] = r['p_new'] = float('nan')
     for r in rows:
+        if r.get('nonfinite'):
+            print(f"variant {r['variant']}  seed {r['seed']}  steps {r['steps']}  NON-FINITE: "
+                  'the state overflowed (no P_close, P_new)')
+            print(f"error: seed {r['seed']}: the numbers went non-finite (inf or NaN) during "
+                  'the run: no result; the parameters lie in their ranges but this '
+                  'combination overflows (docs/CHOICES.md, "Meaningful ranges")',
+                  file=sys.stderr)
+            continue
         print(f"variant {r['variant']}  seed {r['seed']}  steps {r['steps']}  "
-              f"P_close {r['p_close']:.4f}  P_new {r['p_new']:.4f}  episodes {r['episodes']}" +
+              f"P_close {num(r['p_close'])}  P_new {num(r['p_new'])}  episodes "
+              f"{r['episodes']}" +
               (f"  RUNAWAY from t = {r['runaway_t']:.1f} s" if r['runaway'] else ''))
         if r['runaway']:
             print(f"warning: seed {r['seed']}: runaway from t = {r['runaway_t']:.1f} s, "
@@ -131,45 +150,61 @@ def report(args, params, rows, batch_stats, wall, more=None) -> int:
                   f"limit {r['f_limit']:.4g} 1/s of {params.integrator} dt = {params.dt} s and "
                   'the arm jitters; the numbers after that are an artefact of the scheme '
                   '(docs/CHOICES.md, "Runaway")', file=sys.stderr)
+    good = [i for i, r in enumerate(rows) if not r.get('nonfinite')]
+    if batch_stats and len(good) < len(rows):
+        batch_stats = [batch_stats[i] for i in good]
     bm = batch_means(batch_stats, params.dt) if batch_stats else \
         {'batches': 0, 'batch_s': 0.0, 'p_close': float('nan'), 'p_new': float('nan'),
          'p_close_se': float('nan'), 'p_new_se': float('nan')}
     out = {'params': params.public(), 'steps': args.steps, 'runs': args.runs,
            'wall_time_s': wall, 'runaway_runs': sum(r['runaway'] for r in rows),
+           'nonfinite_runs': len(bad),
            'batches': {'count': bm['batches'], 'batch_s': bm['batch_s'],
                        'p_close': bm['p_close'], 'p_close_se': bm['p_close_se'],
                        'p_new': bm['p_new'], 'p_new_se': bm['p_new_se']}, **(more or {})}
-    for key in ('runaway', 'runaway_t', 'runaway_share'):
-        out[key] = [r[key] for r in rows] if args.runs > 1 else rows[0][key]
+    for key in ('runaway', 'runaway_t', 'runaway_share', 'nonfinite'):
+        out[key] = [r.get(key, False) for r in rows] if args.runs > 1 else \
+            rows[0].get(key, False)
     if args.runs == 1:
         out.update({k: rows[0][k] for k in ('p_close', 'p_new', 'episodes')})
         if batch_stats:
             print(f"batch means ({bm['batches']} batches of {bm['batch_s']:.0f} s): "
-                  f"P_close {rows[0]['p_close']:.4f} +- {bm['p_close_se']:.4f}  "
-                  f"P_new {rows[0]['p_new']:.4f} +- {bm['p_new_se']:.4f} (standard errors)")
+                  f"P_close {num(rows[0]['p_close'])} +- {num(bm['p_close_se'])}  "
+                  f"P_new {num(rows[0]['p_new'])} +- {num(bm['p_new_se'])} (standard errors)")
     else:
         for key in ('p_close', 'p_new', 'episodes'):
-            sp = seed_spread([r[key] for r in rows])
+            sp = seed_spread([rows[i][key] for i in good]) if good else \
+                {'mean': float('nan'), 'sd': float('nan'), 'se': float('nan')}
             out[key] = {'mean': sp['mean'], 'std': sp['sd'], 'se_seeds': sp['se'],
                         'per_run': [r[key] for r in rows]}
         out['p_close']['se_batches'] = bm['p_close_se']
         out['p_new']['se_batches'] = bm['p_new_se']
         pc, pn = out['p_close'], out['p_new']
-        print(f"mean over {args.runs} runs: P_close {pc['mean']:.4f} +- {pc['std']:.4f}  "
-              f"P_new {pn['mean']:.4f} +- {pn['std']:.4f} (seed sd)  episodes "
-              f"{out['episodes']['mean']:.1f}")
+        left = f' ({len(bad)} non-finite runs left out)' if bad else ''
+        if good:
+            print(f"mean over {len(good)} runs{left}: P_close {num(pc['mean'])} +- "
+                  f"{num(pc['std'])}  P_new {num(pn['mean'])} +- {num(pn['std'])} (seed sd)  "
+                  f"episodes {out['episodes']['mean']:.1f}")
         if batch_stats:
-            print(f"standard error of the mean: P_close {pc['se_seeds']:.4f} (seeds), "
-                  f"{pc['se_batches']:.4f} (batch means)  P_new {pn['se_seeds']:.4f} (seeds), "
-                  f"{pn['se_batches']:.4f} (batch means; {bm['batches']} batches of "
+            print(f"standard error of the mean: P_close {num(pc['se_seeds'])} (seeds), "
+                  f"{num(pc['se_batches'])} (batch means)  P_new {num(pn['se_seeds'])} "
+                  f"(seeds), {num(pn['se_batches'])} (batch means; {bm['batches']} batches of "
                   f"{bm['batch_s']:.0f} s)")
     if out['runaway_runs']:
         print(f"runaway runs: {out['runaway_runs']} of {args.runs}")
+    if bad:
+        print(f'non-finite runs: {len(bad)} of {args.runs} (no result; exit status 1)')
     out['seeds'] = [r['seed'] for r in rows]
     if args.json:
-        with open(args.json, 'w', encoding='utf-8') as fh:
-            json.dump(_null_nan(out), fh, indent=2, default=float)
-    return 0
+        try:
+            with open(args.json, 'w', encoding='utf-8') as fh:
+                json.dump(_null_nan(out), fh, indent=2, default=float)
+        except OSError as exc:      # checked before the run; a full disk now
+            print(f'arm_selforg simulate: error: --json {args.json} not written '
+                  f'({exc.strerror or exc}): the results above are all that was kept',
+                  file=sys.stderr)
+            return 1
+    return 1 if bad else 0
 
 
 def _null_nan(v):

@@ -135,7 +135,12 @@ def _resolve(args) -> tuple[dict, str, str]:
 
 
 def run(args) -> int:
+    from ..cli import check_output
     settings, params_text, variant = _resolve(args)
+    if args.json:
+        check_output(args.json, '--json')
+    if args.log_dir:
+        check_output(args.log_dir, '--log-dir', folder=True)
     names = ['metrics', 'targets', 'controller']
     driver = 'mock' if args.mock_driver else settings.get('arm_driver') or 'none'
     if driver != 'none':
@@ -147,6 +152,7 @@ def run(args) -> int:
         if os.path.exists(bag) and (not os.path.isdir(bag) or os.listdir(bag)):
             from ..cli import UserError
             raise UserError(f'--record {bag}: already exists: choose a new bag directory')
+        check_output(bag, '--record', folder=True)
         names.append('recorder')
     tmp = tempfile.mkdtemp(prefix='arm_selforg_up_')      # removed at the end, whatever happens
     try:
@@ -256,8 +262,12 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
     summary['variant'] = variant
     shown = {k: (math.nan if v is None else v) for k, v in summary.items()}
     print(format_summary(shown))
-    if bag:
+    if bag and os.path.isfile(os.path.join(bag, 'metadata.yaml')):
         print(f'bag: {bag} (arm_selforg analyze {bag})')
+    elif bag:
+        print(f'arm_selforg up: no bag was written to {bag} (the recorder\'s output says why)',
+              file=sys.stderr)
+        status = status or 1
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:
             json.dump(summary, fh, indent=1)

@@ -80,6 +80,12 @@ class RunResult:
         return limit_of(self.params)
 
     @property
+    def nonfinite(self) -> bool:
+        """The state went non-finite (an overflow to inf, then NaN): a NaN never turns finite
+        again, so the final state shows it. Its P_close and P_new are no results then."""
+        return not (np.isfinite(self.final_arm).all() and np.isfinite(self.final_state).all())
+
+    @property
     def columns(self) -> dict[str, int]:
         """Trace column name -> index (:func:`.kernels.trace_columns`)."""
         return {c: i for i, c in enumerate(trace_columns(self.params.variant_module,
@@ -89,7 +95,8 @@ class RunResult:
         return {'p_close': self.p_close, 'p_new': self.p_new, 'episodes': self.n_episodes,
                 'steps': self.steps, 'seed': self.params.seed, 'variant': self.params.variant,
                 'runaway': self.runaway, 'runaway_t': self.runaway_t,
-                'runaway_share': self.runaway_share, 'f_limit': self.f_limit}
+                'runaway_share': self.runaway_share, 'f_limit': self.f_limit,
+                'nonfinite': self.nonfinite}
 
 
 class Ensemble:

@@ -14,6 +14,7 @@ choices cite ``docs/CHOICES.md``.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -44,6 +45,7 @@ class Spec:
     choices: tuple = ()                # allowed strings ('str' only; empty: free text)
     default: Any = None
     derived: str = ''
+    why: str = ''                      # the reason for the range's bounds (docs/CHOICES.md)
 
     def __post_init__(self):
         assert self.kind in KINDS, self.kind
@@ -83,7 +85,8 @@ class Spec:
             return [str(v) for v in value]
         if self.kind == 'floats':
             if not isinstance(value, (list, tuple)) or not all(
-                    isinstance(v, float) and math.isfinite(v) for v in value):
+                    isinstance(v, float) and math.isfinite(v) and not subnormal(v)
+                    for v in value):
                 hint = ' (write 1.0, not 1)' if isinstance(value, (list, tuple)) and any(
                     isinstance(v, int) and not isinstance(v, bool) for v in value) else ''
                 raise ParameterError(f'{bad}: allowed {self.range_text()}{hint}')
@@ -106,7 +109,25 @@ class Spec:
         if (self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo))) \
                 or (self.hi is not None and value > self.hi):
             raise ParameterError(f'{bad} is out of range: allowed {self.range_text()}')
+        if self.kind == 'float' and subnormal(value):
+            raise ParameterError(f'{bad} is subnormal (nonzero below {sys.float_info.min:.3g} '
+                                 f'in magnitude): allowed {self.range_text()}')
         return value
+
+
+def subnormal(x: float) -> bool:
+    """A nonzero float below the smallest normal double: refused everywhere, since ROS 2's
+    parameter file parser does not read it as a number and products with it underflow."""
+    return x != 0.0 and abs(x) < sys.float_info.min
+
+
+def check_relaxation(values: Mapping, name: str) -> None:
+    """A relaxation x' = (y - x) / tau stepped by Euler or RK4 with dt > 2 tau grows without
+    bound (the step multiplies x - y by 1 - dt / tau): ParameterError unless tau >= dt / 2."""
+    if values[name] < values['dt'] / 2:
+        raise ParameterError(f"parameter {name!r} = {values[name]!r} is below dt / 2 = "
+                             f"{values['dt'] / 2!r} s: its relaxation would grow without bound "
+                             f"at dt = {values['dt']!r} s; allowed >= dt / 2")
 
 
 HYSTERESIS_BAND = 0.5
@@ -117,8 +138,18 @@ CRITERION_PARAMETERS = ('criterion', 'criterion_band', 'tau_gap')
 """The metrics' parameters (with dt, which G = tau_gap / dt needs)."""
 
 
-def _f(name, unit, description, source, lo=None, hi=None, lo_open=False, derived=''):
-    return Spec(name, unit, description, source, 'float', lo, hi, lo_open, derived=derived)
+def _f(name, unit, description, source, lo=None, hi=None, lo_open=False, derived='', why=''):
+    return Spec(name, unit, description, source, 'float', lo, hi, lo_open, derived=derived,
+                why=why)
+
+
+DIVIDES = 'a scale that divides (docs/CHOICES.md, "Meaningful ranges")'
+TIME_CONSTANT = {'lo': 1e-6, 'hi': 1e6,
+                 'why': 'divides its rate: below 1 us the rate overflows the state within a '
+                        'run (docs/CHOICES.md, "Meaningful ranges")'}
+"""Range of every time constant (tau_f, tau_T, tau_theta, DT's tau_b_up, tau_b_down):
+``Spec(..., **TIME_CONSTANT)``; a relaxation's Euler step also needs tau >= dt / 2 (the
+variant's check)."""
 
 
 COMMON: dict[str, Spec] = {s.name: s for s in [
@@ -128,22 +159,33 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
          'Eqs. (6)-(8); DT: Eq. (10), docs/CHOICES.md', 'str'),
     Spec('integrator', '', 'time stepping scheme', 'Parameters (explicit Euler); rk4: '
          'docs/CHOICES.md', 'str', choices=INTEGRATORS),
-    _f('dt', 's', 'integration time step', 'Parameters', 0.0, 1.0, True),
+    _f('dt', 's', 'integration time step', 'Parameters', 1e-6, 1.0,
+       why='the nodes stamp step k at k dt in integer nanoseconds and tau_gap / dt is a step '
+           'count: dt >= 1 us keeps both exact (docs/CHOICES.md, "Meaningful ranges")'),
     Spec('seed', '', 'seed of the numpy Generator (PCG64) of the objects; with noise_seed, '
          'of the noise', 'docs/CHOICES.md', 'int', 0, 2**63 - 1),
     # --- arm, Eqs. (1)-(2) ------------------------------------------------------------------
-    _f('l1', 'm', 'upper arm length', 'Parameters', 0.0, 100.0, True),
-    _f('l2', 'm', 'forearm length', 'Parameters', 0.0, 100.0, True),
+    _f('l1', 'm', 'upper arm length', 'Parameters', 1e-3, 100.0,
+       why="the derived s_R = sqrt(3/n) L/2 divides: L >= 2 mm keeps it >= 1e-4 m (s_R's bound)"),
+    _f('l2', 'm', 'forearm length', 'Parameters', 1e-3, 100.0,
+       why="the derived s_R = sqrt(3/n) L/2 divides: L >= 2 mm keeps it >= 1e-4 m (s_R's bound)"),
     # --- potential, Eqs. (3)-(4) --------------------------------------------------------------
-    _f('U_m', 'J', 'maximal value of the potential U', 'Parameters', 0.0, 1e4, True),
+    _f('U_m', 'J', 'maximal value of the potential U', 'Parameters', 1e-6, 1e4,
+       why='mu = mu_U_m / U_m (Table 1) divides by it: U_m >= 1e-6 J keeps mu <= 1e10 1/J'),
     _f('E_t_over_U_m', '1', 'reference energy E_t in units of U_m', 'Parameters', 0.0, 1.0,
        True),
-    _f('kappa_R', '1', 'maximum of the distance squashing T(R)', 'Parameters', 0.0, 100.0, True),
-    _f('s_R', 'm', 'scale of the distance squashing T(R)', 'Parameters', 0.0, 100.0, True,
-       derived='sqrt(3/n_targets) (l1 + l2)/2'),
+    _f('kappa_R', '1', 'maximum of the distance squashing T(R)', 'Parameters', 0.01, 100.0,
+       why='U = U_m prod_i T^2(R_i) (Eq. (3)) multiplies up to 128 factors of kappa_R: '
+           '[0.01, 100] keeps the product a normal number (1e-256 .. 1e256)'),
+    _f('s_R', 'm', 'scale of the distance squashing T(R)', 'Parameters', 1e-4, 100.0,
+       derived='sqrt(3/n_targets) (l1 + l2)/2',
+       why="R / s_R and the well's slope 2 kappa_R^2 / s_R^2 (Eq. (4)): " + DIVIDES),
     # --- velocity squashing of Eq. (5) ----------------------------------------------------
-    _f('kappa_v', 'rad/s', 'maximal joint speed T(v)', 'Table 1', 0.0, 1e3, True),
-    _f('s_v', 'rad/s', 'scale of the velocity squashing T(v)', 'Table 1', 0.0, 1e3, True),
+    _f('kappa_v', 'rad/s', 'maximal joint speed T(v)', 'Table 1', 1e-3, 1e3,
+       why='the largest joint speed: below 1 mrad/s the arm stalls (moves less than 1 degree '
+           'in 10 s)'),
+    _f('s_v', 'rad/s', 'scale of the velocity squashing T(v)', 'Table 1', 1e-6, 1e3,
+       why='v / s_v in T(v) = kappa_v tanh(v / s_v) (Eq. (4)): ' + DIVIDES),
     # --- initial state (the paper gives none) -------------------------------------------------
     _f('alpha0', 'rad', 'initial angle alpha', 'docs/CHOICES.md', -1e3, 1e3),
     _f('beta0', 'rad', 'initial angle beta', 'docs/CHOICES.md', -1e3, 1e3),
@@ -163,9 +205,11 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
     _f('v_max', 'm/s', "maximal object speed (M-PV) or velocity component (M-CV); the paper's "
        'a = b = v_max dt = 0.001 per step', 'section "Moving objects", S1 Video', 0.0, 100.0),
     _f('t_max', 's', 'a velocity is held for a time drawn uniformly in [0, t_max]',
-       'section "Moving objects"', 0.0, 1e6, True),
+       'section "Moving objects"', 1e-6, 1e6,
+       why='segments shorter than 1 us would draw a new velocity every step of any dt'),
     _f('r_area', 'm', 'objects stay in a disc of this radius (reflecting)',
-       'section "Moving objects"', 0.0, 100.0, True, derived='l1 + l2'),
+       'section "Moving objects"', 1e-3, 100.0, derived='l1 + l2',
+       why='the reflection divides by |m| > r_area; 1 mm as the smallest arm (l1, l2)'),
     Spec('target_positions', 'm', 'initial object positions x1, y1, x2, y2, ... (unset or '
          'empty: uniform in the disc)', 'Fig. 7: one object at (3/8, 3/8) L', 'floats'),
     # --- following criterion, Eq. (9) ---------------------------------------------------------
@@ -186,7 +230,9 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
 """The parameters every variant shares, in the order of a parameter file."""
 
 
-MU_U_M = Spec('mu_U_m', '1', 'mu in units of 1/U_m (ED, AT)', 'Table 1', lo=0.0, hi=1e4)
+MU_U_M = Spec('mu_U_m', '1', 'mu in units of 1/U_m (ED, AT)', 'Table 1', lo=0.0, hi=1e4,
+              why='exp(-mu U) = exp(-mu_U_m U / U_m) only underflows to 0 (a flat f), never '
+                  'overflows, for mu_U_m >= 0')
 """ED's and AT's mu, as Table 1 gives it; the equations use :func:`mu` = mu_U_m / U_m."""
 
 

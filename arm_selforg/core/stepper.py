@@ -67,6 +67,19 @@ class Stepper:
         n = self.params.n_targets
         copy.advance(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
 
+    def trial(self, params: Params, steps: int, tx, ty, vx, vy) -> int | None:
+        """Step a copy of this arm ``steps`` times with ``params``, the objects held at (tx, ty)
+        (moving with (vx, vy) for RK4): the first step that gives non-finite numbers, or None.
+        The controller refuses a parameter change that would stall the arm so; this arm is
+        not touched."""
+        copy = Stepper(params)
+        copy.arm, copy.state, copy.bias = self.arm.copy(), self.state.copy(), self.bias.copy()
+        copy.step = self.step
+        for k in range(steps):
+            if copy.advance(tx, ty, vx, vy) is None:
+                return k
+        return None
+
     @property
     def state_names(self) -> tuple[str, ...]:
         return self.params.variant_module.state_names

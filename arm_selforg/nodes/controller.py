@@ -19,6 +19,7 @@ from geometry_msgs.msg import PoseArray
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from ..core.params import ParameterError
 from ..core.stepper import Stepper
 from ..graph import topics as T
 from ..graph.inputs import InputError, joint_angles, target_positions
@@ -29,6 +30,9 @@ from .arm_outputs import ArmOutputs
 
 CLOCK_EVERY = 10
 """Lockstep publishes /clock every this many steps and whenever it waits for targets."""
+TRIAL_STEPS = 1000
+"""A live model change is tried first on a copy of the arm for this many steps (10 s at the
+paper's dt), the objects held where they are: refused if the numbers go non-finite."""
 
 
 class Controller(base.SuiteNode):
@@ -61,6 +65,7 @@ class Controller(base.SuiteNode):
         if self.external:
             self.create_subscription(JointState, T.TOPIC_JOINT_STATES, self.on_joint_states,
                                      base.qos_lossless() if self.lockstep else base.qos_stream(10))
+        self.last_objects = None        # the objects of the last step (a change's trial)
         self.started = self.finished = False
         self.progress_mark = -1
         if self.lockstep:
@@ -70,6 +75,20 @@ class Controller(base.SuiteNode):
         self.get_logger().info(f'variant {prm.variant}, {prm.integrator}, dt {prm.dt} s, '
                                f'{prm.n_targets} objects, {cfg["time_mode"]}, arm_interface '
                                f'{cfg["arm_interface"]}')
+
+    def check_change(self, params, cfg):
+        """Refuse a model change under which the arm's next TRIAL_STEPS steps, from its state
+        now, give non-finite numbers: the arm would stall (every step kept its state)."""
+        if params is self.params or self.last_objects is None:
+            return
+        changed = sorted(k for k in params if params[k] != self.params[k])
+        broke = self.arm.trial(params, TRIAL_STEPS, *self.last_objects)
+        if broke is not None:
+            shown = ', '.join(f'{k} = {params[k]!r}' for k in changed)
+            raise ParameterError(
+                f'parameter change {shown} refused: from the arm\'s state now, step '
+                f'{broke + 1} of a trial of {TRIAL_STEPS} gave non-finite numbers (the arm '
+                'would stall); the arm keeps its parameters')
 
     def on_parameters_changed(self, names):
         self.arm.set_params(self.params)
@@ -159,9 +178,11 @@ class Controller(base.SuiteNode):
         arm, k = self.arm, self.arm.step
         angles, state = (float(arm.arm[0]), float(arm.arm[1])), arm.state.copy()
         rates, hand = arm.joint_speeds(), arm.hand()
+        self.last_objects = (tx, ty, vx, vy)
         obs = arm.advance(tx, ty, vx, vy)
         if obs is None:
-            self.warn('non-finite', f'step {k} gave non-finite numbers: state kept')
+            self.warn('non-finite', f'step {k} gave non-finite numbers: state kept, the arm '
+                      'stands until the parameters give finite numbers again')
             return False
         if obs.runaway:
             self.warn('runaway', f'step {k}: f = {obs.f:.4g} 1/s is below the stability limit '

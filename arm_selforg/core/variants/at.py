@@ -9,14 +9,13 @@ Preset: ``config/at.yaml`` (Table 1).
 """
 from ..jit import equation
 from ..mathfn import exp
-from ..params import MU_U_M, Spec, mu
+from ..params import MU_U_M, TIME_CONSTANT, Spec, mu
 
 NAME = 'AT'
 STATE = (('U_theta', 'J', 'the adapting threshold'),)
 PARAMETERS = (
     MU_U_M,
-    Spec('tau_theta', 's', 'time constant of the threshold U_theta', 'Table 1', lo=0.0,
-         hi=1e6, lo_open=True),
+    Spec('tau_theta', 's', 'time constant of the threshold U_theta', 'Table 1', **TIME_CONSTANT),
     Spec('f_0', '1/(J s)', 'overall scale of f', 'Table 1', lo=-1e3, hi=1e3),
 )
 

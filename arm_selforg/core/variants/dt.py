@@ -29,7 +29,7 @@ or a given multi-modal probability distribution"), docs/CHOICES.md "DT order and
 import math
 
 from ..jit import equation
-from ..params import ParameterError, Spec
+from ..params import TIME_CONSTANT, ParameterError, Spec, check_relaxation
 
 NAME = 'DT'
 STATE = ()
@@ -38,9 +38,9 @@ PARAMETERS = (
     Spec('f_0', '1/s', 'the constant dissipation (negative: dissipative)', 'docs/CHOICES.md',
          lo=-1e3, hi=1e3),
     Spec('tau_b_up', 's', 'time constant of a bias b_i growing while object i is followed',
-         'docs/CHOICES.md', lo=0.0, hi=1e6, lo_open=True),
+         'docs/CHOICES.md', **TIME_CONSTANT),
     Spec('tau_b_down', 's', 'time constant of b_i relaxing back to 0', 'docs/CHOICES.md',
-         lo=0.0, hi=1e6, lo_open=True),
+         **TIME_CONSTANT),
     Spec('b_max', 'm', 'bias reached by an object followed for long', 'docs/CHOICES.md',
          lo=0.0, hi=100.0),
     Spec('b_weights', '1', 'per-object gain w_i of the bias growth (unset or empty: all 1)',
@@ -67,6 +67,8 @@ def initial_state(params):
 
 
 def check(values) -> None:
+    for name in ('tau_b_up', 'tau_b_down'):     # the biases relax with these
+        check_relaxation(values, name)
     n = values['n_targets']
     w = values.get('b_weights') or []
     if w and len(w) != n:

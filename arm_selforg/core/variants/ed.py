@@ -7,13 +7,13 @@ object), and the arm takes up energy and leaves. Preset: ``config/ed.yaml`` (Tab
 """
 from ..jit import equation
 from ..mathfn import exp
-from ..params import MU_U_M, Spec, mu
+from ..params import MU_U_M, TIME_CONSTANT, Spec, mu
 
 NAME = 'ED'
 STATE = (('f0', '1/s', 'prefactor of the dissipation f'),)
 PARAMETERS = (
     MU_U_M,
-    Spec('tau_f', 's', 'time constant of f0', 'Table 1', lo=0.0, hi=1e6, lo_open=True),
+    Spec('tau_f', 's', 'time constant of f0', 'Table 1', **TIME_CONSTANT),
 )
 
 

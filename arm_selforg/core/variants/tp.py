@@ -7,16 +7,21 @@ The arm dissipates while the trailing potential U_T is large and takes up energy
 fallen below E_t. f has no bound of its own (issue 9: the TP trap). Preset: ``config/tp.yaml``.
 """
 from ..jit import equation
-from ..params import Spec
+from ..params import TIME_CONSTANT, Spec, check_relaxation
 
 NAME = 'TP'
 STATE = (('f_TP', '1/s', 'the dissipation f, the state itself (the observable f equals it)'),
          ('U_T', 'J', 'the trailing potential'))
 PARAMETERS = (
-    Spec('tau_f', 's', 'time constant of f', 'Table 1', lo=0.0, hi=1e6, lo_open=True),
-    Spec('tau_T', 's', 'time constant of the trailing potential U_T', 'Table 1', lo=0.0,
-         hi=1e6, lo_open=True),
+    Spec('tau_f', 's', 'time constant of f', 'Table 1', **TIME_CONSTANT),
+    Spec('tau_T', 's', 'time constant of the trailing potential U_T', 'Table 1', **TIME_CONSTANT),
 )
+
+
+def check(values) -> None:
+    """U_T relaxes towards U with tau_T (Eq. (7)): tau_T >= dt / 2, else Euler's U_T grows
+    without bound."""
+    check_relaxation(values, 'tau_T')
 
 
 def initial_state(params):
