@@ -180,3 +180,70 @@ def test_an_output_that_cannot_be_written_is_one_line_before_any_work(args, word
     assert r.stderr.count('\n') == 1 and 'cannot be written' in r.stderr and words in r.stderr
     assert 'Traceback' not in r.stderr and r.stdout == ''      # no run, no analyze hint
     assert time.monotonic() - t0 < 60
+
+
+# --- item 7: small things -----------------------------------------------------------------
+def _rows(steps, t0=0.0):
+    from arm_selforg.graph.internals import encode
+    return [encode(t0 + 0.01 * k, k, 1.0, -1.0, 0.0, 0.85, 0.1, 0, (0.0,), (0.5, 1.0, 1.5),
+                   f_limit=-200.0) for k in steps]
+
+
+def test_repeated_rows_are_not_a_controller_restart():
+    from arm_selforg.graph.internals import labels
+    from arm_selforg.graph.monitor import FollowingMonitor
+    label = ','.join(labels(('f0',), 3))
+    rows = _rows(range(200))
+    mon = FollowingMonitor()
+    for data in rows + rows[150:160] + rows[100:101] * 3 + _rows(range(200, 300)):
+        mon.update(data, label)
+    mon.finish()
+    s = mon.summary()
+    assert s['segments'] == 1 and s['steps'] == 300 and s['out_of_order'] == 13
+    # a real restart (step 0 again, other numbers) still starts a segment
+    other = [list(r) for r in _rows(range(5))]
+    for r in other:
+        r[2] = 2.0
+        mon.update(r, label)
+    assert mon.summary()['segments'] == 2
+
+
+def test_the_summary_names_the_clock_of_the_stamps():
+    from arm_selforg.graph.internals import labels
+    from arm_selforg.graph.monitor import format_summary, monitor_rows
+    label = ','.join(labels(('f0',), 3))
+    wall = monitor_rows([(r, label) for r in _rows(range(100), t0=1.8e9)])
+    sim = monitor_rows([(r, label) for r in _rows(range(100))])
+    assert '(wall time 1.00 s)' in format_summary(wall)
+    assert '(sim time 1.00 s)' in format_summary(sim)
+
+
+@pytest.mark.parametrize('node', ['controller', 'metrics', 'targets'])
+def test_node_help_is_plain_text(node):
+    r = subprocess.run([sys.executable, '-m', f'arm_selforg.nodes.{node}', '--help'],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and f'usage: {node}' in r.stdout
+    assert '``' not in r.stdout and ':class:' not in r.stdout and ':mod:' not in r.stdout
+
+
+PYBIND_LIKE = '''
+import os, signal, sys
+sys.argv[0] = 'controller'          # as the console script
+import arm_selforg.nodes            # the node program's early signal handling
+try:                                # an extension's init that turns errors into ImportError,
+    os.kill(os.getpid(), signal.SIGINT)     # as pybind11 does for rclpy's _rclpy_pybind11
+except BaseException as exc:
+    raise ImportError('initialization failed') from exc
+from arm_selforg.nodes import base
+built = []
+sys.exit(base.run('controller', lambda: built.append(1), ['controller']) or len(built))
+'''
+
+
+def test_a_signal_during_an_extensions_import_exits_quietly():
+    """Ctrl-C while rclpy's C extension initialises: recorded, exit 0 once the imports are
+    done, nothing built (it raised SystemExit inside the import: 'ImportError:
+    initialization failed', exit 1)."""
+    r = subprocess.run([sys.executable, '-c', PYBIND_LIKE], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0 and 'Traceback' not in r.stderr, r.stderr

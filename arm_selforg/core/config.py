@@ -86,6 +86,11 @@ class Resolved:
     params: Params
     extra: dict = field(default_factory=dict)       # known non-model parameters (node settings)
     notes: list = field(default_factory=list)       # one line each
+    differs: dict = field(default_factory=dict)     # name: its text in the DIFFERS note
+
+
+DIFFERS = 'differs from the '
+"""The start of the note that lists the given values that differ from the preset."""
 
 
 def config_dir() -> str:
@@ -260,12 +265,12 @@ def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
     check_common(checked)
     variant.check(checked)
     params = Params(checked, variant, frozenset(k for k in given if values.get(k) is not None))
-    changed = [f'{k} = {checked[k]!r} ({name} preset {reference[k]!r})' for k in known
+    changed = {k: f'{k} = {checked[k]!r} ({name} preset {reference[k]!r})' for k in known
                if k in reference and k in given and checked[k] != reference[k]
-               and k != 'variant']
+               and k != 'variant'}
     if changed:
-        notes.append(f'differs from the {name} preset: ' + ', '.join(changed))
-    return Resolved(params, extra_values, notes)
+        notes.append(f'{DIFFERS}{name} preset: ' + ', '.join(changed.values()))
+    return Resolved(params, extra_values, notes, changed)
 
 
 def resolve_values(values: Mapping[str, Any]) -> Params:

@@ -32,6 +32,12 @@ from .sequence import HELD, SEGMENT, SequenceGuard
 
 MAX_JUMP = 10_000
 """Steps (100 s at dt = 0.01) a row may jump from the last without being held."""
+REMEMBER = 1024
+"""Rows kept to recognise a repeated one (a copy of a row already taken: ``out_of_order``),
+which must not be read as a restarted controller."""
+WALL_STAMPS_S = 1e8
+"""Row stamps beyond this (1973 as Unix time) are wall time: the controller publishes no
+/clock (a sim-time run would need 10^10 steps to get there)."""
 
 
 @dataclass(frozen=True)
@@ -71,8 +77,9 @@ class FollowingMonitor:
         self.last_row = None         # the last accepted row (internals.Row)
         self.guard = SequenceGuard(MAX_JUMP, max_back=0)   # a controller never steps back
         self.stray_rows = 0
-        self._time_before = 0.0          # sim time of the segments before the current one
+        self._time_before = 0.0          # stamp time of the segments before the current one
         self._finished = False
+        self._recent: dict[int, tuple] = {}   # step -> data of the last REMEMBER rows taken
 
     def update(self, data: Sequence[float], label: str | None = None) -> StepResult | None:
         """Account for one internals row; None when it was ignored."""
@@ -88,6 +95,11 @@ class FollowingMonitor:
             self.rejected += 1
             self.last_reject_reason = (f'internals row with {self.decoder.n} objects, the run '
                                        f'has {self.tracker._counts.shape[1]}')
+            return None
+        data = tuple(data)
+        if self.last_step is not None and row.step <= self.last_step and \
+                self._recent.get(row.step) == data:
+            self.out_of_order += 1       # a repeated row, not a restart
             return None
         strays = self.guard.strays
         verdict = self.guard.check(row.step)
@@ -111,6 +123,9 @@ class FollowingMonitor:
             if row.step == self.last_step + 1:
                 self.dt = row.t - self.last_t
         self.last_step = row.step
+        self._recent[row.step] = data
+        if len(self._recent) > REMEMBER:
+            del self._recent[next(iter(self._recent))]
         if self.first_t is None:
             self.first_t, self.first_step = row.t, row.step
         self.last_t = row.t
@@ -181,6 +196,7 @@ class FollowingMonitor:
             'last_step': -1 if self.last_step is None else self.last_step,
             'sim_time': 0.0 if self.first_t is None else
             self._time_before + self.last_t - self.first_t + dt,
+            'time_base': 'wall' if (self.first_t or 0.0) > WALL_STAMPS_S else 'sim',
             'missed_steps': self.missed_steps,
             'out_of_order': self.out_of_order,
             'rejected': self.rejected,
@@ -222,7 +238,8 @@ def format_summary(s: dict) -> str:
         return 'undefined' if v is None or (isinstance(v, float) and math.isnan(v)) \
             else f'{v:.4f}'
     who = f'metrics ({s["variant"]})' if s.get('variant') else 'metrics'
-    return (f'{who}: steps {s["steps"]} (sim time {s["sim_time"]:.2f} s), '
+    base = s.get('time_base', 'sim')     # the stamps' clock: /clock, or wall time without it
+    return (f'{who}: steps {s["steps"]} ({base} time {s["sim_time"]:.2f} s), '
             f'P_close {num(s["p_close"])}, P_new {num(s["p_new"])}, '
             f'episodes {s["episodes"]}, missed steps {s["missed_steps"]}, '
             f'rejected messages {s["rejected"] + s["out_of_order"]}' +

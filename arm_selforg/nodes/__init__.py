@@ -15,8 +15,15 @@ EXECUTABLES = ('recorder', 'player', 'targets', 'controller', 'metrics', 'mock_a
 """The node programs (setup.py's console scripts of the same names)."""
 
 
-def _exit_quietly(_signum, _frame):
-    raise SystemExit(0)
+PENDING: list = []
+"""Signals that came while a node program was importing: :func:`.base.run` then exits 0
+before rclpy.init (and records any further ones in the same list)."""
+
+
+def _hold(signum, _frame):
+    # only recorded: an exception raised here lands inside whatever import is running, and
+    # pybind11 turns it into 'ImportError: initialization failed' (rclpy's C extension)
+    PENDING.append(signum)
 
 
 def _starting_a_node_program() -> bool:
@@ -29,7 +36,7 @@ def _starting_a_node_program() -> bool:
 if _starting_a_node_program() and \
         _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:
     # Ctrl-C/SIGTERM while the node's imports run (seconds on a loaded machine, e.g. when up
-    # stops the siblings of a node that failed at start): exit 0 without a traceback, as the
-    # node does once base.run took over the signals.
+    # stops the siblings of a node that failed at start): exit 0 without a traceback once
+    # the imports are done, as the node does once base.run took over the signals.
     for _sig in (_signal.SIGINT, _signal.SIGTERM):
-        _signal.signal(_sig, _exit_quietly)
+        _signal.signal(_sig, _hold)

@@ -36,7 +36,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from ..core.config import Layer, resolve
+from ..core.config import DIFFERS, Layer, resolve
 from ..core.params import ParameterError, Spec
 from ..graph import parameters as gp
 from ..graph import topics
@@ -75,6 +75,8 @@ def descriptor(spec: Spec, read_only: bool) -> ParameterDescriptor:
         f'; source: {spec.source}'
     if spec.derived:
         text += f'; derived unless given: {spec.derived}'
+    if spec.why:
+        text += f'; range: {spec.why}'
     dynamic = unsettable(spec) and not read_only
     if dynamic:
         text += ('; unset: ros2 param delete' if spec.derived else '; unset: []') + \
@@ -152,10 +154,17 @@ class SuiteNode(QuietNode):
         except ParameterError as exc:
             raise StartupError(str(exc)) from None
         self._time_base(name, suite)
-        for note in resolved.notes:
-            self.get_logger().info(note)
         variant = self.params.variant_module
         self._model = gp.model_names(name, variant)
+        # the resolution's notes; of the values that differ from the preset only the ones
+        # this node uses
+        for note in resolved.notes:
+            if not note.startswith(DIFFERS):
+                self.get_logger().info(note)
+        mine = [text for key, text in resolved.differs.items() if key in self._model]
+        if mine:
+            self.get_logger().info(f'{DIFFERS}{self.params.variant} preset: ' +
+                                   ', '.join(mine))
         specs = self.params.specs()
         for key in self._model:
             value, live = self.params[key], gp.is_live(name, key, variant)
@@ -178,7 +187,8 @@ class SuiteNode(QuietNode):
         if given is None:
             if gp.use_sim_time(name, suite):
                 self.set_parameters([Parameter('use_sim_time', value=True)])
-                self.get_logger().info('use_sim_time true: the controller publishes /clock')
+                self.get_logger().info(f'use_sim_time true: the controller publishes '
+                                       f'{self._clock_topic}')
         else:
             problem = gp.time_base_problem(name, suite, bool(given.value))
             if problem:
@@ -189,9 +199,9 @@ class SuiteNode(QuietNode):
                 if self.get_clock().now().nanoseconds == 0 and \
                         self.count_publishers(self._clock_topic) == 0:
                     self.get_logger().warning(
-                        f'use_sim_time is true but no /clock came in {CLOCK_WAIT_S:g} s: '
-                        'stamps are 0 (publish_clock true on the controller, or use_sim_time '
-                        'false for wall time)')
+                        f'use_sim_time is true but no {self._clock_topic} came in '
+                        f'{CLOCK_WAIT_S:g} s: stamps are 0 (publish_clock true on the '
+                        'controller, or use_sim_time false for wall time)')
             timer = self.create_timer(CLOCK_WAIT_S, check, clock=steady_clock())
 
     def _declare(self, spec: Spec, value: Any, live: bool) -> None:
@@ -372,6 +382,42 @@ def ros_executor(kind: str | None = None):
     return EventsExecutor()
 
 
+def unused_arguments(argv: list[str]) -> list[str]:
+    """The arguments of ``argv`` (after the program) that a node does not read: everything
+    outside ``--ros-args ... [--]`` (rclpy reads only those)."""
+    unused, ros = [], False
+    for arg in argv[1:]:
+        if arg == '--ros-args':
+            ros = True
+        elif ros and arg == '--':
+            ros = False
+        elif not ros:
+            unused.append(arg)
+    return unused
+
+
+def warn_unused_arguments(name: str, argv: list[str]) -> None:
+    """One warning naming the arguments the node drops (``ros2 run arm_selforg controller
+    --params-file x.yaml`` without ``--ros-args`` started the default variant silently)."""
+    unused = unused_arguments(argv)
+    if unused:
+        print(f'{name}: warning: ignored arguments {" ".join(unused)}: a node reads only ROS '
+              f'arguments, after --ros-args (e.g. {name} --ros-args --params-file FILE -p '
+              'NAME:=VALUE)', file=sys.stderr, flush=True)
+
+
+def plain_text(doc: str) -> str:
+    """A docstring without its reST markup, for a terminal: ``x`` and :role:`x` as x,
+    :role:`~a.b.c` as c."""
+    import re
+
+    def role(m):
+        text = m.group(2)
+        return text.rsplit('.', 1)[-1] if m.group(1) else text
+    doc = re.sub(r':[\w:]+:`(~?)([^`]*)`', role, doc)
+    return re.sub(r'``([^`]*)``', r'\1', doc)
+
+
 def answer_help(name: str, doc: str | None, argv: list[str]) -> bool:
     """``-h``/``--help`` before any ``--ros-args``: print the node's usage and docstring and
     return True (the caller then starts nothing)."""
@@ -379,8 +425,8 @@ def answer_help(name: str, doc: str | None, argv: list[str]) -> bool:
     if '-h' not in own and '--help' not in own:
         return False
     print(f'usage: {name} [--ros-args [--params-file FILE] [-p NAME:=VALUE] ...]\n\n'
-          f'{(doc or "").strip()}\n\nParameters (units, ranges, sources): ros2 param describe '
-          f'/{name} NAME, or the Spec rows in arm_selforg/graph/parameters.py and '
+          f'{plain_text(doc or "").strip()}\n\nParameters (units, ranges, sources): ros2 param '
+          f'describe /{name} NAME, or the Spec rows in arm_selforg/graph/parameters.py and '
           'arm_selforg/core/params.py.')
     return True
 
@@ -398,11 +444,15 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
     # records the signal, so no late KeyboardInterrupt cuts the cleanup (summary, shm
     # segments), and a signal that comes before rclpy.init installs rclpy's handler is not
     # lost (the node would run on: a hang on a loaded machine).
-    pending = []
+    from . import PENDING
+    pending = PENDING           # with the signals that came during the imports
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, _frame: pending.append(signum))
     # SIGUSR1 prints every thread's stack (``up`` sends it to a node that does not stop)
     faulthandler.register(signal.SIGUSR1, all_threads=True)
+    if pending:                 # Ctrl-C while the node program was importing
+        return 0
+    warn_unused_arguments(name, argv)
     rclpy.init(args=argv)
     node = executor = None
     status = 0
