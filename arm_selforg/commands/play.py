@@ -18,7 +18,12 @@ def add_arguments(p) -> None:
     p.add_argument('-x', '--exclude', default='', metavar='REGEX',
                    help='leave out topics whose full name matches REGEX')
     p.add_argument('--no-clock', action='store_true',
-                   help='do not publish /clock (a recorded /clock is then replayed as is)')
+                   help='do not publish a /clock of the log times (a recorded /clock is then '
+                        'replayed as is)')
+    p.add_argument('--log-clock', action='store_true',
+                   help="publish /clock with the messages' log (receive) times at "
+                        "--clock-rate even when the bag recorded its own /clock (default: "
+                        'replay the recorded one, whose time the stamps carry)')
     p.add_argument('--clock-rate', type=finite, default=100.0, metavar='HZ',
                    help='/clock publishing rate (default 100)')
     p.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
@@ -51,6 +56,7 @@ def run(args) -> int:
     return main(['arm_selforg-play'], bag=args.bag, rate=float(args.rate), loop=args.loop,
                 start_offset=float(args.start_offset), topics=list(args.topics) or [''],
                 regex=args.regex, exclude=args.exclude, clock=not args.no_clock,
+                log_clock=bool(args.log_clock),
                 clock_rate=float(args.clock_rate),
                 wait_for_subscribers=int(args.wait_for_subscribers),
                 wait_timeout=float(args.wait_timeout), delay=float(args.delay))

@@ -2,8 +2,12 @@
 
 Publishes every selected topic with the QoS recorded in the bag (see
 :func:`arm_selforg.bag.rosqos.offer_from_bag`), paced by the messages' log (receive) times
-divided by ``rate``; ``start_offset`` s into the bag; ``loop`` repeats; ``/clock`` carries the
-bag time at ``clock_rate`` Hz (the recorded ``/clock`` topic is then not replayed).
+divided by ``rate``; ``start_offset`` s into the bag; ``loop`` repeats. ``/clock``: a bag
+that recorded one (the suite's controller publishes sim time) replays its own, so that the
+messages' stamps and the clock agree for a subscriber on sim time; a bag without one gets a
+``/clock`` of the messages' log (receive) times at ``clock_rate`` Hz, and so does any bag
+with ``log_clock`` (the recorded ``/clock`` is then not replayed). ``clock`` false: no
+``/clock`` of ours (a recorded one is replayed as any topic).
 ``wait_for_subscribers`` N: start only once every publisher has N subscriptions (bounded by
 ``wait_timeout``), so that nothing is published into the void.
 """
@@ -50,7 +54,7 @@ class Player(QuietNode):
             Parameter(k, value=v) for k, v in overrides.items()])
         g = {k: self.declare_parameter(k, v).value for k, v in {
             'bag': '', 'rate': 1.0, 'loop': False, 'start_offset': 0.0,
-            'topics': [''], 'regex': '', 'exclude': '', 'clock': True,
+            'topics': [''], 'regex': '', 'exclude': '', 'clock': True, 'log_clock': False,
             'clock_rate': 100.0, 'wait_for_subscribers': 0, 'wait_timeout': 10.0,
             'delay': 0.0}.items()}
         self.cfg = g
@@ -62,13 +66,17 @@ class Player(QuietNode):
             raise PlayError(f'start_offset {g["start_offset"]}: must be >= 0')
         self.reader = BagReader(g['bag'])
         topics = self.reader.topics()
-        chosen = select_topics(sorted(topics), [t for t in g['topics'] if t],
-                               g['exclude'], g['regex'])
-        if g['clock']:
-            chosen = [t for t in chosen if t != CLOCK]
+        selected = select_topics(sorted(topics), [t for t in g['topics'] if t],
+                                 g['exclude'], g['regex'])
+        chosen = [t for t in selected if t != CLOCK]
         if not chosen:
             raise PlayError(f'{self.reader.path}: no topic selected (bag has: '
                             f'{", ".join(sorted(topics)) or "none"})')
+        # the bag's own /clock, when it has one, else one of the log times (log_clock: always)
+        self.own_clock = g['clock'] and CLOCK in topics and not g['log_clock']
+        synthetic = g['clock'] and not self.own_clock
+        if self.own_clock or (not g['clock'] and CLOCK in selected):
+            chosen.append(CLOCK)
         self.pubs = {}
         for name in chosen:
             info = topics[name]
@@ -79,7 +87,10 @@ class Player(QuietNode):
                                 f'with --exclude') from None
             self.pubs[name] = self.create_publisher(cls, name, offer_from_bag(info.qos))
         self.clock_pub = None
-        if g['clock']:
+        if self.own_clock:
+            self.get_logger().info(f'{CLOCK}: the recorded one (the stamps\' clock); '
+                                   'log_clock:=true for the log times instead')
+        if synthetic:
             from rclpy.qos import QoSProfile
             from rosgraph_msgs.msg import Clock
             self._clock_cls = Clock
