@@ -44,8 +44,11 @@ def run(args) -> int:
     if not 0 < args.scale <= 10:
         raise UserError(f'--scale {args.scale}: allowed (0, 10]')
     if args.dt is not None:
-        from ..core.params import COMMON
-        COMMON['dt'].check(float(args.dt))       # the one range of dt
+        from ..core.params import COMMON, ParameterError
+        try:
+            COMMON['dt'].check(float(args.dt))       # the one range of dt
+        except ParameterError as exc:
+            raise UserError(f'--dt {args.dt}: {exc}') from None
     for opt, folder in (('--out', args.out), ('--cache', args.cache)):
         if folder:
             check_output(folder, opt, folder=True)
