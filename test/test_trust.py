@@ -190,21 +190,22 @@ def _rows(steps, t0=0.0):
 
 
 def test_repeated_rows_are_not_a_controller_restart():
+    """An old row published again and again (``ros2 topic pub`` of one message, a re-sent
+    sample) is out of order: its repeat confirmed the step back as a restarted controller."""
     from arm_selforg.graph.internals import labels
     from arm_selforg.graph.monitor import FollowingMonitor
     label = ','.join(labels(('f0',), 3))
     rows = _rows(range(200))
     mon = FollowingMonitor()
-    for data in rows + rows[150:160] + rows[100:101] * 3 + _rows(range(200, 300)):
+    for data in rows + rows[50:51] * 3 + _rows(range(200, 300)) + rows[120:121] * 2:
         mon.update(data, label)
     mon.finish()
     s = mon.summary()
-    assert s['segments'] == 1 and s['steps'] == 300 and s['out_of_order'] == 13
-    # a real restart (step 0 again, other numbers) still starts a segment
-    other = [list(r) for r in _rows(range(5))]
-    for r in other:
-        r[2] = 2.0
-        mon.update(r, label)
+    # 3 + 1 out of order; the last row 120 is still held (the next row decides)
+    assert s['segments'] == 1 and s['steps'] == 300 and s['out_of_order'] == 4
+    # a real restart (step 0, then 1, 2, ...) still starts a segment
+    for data in _rows(range(5)):
+        mon.update(data, label)
     assert mon.summary()['segments'] == 2
 
 

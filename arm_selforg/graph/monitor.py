@@ -15,8 +15,9 @@ below the limit are counted in ``runaway_rows``).
 Rows are accepted in step order: a repeated or older step is ignored (``out_of_order``), a jump
 forward is counted in ``missed_steps``; an unreadable row is ``rejected`` with its reason. A row
 whose step goes back, or jumps more than :data:`MAX_JUMP` ahead, is held (:mod:`.sequence`):
-dropped (``out_of_order``, or ``stray_rows`` for a jump ahead) unless the next row continues from
-it and not from the stream before, which starts a new segment (a restarted controller:
+dropped (``out_of_order``, or ``stray_rows`` for a jump ahead) unless the next row of another
+step continues from it and not from the stream before (the held row repeated is
+``out_of_order`` and proves nothing), which starts a new segment (a restarted controller:
 ``segments``; the open episode is closed at the boundary).
 """
 from __future__ import annotations
@@ -32,9 +33,6 @@ from .sequence import HELD, SEGMENT, SequenceGuard
 
 MAX_JUMP = 10_000
 """Steps (100 s at dt = 0.01) a row may jump from the last without being held."""
-REMEMBER = 1024
-"""Rows kept to recognise a repeated one (a copy of a row already taken: ``out_of_order``),
-which must not be read as a restarted controller."""
 WALL_STAMPS_S = 1e8
 """Row stamps beyond this (1973 as Unix time) are wall time: the controller publishes no
 /clock (a sim-time run would need 10^10 steps to get there)."""
@@ -79,7 +77,6 @@ class FollowingMonitor:
         self.stray_rows = 0
         self._time_before = 0.0          # stamp time of the segments before the current one
         self._finished = False
-        self._recent: dict[int, tuple] = {}   # step -> data of the last REMEMBER rows taken
 
     def update(self, data: Sequence[float], label: str | None = None) -> StepResult | None:
         """Account for one internals row; None when it was ignored."""
@@ -96,10 +93,8 @@ class FollowingMonitor:
             self.last_reject_reason = (f'internals row with {self.decoder.n} objects, the run '
                                        f'has {self.tracker._counts.shape[1]}')
             return None
-        data = tuple(data)
-        if self.last_step is not None and row.step <= self.last_step and \
-                self._recent.get(row.step) == data:
-            self.out_of_order += 1       # a repeated row, not a restart
+        if self.guard.held is not None and row.step == self.guard.held:
+            self.out_of_order += 1       # the held row repeated: it confirms no restart
             return None
         strays = self.guard.strays
         verdict = self.guard.check(row.step)
@@ -123,9 +118,6 @@ class FollowingMonitor:
             if row.step == self.last_step + 1:
                 self.dt = row.t - self.last_t
         self.last_step = row.step
-        self._recent[row.step] = data
-        if len(self._recent) > REMEMBER:
-            del self._recent[next(iter(self._recent))]
         if self.first_t is None:
             self.first_t, self.first_step = row.t, row.step
         self.last_t = row.t

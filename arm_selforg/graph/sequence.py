@@ -2,9 +2,8 @@
 
 Steps, stamps and /clock move forward by small amounts. A value that jumps by more than
 ``max_jump`` (either way) is *held*, not taken. If the next value continues from it (ahead of
-it by 1 .. max_jump), the jump was real -- a restarted publisher, a new time base -- and the
-stream goes on from there as a new *segment* (the held value repeated confirms nothing: it
-stays held); otherwise the held value was a *stray* and is
+it by 0 .. max_jump), the jump was real -- a restarted publisher, a new time base -- and the
+stream goes on from there as a new *segment*; otherwise the held value was a *stray* and is
 dropped, and the next value is judged against the stream as before. So a single bad message
 costs at most itself, and a real restart costs one message.
 """
@@ -39,11 +38,9 @@ class SequenceGuard:
 
     def check(self, value: int) -> str:
         value = int(value)
-        if self.held is not None and value == self.held:
-            return HELD         # the held value again (a repeated message): proves nothing
         if self.held is not None:
             held, self.held = self.held, None
-            if 0 < value - held <= self.max_jump and not self._near_last(value):
+            if 0 <= value - held <= self.max_jump and not self._near_last(value):
                 self.segments += 1
                 self.last = value
                 return SEGMENT

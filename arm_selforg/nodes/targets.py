@@ -101,17 +101,17 @@ class Targets(base.SuiteNode):
         step = base.ns_of(msg.clock) // self.dt_ns
         if step > self.objects.step + self.cfg['lockstep_window']:
             # the controller waits for our targets: no controller of ours can be there
-            return self.warn('clock ahead', f'/clock at step {step}, beyond the objects '
-                             f'published (step {self.objects.step}): ignored')
+            return self.warn('clock ahead', f'{self._clock_topic} at step {step}, beyond the '
+                             f'objects published (step {self.objects.step}): ignored')
         verdict = self.clock_guard.check(step)
         if verdict == HELD:
-            return self.warn('clock back', f'/clock went back to step {step} (was '
-                             f'{self.clock_step}): ignored unless the next /clock confirms a '
-                             'restarted controller')
+            return self.warn('clock back', f'{self._clock_topic} went back to step {step} '
+                             f'(was {self.clock_step}): ignored unless the next one confirms '
+                             'a restarted controller')
         if verdict == SEGMENT and step < self.clock_step:
-            self.get_logger().warning(f'/clock went back to step {step} (was {self.clock_step})'
-                                      ' and stayed: the controller restarted; the objects '
-                                      'start again from step 0')
+            self.get_logger().warning(f'{self._clock_topic} went back to step {step} (was '
+                                      f'{self.clock_step}) and stayed: the controller '
+                                      'restarted; the objects start again from step 0')
             self.objects = ObjectStream(self.params)
             self.publish(base.stamp_ns(0))
         self.clock_step = step
