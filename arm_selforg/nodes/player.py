@@ -174,10 +174,11 @@ def main(args: list[str] | None = None, **overrides) -> int:
     from rclpy.exceptions import ParameterException
 
     from ..bag import BagError
-    from .base import answer_help
+    from .base import answer_help, warn_unused_arguments
     argv = sys.argv if args is None else args
     if not overrides and answer_help('player', __doc__, argv):
         return 0
+    warn_unused_arguments('player', argv)
     rclpy.init(args=argv)
     node = None
     status = 0
