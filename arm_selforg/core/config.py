@@ -46,6 +46,28 @@ YamlLoader.add_implicit_resolver(
     list('-+0123456789.'))
 
 
+class DuplicateKey(yaml.YAMLError):
+    """A mapping sets one key twice: refused with both line numbers, as ROS 2's parser
+    refuses it (PyYAML would keep the last value)."""
+
+
+def _construct_mapping(loader, node, deep=False):
+    seen: dict = {}
+    for key_node, _ in node.value:
+        key, line = loader.construct_object(key_node, deep=True), key_node.start_mark.line + 1
+        try:
+            if key in seen:
+                raise DuplicateKey(f'{key!r} is set twice (lines {seen[key]} and {line}): '
+                                   'keep one')
+            seen[key] = line
+        except TypeError:       # an unhashable key: PyYAML's own error follows
+            continue
+    return yaml.SafeLoader.construct_mapping(loader, node, deep)
+
+
+YamlLoader.add_constructor('tag:yaml.org,2002:map', _construct_mapping)
+
+
 def load_yaml(stream):
     """Parse YAML text or a file object with :class:`YamlLoader`."""
     return yaml.load(stream, Loader=YamlLoader)
@@ -64,6 +86,11 @@ class Resolved:
     params: Params
     extra: dict = field(default_factory=dict)       # known non-model parameters (node settings)
     notes: list = field(default_factory=list)       # one line each
+    differs: dict = field(default_factory=dict)     # name: its text in the DIFFERS note
+
+
+DIFFERS = 'differs from the '
+"""The start of the note that lists the given values that differ from the preset."""
 
 
 def config_dir() -> str:
@@ -106,6 +133,8 @@ def read_parameter_file(path: str) -> dict:
     except OSError as exc:
         raise ParameterError(f'parameter file {path!r} cannot be read: '
                              f'{exc.strerror or exc}') from None
+    except DuplicateKey as exc:
+        raise ParameterError(f'parameter file {path!r}: {exc}') from None
     except yaml.YAMLError as exc:
         raise ParameterError(f'parameter file {path!r} is not valid YAML: '
                              f'{" ".join(str(exc).split())}') from None
@@ -236,12 +265,12 @@ def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
     check_common(checked)
     variant.check(checked)
     params = Params(checked, variant, frozenset(k for k in given if values.get(k) is not None))
-    changed = [f'{k} = {checked[k]!r} ({name} preset {reference[k]!r})' for k in known
+    changed = {k: f'{k} = {checked[k]!r} ({name} preset {reference[k]!r})' for k in known
                if k in reference and k in given and checked[k] != reference[k]
-               and k != 'variant']
+               and k != 'variant'}
     if changed:
-        notes.append(f'differs from the {name} preset: ' + ', '.join(changed))
-    return Resolved(params, extra_values, notes)
+        notes.append(f'{DIFFERS}{name} preset: ' + ', '.join(changed.values()))
+    return Resolved(params, extra_values, notes, changed)
 
 
 def resolve_values(values: Mapping[str, Any]) -> Params:

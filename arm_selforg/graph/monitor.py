@@ -15,8 +15,9 @@ below the limit are counted in ``runaway_rows``).
 Rows are accepted in step order: a repeated or older step is ignored (``out_of_order``), a jump
 forward is counted in ``missed_steps``; an unreadable row is ``rejected`` with its reason. A row
 whose step goes back, or jumps more than :data:`MAX_JUMP` ahead, is held (:mod:`.sequence`):
-dropped (``out_of_order``, or ``stray_rows`` for a jump ahead) unless the next row continues from
-it and not from the stream before, which starts a new segment (a restarted controller:
+dropped (``out_of_order``, or ``stray_rows`` for a jump ahead) unless the next row of another
+step continues from it and not from the stream before (the held row repeated is
+``out_of_order`` and proves nothing), which starts a new segment (a restarted controller:
 ``segments``; the open episode is closed at the boundary).
 """
 from __future__ import annotations
@@ -32,6 +33,9 @@ from .sequence import HELD, SEGMENT, SequenceGuard
 
 MAX_JUMP = 10_000
 """Steps (100 s at dt = 0.01) a row may jump from the last without being held."""
+WALL_STAMPS_S = 1e8
+"""Row stamps beyond this (1973 as Unix time) are wall time: the controller publishes no
+/clock (a sim-time run would need 10^10 steps to get there)."""
 
 
 @dataclass(frozen=True)
@@ -71,7 +75,7 @@ class FollowingMonitor:
         self.last_row = None         # the last accepted row (internals.Row)
         self.guard = SequenceGuard(MAX_JUMP, max_back=0)   # a controller never steps back
         self.stray_rows = 0
-        self._time_before = 0.0          # sim time of the segments before the current one
+        self._time_before = 0.0          # stamp time of the segments before the current one
         self._finished = False
 
     def update(self, data: Sequence[float], label: str | None = None) -> StepResult | None:
@@ -88,6 +92,9 @@ class FollowingMonitor:
             self.rejected += 1
             self.last_reject_reason = (f'internals row with {self.decoder.n} objects, the run '
                                        f'has {self.tracker._counts.shape[1]}')
+            return None
+        if self.guard.held is not None and row.step == self.guard.held:
+            self.out_of_order += 1       # the held row repeated: it confirms no restart
             return None
         strays = self.guard.strays
         verdict = self.guard.check(row.step)
@@ -181,6 +188,7 @@ class FollowingMonitor:
             'last_step': -1 if self.last_step is None else self.last_step,
             'sim_time': 0.0 if self.first_t is None else
             self._time_before + self.last_t - self.first_t + dt,
+            'time_base': 'wall' if (self.first_t or 0.0) > WALL_STAMPS_S else 'sim',
             'missed_steps': self.missed_steps,
             'out_of_order': self.out_of_order,
             'rejected': self.rejected,
@@ -222,7 +230,8 @@ def format_summary(s: dict) -> str:
         return 'undefined' if v is None or (isinstance(v, float) and math.isnan(v)) \
             else f'{v:.4f}'
     who = f'metrics ({s["variant"]})' if s.get('variant') else 'metrics'
-    return (f'{who}: steps {s["steps"]} (sim time {s["sim_time"]:.2f} s), '
+    base = s.get('time_base', 'sim')     # the stamps' clock: /clock, or wall time without it
+    return (f'{who}: steps {s["steps"]} ({base} time {s["sim_time"]:.2f} s), '
             f'P_close {num(s["p_close"])}, P_new {num(s["p_new"])}, '
             f'episodes {s["episodes"]}, missed steps {s["missed_steps"]}, '
             f'rejected messages {s["rejected"] + s["out_of_order"]}' +
