@@ -10,10 +10,11 @@ import pytest
 import yaml
 
 from arm_selforg.core import variants
-from arm_selforg.core.config import (Layer, command_line, config_dir, preset, preset_file,
+from arm_selforg.core.config import (Layer, command_line, preset, preset_file,
                                      read_parameter_file, resolve, with_variant)
 from arm_selforg.core.noise import noise_key
 from arm_selforg.core.params import COMMON, ParameterError, kernel_fields, kernel_vector
+from arm_selforg.core.paths import config_dir
 from arm_selforg.experiments.paper import PAPER_RESULTS
 from arm_selforg.graph.parameters import ALL_SETTINGS
 

@@ -19,17 +19,15 @@ non-model parameters it was told about (node settings) and the notes (one line e
 """
 from __future__ import annotations
 
-import difflib
-import os
 import re
-import sys
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import yaml
 
 from . import variants
-from .params import COMMON, ParameterError, Params, Spec, check_common, derive
+from .params import COMMON, ParameterError, Params, Spec, complete, unknown_error
+from .paths import model_file
 
 ROS_RESERVED = ('use_sim_time', 'start_type_description_service')
 """Parameters every ROS 2 node has; ``qos_overrides.*`` too."""
@@ -64,26 +62,6 @@ class Resolved:
     params: Params
     extra: dict = field(default_factory=dict)       # known non-model parameters (node settings)
     notes: list = field(default_factory=list)       # one line each
-
-
-def config_dir() -> str:
-    """The folder of model.yaml and the presets: the source tree's ``config/`` or an installed
-    ``share/arm_selforg/config`` (the package's prefix, then AMENT_PREFIX_PATH)."""
-    here = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
-        os.path.abspath(__file__)))), 'config')
-    candidates = [here, os.path.join(sys.prefix, 'share', 'arm_selforg', 'config')]
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        if prefix:
-            candidates.append(os.path.join(prefix, 'share', 'arm_selforg', 'config'))
-    for path in candidates:
-        if os.path.isfile(os.path.join(path, 'model.yaml')):
-            return path
-    raise FileNotFoundError('no arm_selforg config folder (model.yaml) found; looked in ' +
-                            ', '.join(candidates))
-
-
-def model_file() -> str:
-    return os.path.join(config_dir(), 'model.yaml')
 
 
 def preset_file(variant: str) -> str:
@@ -158,12 +136,6 @@ def _reserved(name: str) -> bool:
     return name in ROS_RESERVED or name.startswith('qos_overrides.')
 
 
-def unknown_error(name: str, known) -> ParameterError:
-    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
-    hint = f" (did you mean {close[0]!r}?)" if close else ''
-    return ParameterError(f'unknown parameter {name!r}{hint}')
-
-
 def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
             strict: bool = True) -> Resolved:
     """Resolve ``layers`` over model.yaml and the variant's preset (see the module doc).
@@ -219,23 +191,16 @@ def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
             notes.append(f'unknown parameter {key!r} ignored')
     if ignored:
         notes.append(f'variant {name} has no {", ".join(sorted(ignored))}: ignored')
-    checked: dict[str, Any] = {}
     for key, spec in known.items():
-        value = model_values.get(key)
-        if value is None:
-            if spec.derived or spec.kind == 'floats':
-                checked[key] = None if spec.derived else []
-                continue
+        if model_values.get(key) is None and not (spec.derived or spec.kind == 'floats'):
             if key in model_values:
                 raise ParameterError(f'parameter {key!r} is null (unset) in the given files: '
                                      f'allowed {spec.range_text()}')
             raise ParameterError(f'parameter {key!r} has no value: neither {model_file()} '
                                  f'nor the {name} preset nor the given files set it')
-        checked[key] = spec.check(value)
-    checked = derive(checked)
-    check_common(checked)
-    variant.check(checked)
-    params = Params(checked, variant, frozenset(k for k in given if values.get(k) is not None))
+    params = complete(model_values, variant,
+                      frozenset(k for k in given if values.get(k) is not None))
+    checked = params.public()
     changed = [f'{k} = {checked[k]!r} ({name} preset {reference[k]!r})' for k in known
                if k in reference and k in given and checked[k] != reference[k]
                and k != 'variant']

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import following as fl
-from .equations import MOTIONS
 from .kernels import BLOCK, INTEGRATOR_CODE, N_MAX, build, trace_columns
+from .names import MOTIONS
 from .objects import initial_objects
 from .params import Params, kernel_vector
 from .stability import limit_of

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from .jit import equation
 from .mathfn import sincos, sqrt, tanh
+from .names import M_CV, M_PV
 
 
 # --- Eqs. (1)-(2): kinematics -----------------------------------------------------------------
@@ -138,11 +139,6 @@ def reflect(x, y, vx, vy, r, r_area):
     vn = vx * nx + vy * ny
     back = 2.0 * r_area - r
     return nx * back, ny * back, vx - 2.0 * vn * nx, vy - 2.0 * vn * ny
-
-
-M_PV, M_CV, FIXED = 0, 1, 2
-MOTIONS = ('M-PV', 'M-CV', 'fixed')
-"""Object motions: polar or Cartesian velocity draws, or resting objects; code = index."""
 
 
 @equation

@@ -161,10 +161,6 @@ def p_new(stats) -> float:
     return float(stats[N_SWITCH]) / (n - 1) if n > 1 else float('nan')
 
 
-CRITERIA = ('eq9', 'hysteresis', 'gap')
-"""The following criteria of the metrics (parameter ``criterion``, docs/CHOICES.md)."""
-
-
 def criterion_of(params) -> tuple[float, int]:
     """(band, G) of a parameter set: the hysteresis band and :func:`gap_steps` of its
     ``criterion_band``, ``tau_gap`` and ``dt`` (both 0 for eq9)."""

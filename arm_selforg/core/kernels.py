@@ -39,9 +39,10 @@ from .equations import (arm_rates, closer, criterion_holds, draw_segment, elbow,
 from .jit import entry, equation, helper
 from .layout import loader, storer
 from .mathfn import flush_subnormals_on, restore
+from .names import INTEGRATORS
 from .noise import langevin_increment, normal_pair
 from .objects import DRAWS_PER_SEGMENT, advance_objects
-from .params import INTEGRATORS, kernel_fields
+from .params import kernel_fields
 from .stability import STABILITY_INTERVAL, f_limit, runaway_step
 
 BLOCK = 8

@@ -18,9 +18,10 @@ import math
 
 import numpy as np
 
-from .equations import FIXED, MOTIONS, draw_segment, move_object, reflect
+from .equations import draw_segment, move_object, reflect
 from .jit import DISABLED, entry, helper
 from .mathfn import sincos, sqrt
+from .names import FIXED, MOTIONS
 
 DRAWS_PER_SEGMENT = 3
 

@@ -13,14 +13,13 @@ choices cite ``docs/CHOICES.md``.
 """
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from .equations import MOTIONS
-from .following import CRITERIA
+from .names import CRITERIA, INTEGRATORS, MOTIONS
 
-INTEGRATORS = ('euler', 'rk4')
 KINDS = ('float', 'int', 'str', 'bool', 'floats', 'names')
 
 
@@ -239,6 +238,33 @@ def check_common(values: Mapping) -> None:
                              '(x1, y1, ...)')
 
 
+def unknown_error(name: str, known) -> ParameterError:
+    """The error of an unknown parameter ``name``, with the closest of ``known`` as a hint."""
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    hint = f" (did you mean {close[0]!r}?)" if close else ''
+    return ParameterError(f'unknown parameter {name!r}{hint}')
+
+
+def complete(values: Mapping, variant, given: frozenset = frozenset()) -> 'Params':
+    """The validated :class:`Params` of ``values`` (every parameter of ``variant``; None: unset):
+    each value checked against its Spec, unset derived values derived, cross-parameter rules
+    run (ParameterError naming the parameter and what is allowed)."""
+    checked: dict[str, Any] = {}
+    for key, spec in {**COMMON, **variant.parameters}.items():
+        value = values.get(key)
+        if value is None:
+            if not (spec.derived or spec.kind == 'floats'):
+                raise ParameterError(f'parameter {key!r} is null (unset): allowed '
+                                     f'{spec.range_text()}')
+            checked[key] = None if spec.derived else []
+        else:
+            checked[key] = spec.check(value)
+    checked = derive(checked)
+    check_common(checked)
+    variant.check(checked)
+    return Params(checked, variant, given)
+
+
 class Params(Mapping):
     """A complete, validated parameter set: the common parameters and those of its variant.
 
@@ -288,25 +314,26 @@ class Params(Mapping):
         return {**COMMON, **self.variant_module.parameters}
 
     def replace(self, **changes) -> 'Params':
-        """A new validated set with ``changes``; derived values are derived again unless
-        they were given (or are among the changes). A new ``variant`` first switches with
-        :func:`.config.with_variant`: the keys of the old variant's preset (kappa_v, s_v, its
-        own parameters) are dropped even where they had been changed, so kappa_v, s_v and the
-        new variant's parameters take the new preset's values; changes to the model's other
-        parameters are kept. Then the other ``changes`` of this call apply on top."""
-        from .config import resolve_values, with_variant
+        """A new validated set with ``changes`` (same variant); derived values are derived
+        again unless they were given (or are among the changes); None unsets a derived one.
+        Another variant is another preset: :func:`.config.with_variant` switches."""
+        specs = self.specs()
         variant = changes.pop('variant', self.variant)
-        base = self if variant == self.variant else with_variant(self, variant)
-        given = {k: v for k, v in base._values.items()
-                 if k in base.given or not COMMON.get(k, _NO).derived}
-        return resolve_values({**given, **changes})
+        if variant != self.variant:
+            raise ParameterError(f"parameter 'variant' = {variant!r}: replace keeps "
+                                 f'{self.variant}; switch with config.with_variant')
+        for name in changes:
+            if name not in specs:
+                raise unknown_error(name, specs)
+        values = {k: v for k, v in self._values.items() if k in self.given or not
+                  specs[k].derived}
+        values.update(changes)
+        return complete(values, self.variant_module,
+                        frozenset(k for k, v in values.items() if v is not None))
 
     def public(self) -> dict:
         """Plain dict of every value (for JSON and parameter files)."""
         return dict(self._values)
-
-
-_NO = Spec('', '', '', '')
 
 
 def kernel_fields(variant) -> tuple[str, ...]:

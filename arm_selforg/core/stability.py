@@ -25,7 +25,7 @@ RK4_INTERVAL = 2.785293563405282
 """The stability interval of classical RK4 on the negative real axis: |1 + z + z^2/2 + z^3/6
 + z^4/24| = 1 at z = -2.7853..."""
 STABILITY_INTERVAL = {'euler': 2.0, 'rk4': RK4_INTERVAL}
-"""c of the module docstring, per integrator (params.INTEGRATORS)."""
+"""c of the module docstring, per integrator (names.INTEGRATORS)."""
 
 
 @equation

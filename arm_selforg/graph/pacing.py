@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 
+from .sequence import HELD, SequenceGuard
+
 
 class RealtimePacer:
     """Steps due at a steady-clock time, from an anchor (ns, step).
@@ -136,13 +138,11 @@ class MeasuredArm:
     unless the next one continues from it (a driver with a new time base)."""
 
     def __init__(self, max_jump_s: float = 1.0):
-        from .sequence import SequenceGuard
         self.angles = None          # (alpha, beta, steady ns)
         self.guard = SequenceGuard(int(max_jump_s * 1e9), max_back=0)
 
     def put(self, alpha: float, beta: float, stamp_ns: int, now_ns: int) -> str:
         """Take a measurement; returns the guard's verdict ('ok', 'held', 'segment')."""
-        from .sequence import HELD
         verdict = self.guard.check(stamp_ns)
         if verdict == HELD:
             return verdict

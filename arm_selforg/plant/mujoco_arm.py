@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.paths import config_dir, urdf_file
+
 JOINTS = ('shoulder_joint', 'elbow_joint')
 
 
@@ -47,8 +49,7 @@ class PlantConfig:
 
 def default_urdf() -> str:
     """The package's urdf/arm.urdf (source tree or installed share folder)."""
-    from ..core.config import config_dir
-    path = os.path.join(os.path.dirname(config_dir()), 'urdf', 'arm.urdf')
+    path = urdf_file()
     if not os.path.exists(path):
         raise PlantError(f'no urdf/arm.urdf beside {config_dir()}')
     return path

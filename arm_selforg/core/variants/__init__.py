@@ -28,6 +28,7 @@ from functools import lru_cache
 
 from ..jit import CORE_KEY, source_hash
 from ..params import COMMON, ParameterError, Spec
+from ..paths import builtin_preset
 
 REQUIRED = ('NAME', 'STATE', 'PARAMETERS', 'initial_state', 'dissipation', 'rates')
 RESERVED = ('t', 'step', 'alpha', 'beta', 'v_alpha', 'v_beta', 'U', 'f', 'v_arm', 'following',
@@ -101,8 +102,7 @@ class Variant:
     def preset_path(self) -> str | None:
         """The variant's preset parameter file, or None."""
         if self.module.__name__.startswith(__name__ + '.'):
-            from ..config import config_dir
-            return os.path.join(config_dir(), self.label.lower() + '.yaml')
+            return builtin_preset(self.label)
         path = os.path.splitext(self.source)[0] + '.yaml'
         return path if os.path.isfile(path) else None
 
