@@ -4,7 +4,7 @@ import json
 import math
 
 from arm_selforg.bag import BagReader
-from arm_selforg.bag.analysis import analyze
+from arm_selforg.analysis import analyze
 from arm_selforg.cli import main
 from arm_selforg.core.config import as_parameter_file, preset
 from arm_selforg.graph.monitor import monitor_rows

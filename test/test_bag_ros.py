@@ -176,7 +176,7 @@ def test_replay_into_metrics_reproduces_the_analysis(ros_env, tmp_path):
     mout, merr = finish(metrics, 60)
     assert summary_file.exists(), merr
     live = json.loads(summary_file.read_text())
-    from arm_selforg.bag.analysis import analyze
+    from arm_selforg.analysis import analyze
     offline = analyze(BagReader(str(bag)), keep_series=False)
     for key in ('steps', 'following_steps', 'p_close', 'episodes', 'missed_steps'):
         assert live[key] == offline[key], key

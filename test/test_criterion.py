@@ -148,7 +148,7 @@ def test_simulate_takes_the_criterion_and_rejects_bad_names(tmp_path, capsys):
 def test_analyze_recomputes_with_a_criterion(tmp_path, capsys):
     """analyze: the stored parameters' criterion by default, --set another; errors in one
     line, exit 2."""
-    from arm_selforg.bag.analysis import analyze
+    from arm_selforg.analysis import analyze
     from arm_selforg.bag.reader import BagReader
     from arm_selforg.core.config import as_parameter_file
     from bag_helpers import write_internals_bag

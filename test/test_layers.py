@@ -1,5 +1,5 @@
-"""The package's imports: no import circle (a function-level import counts too), and the cheap
-modules stay cheap (no numba)."""
+"""The package's layers (docs/ARCHITECTURE.md): no import circle (a function-level import
+counts too), no upward import, and the cheap modules stay cheap (no numba, no ROS)."""
 import ast
 import os
 import subprocess
@@ -9,6 +9,20 @@ import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGE = os.path.join(REPO, 'arm_selforg')
+
+LAYERS = {
+    'core': set(),
+    'figures': set(),
+    'bag': set(),
+    'graph': {'core'},
+    'plant': {'core', 'graph'},
+    'nodes': {'core', 'graph', 'bag', 'plant'},
+    'analysis': {'core', 'graph', 'bag', 'nodes', 'figures'},
+    'experiments': {'core', 'graph', 'plant', 'figures'},
+    'cli': {'core'},
+    '__main__': {'cli'},
+}
+"""Subpackage (or top-level module) -> the others it may import (docs/ARCHITECTURE.md)."""
 
 
 def _modules() -> dict[str, str]:
@@ -84,6 +98,16 @@ def test_no_import_circle():
     assert _circles(_imports(_modules())) == []
 
 
+def test_no_import_runs_up_the_layers():
+    def layer(module):
+        return module.split('.')[1]
+
+    wrong = sorted(f'{m} -> {t}' for m, targets in _imports(_modules()).items()
+                   for t in targets if layer(m) in LAYERS and layer(t) in LAYERS
+                   and layer(t) != layer(m) and layer(t) not in LAYERS[layer(m)])
+    assert wrong == []
+
+
 def _run(code: str) -> str:
     return subprocess.run([sys.executable, '-c', code], cwd=REPO, capture_output=True,
                           text=True, check=True, timeout=120).stdout.strip()
@@ -93,3 +117,33 @@ def _run(code: str) -> str:
                                     'arm_selforg.core.paths'])
 def test_data_modules_import_no_numba(module):
     assert _run(f'import sys, {module}; print("numba" in sys.modules)') == 'False'
+
+
+BLOCK_ROS = '''
+import sys
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in ('rclpy', 'rosidl_runtime_py'):
+            raise ImportError('blocked: ' + name)
+sys.meta_path.insert(0, Block())
+'''
+
+
+def test_bag_reads_and_writes_mcap_without_ros(tmp_path):
+    """Every module of bag/ with rclpy blocked: a bag written and read back, and nothing of
+    ROS or of the rest of the package imported."""
+    path = str(tmp_path / 'b')
+    out = _run(BLOCK_ROS + f'''
+import importlib, pkgutil
+import arm_selforg.bag as bag
+for info in pkgutil.iter_modules(bag.__path__):
+    importlib.import_module('arm_selforg.bag.' + info.name)
+from arm_selforg.bag import BagReader, BagWriter
+with BagWriter({path!r}) as w:
+    w.add_topic('/chatter', 'std_msgs/msg/String')
+    w.write('/chatter', b'\\x00\\x01\\x00\\x00\\x03\\x00\\x00\\x00hi\\x00', 1)
+n = sum(1 for _ in BagReader({path!r}).messages())
+names = [m for m in sys.modules if m.startswith(('arm_selforg.', 'rclpy', 'numba'))]
+print(n, sorted(x for x in names if not x.startswith('arm_selforg.bag')))
+''')
+    assert out == '1 []'

@@ -18,7 +18,7 @@ def run(args) -> int:
     import math
     import sys
 
-    from ..bag.analysis import analyze, json_summary, plot, stored_variant
+    from ..analysis import analyze, json_summary, plot, stored_variant
     from ..bag.metadata import first_seen_lines
     from ..bag.reader import BagError, BagReader
     from ..cli import UserError

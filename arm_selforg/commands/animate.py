@@ -3,7 +3,7 @@ dissipation f and the potential U running beside it (like the paper's videos S1-
 
 Two sources: ``--config YAML`` simulates with the engine (its trace), a bag path replays what
 the nodes recorded (``joint_states``, ``targets``, ``controller/internals``; read with
-:mod:`arm_selforg.bag.reader`, CDR decoded by :mod:`arm_selforg.bag.decode`).
+:mod:`arm_selforg.bag.reader`, CDR decoded by :mod:`arm_selforg.nodes.bag_ros`).
 MP4 needs ``imageio-ffmpeg``.
 """
 from __future__ import annotations
@@ -105,14 +105,14 @@ def movie_from_config(args) -> Movie:
 
 
 def movie_from_bag(args) -> Movie:
-    from ..bag.analysis import stored_configuration
-    from ..bag.decode import DecodeError, deserialize
+    from ..analysis import stored_configuration
     from ..bag.reader import BagError, open_bag
     from ..cli import UserError
     from ..core.config import resolve
     from ..graph.internals import Decoder, InternalsError
     from ..graph.inputs import InputError, joint_angles
     from ..graph.topics import JOINT_NAMES, TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_TARGETS
+    from ..nodes.bag_ros import DecodeError, deserialize
     try:
         bag = open_bag(args.bag)
     except BagError as exc:

@@ -1,7 +1,7 @@
 """``player`` node: replays a bag with its original timing (exact recorded bytes).
 
 Publishes every selected topic with the QoS recorded in the bag (see
-:func:`arm_selforg.bag.rosqos.offer_from_bag`), paced by the messages' log (receive) times
+:func:`arm_selforg.nodes.bag_ros.offer_from_bag`), paced by the messages' log (receive) times
 divided by ``rate``; ``start_offset`` s into the bag; ``loop`` repeats; ``/clock`` carries the
 bag time at ``clock_rate`` Hz (the recorded ``/clock`` topic is then not replayed).
 ``wait_for_subscribers`` N: start only once every publisher has N subscriptions (bounded by
@@ -15,8 +15,8 @@ import time
 
 
 from .base import QuietNode
+from .bag_ros import message_class, offer_from_bag
 from ..bag import BagReader
-from ..bag.rosqos import message_class, offer_from_bag
 
 CLOCK = '/clock'
 

@@ -23,8 +23,8 @@ import time
 
 
 from .base import QuietNode
+from .bag_ros import message_class, profile_from_rclpy, request_for_offers
 from ..bag import BagWriter, UnknownMessageType
-from ..bag.rosqos import message_class, profile_from_rclpy, request_for_offers
 from ..bag.metadata import first_seen_lines
 from ..bag.writer import BagWriteError
 from ..graph import topics as T

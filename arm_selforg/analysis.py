@@ -1,4 +1,4 @@
-"""Analyse a recorded run without a graph: Eq. (9) metrics and the figures of the paper.
+"""Analyse a recorded bag without a graph: Eq. (9) metrics and the figures of the paper.
 
 The numbers come from :class:`arm_selforg.graph.monitor.FollowingMonitor` fed with the
 ``controller/internals`` rows in the order they were recorded, which is exactly what the live
@@ -11,12 +11,12 @@ import os
 
 import numpy as np
 
-from ..core.following import criterion_of
-from ..core.params import CRITERION_PARAMETERS
-from ..graph import topics as T
-from ..graph.monitor import FollowingMonitor
-from .decode import DecodeError, deserialize
-from .reader import BagError, BagReader
+from .bag.reader import BagError, BagReader
+from .core.following import criterion_of
+from .core.params import CRITERION_PARAMETERS
+from .graph import topics as T
+from .graph.monitor import FollowingMonitor
+from .nodes.bag_ros import DecodeError, deserialize
 
 INTERNALS_TYPE = 'std_msgs/msg/Float64MultiArray'
 JOINT_STATES_TYPE = 'sensor_msgs/msg/JointState'
@@ -90,8 +90,8 @@ def analyze(reader: BagReader, *, keep_series: bool = True, sets=()) -> dict:
 def criterion_params(stored, sets=()):
     """The parameters the criterion is taken from: the stored configuration's (else the
     model's defaults) with ``sets`` (``NAME=VALUE``: only dt and the criterion's names)."""
-    from ..core.config import Layer, resolve, set_layer
-    from ..core.params import ParameterError
+    from .core.config import Layer, resolve, set_layer
+    from .core.params import ParameterError
     layer = set_layer(sets)
     for name in layer.values:
         if name not in ('dt',) + CRITERION_PARAMETERS:
@@ -107,7 +107,7 @@ def stored_variant(params_file: str) -> str | None:
     """The ``variant`` of the parameter file a recorder stored (None if it has none)."""
     import yaml
 
-    from ..core.config import load_yaml
+    from .core.config import load_yaml
     try:
         doc = load_yaml(params_file)
     except yaml.YAMLError:     # a damaged custom_data entry: no variant, not a crash
@@ -126,9 +126,9 @@ def stored_configuration(params_file: str):
     or cannot be resolved."""
     import yaml
 
-    from ..core.config import Layer, load_yaml, parameter_values, resolve
-    from ..core.params import ParameterError
-    from ..graph.parameters import ALL_SETTINGS
+    from .core.config import Layer, load_yaml, parameter_values, resolve
+    from .core.params import ParameterError
+    from .graph.parameters import ALL_SETTINGS
     try:
         values = parameter_values(load_yaml(params_file), "the bag's stored parameters")
         return resolve([Layer("the bag's stored parameters", values)], extra=ALL_SETTINGS,
@@ -149,7 +149,7 @@ def json_summary(summary: dict) -> dict:
 
 def plot(summary: dict, outdir: str) -> list[str]:
     """fig3_timeseries.png and fig2_rho_R.png (arm_selforg.figures) in ``outdir``."""
-    from .. import figures
+    from . import figures
     os.makedirs(outdir, exist_ok=True)
     ser = summary['_series']
     rows, js = ser['rows'], ser['joint_states']

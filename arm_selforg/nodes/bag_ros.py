@@ -1,9 +1,17 @@
-"""QoS between rclpy and rosbag2's version-9 profile dicts (rclpy imported lazily)."""
+"""The ROS side of bags (rclpy imported lazily): message classes, CDR decoding with rclpy's own
+deserializer, QoS between rclpy and rosbag2's version-9 profile dicts. :mod:`arm_selforg.bag`
+itself reads and writes MCAP without ROS."""
 from __future__ import annotations
 
 import importlib
+from functools import lru_cache
 
-from .metadata import load_qos, qos_profile
+from ..bag.metadata import load_qos, qos_profile
+from ..bag.msgdefs import UnknownMessageType, split_type
+
+
+class DecodeError(ValueError):
+    """Bytes that are not a message of the named type, or a type that is not installed."""
 
 
 def profile_from_rclpy(q) -> dict:
@@ -80,12 +88,27 @@ def offer_from_bag(qos_text: str, min_depth: int = 10):
     return q
 
 
+@lru_cache(maxsize=None)
 def message_class(msg_type: str):
     """The Python class of 'pkg/msg/Type'; LookupError when not installed."""
-    from .msgdefs import split_type
     pkg, ns, typ = split_type(msg_type)
     try:
         return getattr(importlib.import_module(f'{pkg}.{ns}'), typ)
     except (ImportError, AttributeError):
         raise LookupError(f'message type {msg_type} is not installed here '
                           f'(no Python module {pkg}.{ns})') from None
+
+
+def deserialize(data: bytes, type_name: str):
+    """The message of type ``type_name`` encoded in ``data`` (CDR with its 4-byte header)."""
+    from rclpy.serialization import deserialize_message
+    try:
+        cls = message_class(type_name)
+    except (LookupError, UnknownMessageType):
+        raise DecodeError(f'message type {type_name!r} is not installed here') from None
+    if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
+        raise DecodeError(f'{len(data)} bytes are not CDR (no encapsulation header)')
+    try:
+        return deserialize_message(bytes(data), cls)
+    except Exception as exc:       # rclpy raises a bare RuntimeError-like _rclpy error
+        raise DecodeError(f'cannot decode {type_name}: {exc}') from None
