@@ -1,4 +1,4 @@
-"""The runaway record (core/stability.py) and the error bars (core/uncertainty.py)."""
+"""The runaway record (core/stability.py) and the error bars (stats.py)."""
 import math
 
 import numpy as np
@@ -8,7 +8,7 @@ from arm_selforg.core import following as fl
 from arm_selforg.core.config import preset
 from arm_selforg.core.engine import Ensemble, run, run_many
 from arm_selforg.core.stability import RK4_INTERVAL, STABILITY_INTERVAL, limit_of
-from arm_selforg.core.uncertainty import batch_means, poisson_rate, seed_spread
+from arm_selforg.stats import batch_means, poisson_rate, seed_spread
 from arm_selforg.graph import internals
 from arm_selforg.graph.monitor import FollowingMonitor
 
@@ -159,7 +159,7 @@ def test_poisson_interval_matches_the_chi_square_tables():
 
 def test_range_quantile_is_the_studentized_range_for_known_sigma():
     """95 % range of k standard normals (tables: k = 2: 2.77, k = 8: 4.29), seeded MC."""
-    from arm_selforg.core.uncertainty import range_quantile
+    from arm_selforg.stats import range_quantile
     assert range_quantile(2) == pytest.approx(2.77, abs=0.02)
     assert range_quantile(8) == pytest.approx(4.29, abs=0.02)
 

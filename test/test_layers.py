@@ -14,11 +14,12 @@ LAYERS = {
     'core': set(),
     'figures': set(),
     'bag': set(),
+    'stats': {'core'},
     'graph': {'core'},
     'plant': {'core', 'graph'},
     'nodes': {'core', 'graph', 'bag', 'plant'},
     'analysis': {'core', 'graph', 'bag', 'nodes', 'figures'},
-    'experiments': {'core', 'graph', 'plant', 'figures'},
+    'experiments': {'core', 'graph', 'plant', 'figures', 'stats'},
     'cli': {'core'},
     '__main__': {'cli'},
 }

@@ -10,7 +10,7 @@ from ..cli import finite
 HELP = 'run the model headless (no ROS) and print P_close, P_new and the episode count'
 
 BATCHES = 20
-"""Batches per run for the batch-means standard errors (arm_selforg.core.uncertainty)."""
+"""Batches per run for the batch-means standard errors (arm_selforg.stats)."""
 
 
 def add_arguments(p) -> None:
@@ -120,7 +120,7 @@ def run(args) -> int:
 def report(args, params, rows, batch_stats, wall, more=None) -> int:
     """Print the runs and their means, write --json (``batch_stats`` None: no batch means;
     ``more``: further JSON fields)."""
-    from ..core.uncertainty import batch_means, seed_spread
+    from ..stats import batch_means, seed_spread
     for r in rows:
         print(f"variant {r['variant']}  seed {r['seed']}  steps {r['steps']}  "
               f"P_close {r['p_close']:.4f}  P_new {r['p_new']:.4f}  episodes {r['episodes']}" +

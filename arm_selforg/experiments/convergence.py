@@ -7,6 +7,7 @@ import numpy as np
 
 from ..core.config import preset
 from ..core.stability import STABILITY_INTERVAL, limit_of
+from ..stats import standard_error
 from .paper import PAPER_RESULTS
 from .. import figures as pl
 from .machinery.context import pm, run_points, stat
@@ -180,7 +181,7 @@ def run(ctx) -> str:
         ra = {r['seed']: r[key] for r in by[(v, *a)]}
         d = np.array([r[key] - ra[r['seed']] for r in by[(v, *b)] if r['seed'] in ra], float)
         d = d[np.isfinite(d)]
-        err = float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float('nan')
+        err = standard_error(d)
         agree = abs(ma - mb) <= 2 * err
         return (f'{ma:.3f} -> {mb:.3f} ({label(*a)} -> {label(*b)}: {mb - ma:+.3f} ± '
                 f'{err:.3f}, {"agree" if agree else "differ"})'), agree

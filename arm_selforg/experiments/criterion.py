@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from ..core.uncertainty import _chi2_cdf_even, batch_means
+from ..stats import chi2_cdf_even, batch_means
 from .. import figures as pl
 from .machinery.context import run_points
 from .machinery.report import table
@@ -65,7 +65,7 @@ def flicker(runs: list[dict], seconds: float) -> float:
 
 def consistency(values, errors) -> dict:
     """Weighted mean of independent values with standard errors, chi-square about it and its
-    p-value (dof = len - 1, even dof exact: core.uncertainty)."""
+    p-value (dof = len - 1, even dof exact: stats)."""
     x, e = np.asarray(values, float), np.asarray(errors, float)
     if not (np.isfinite(x).all() and np.isfinite(e).all() and (e > 0).all()):
         return {'mean': math.nan, 'chi2': math.nan, 'dof': len(x) - 1, 'p': math.nan}
@@ -73,7 +73,7 @@ def consistency(values, errors) -> dict:
     m = float((w * x).sum() / w.sum())
     chi2 = float((w * (x - m) ** 2).sum())
     dof = len(x) - 1
-    p = 1.0 - _chi2_cdf_even(chi2, dof) if dof % 2 == 0 and dof > 0 else math.nan
+    p = 1.0 - chi2_cdf_even(chi2, dof) if dof % 2 == 0 and dof > 0 else math.nan
     return {'mean': m, 'chi2': chi2, 'dof': dof, 'p': float(p)}
 
 
@@ -213,7 +213,7 @@ def run(ctx) -> str:
         'the episode). The same runs as `convergence` (ED, TP, AT presets, n = 3, M-PV): '
         f'{len(seeds)} seeds x {seconds:.0f} s per setting, the same physical time and objects '
         'at every dt; P_close and P_new pooled over the seeds with batch-means standard '
-        'errors (20 batches per run, `core/uncertainty.py`). "Agree": the chi-square of the '
+        'errors (20 batches per run, `stats.py`). "Agree": the chi-square of the '
         f'five settings about their weighted mean has p > {AGREE_P}. "Flicker": re-entries of '
         f'the same object after a gap shorter than {FLICKER_S:g} s, per 10^4 s. Runaway runs '
         f'among all points: {runaway} (their time counts as it is, which pulls P_close down '

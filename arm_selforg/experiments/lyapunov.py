@@ -5,7 +5,7 @@ with the same seed (the same object paths), the second put d0 = 1e-8 away after 
 renormalised every T_r = 1 s. For ED, TP, AT with moving objects (Table 1, n = 3, M-PV) and
 the ED arm on Fig. 7's resting object; RK4 at dt = 0.01 and 0.005 (converged in dt?) and the
 paper's Euler 0.01. Error bars: the standard error over seeds and, within runs, batch means of
-the growth series (:func:`arm_selforg.core.uncertainty.series_mean`).
+the growth series (:func:`arm_selforg.stats.series_mean`).
 
 Checks of the method: the constant-dissipation arm resting on the object (DT with b_max = 0,
 f_0 = -0.5 1/s, biases relaxing fast) must give the largest real part of the eigenvalues of
@@ -20,7 +20,7 @@ import numpy as np
 
 from ..core.config import preset
 from ..core.kernels import evaluate
-from ..core.uncertainty import seed_spread, series_mean
+from ..stats import seed_spread, series_mean
 from .. import figures as pl
 from .fixed import fixed_params
 from .machinery.context import run_points

@@ -3,7 +3,7 @@ AT against Langevin noise on the arm's velocities (sigma_v) and noise on the sen
 positions (sigma_x), one at a time (:mod:`arm_selforg.core.noise`).
 
 Euler dt = 0.01 (the paper's scheme), n = 3, M-PV. Error bars: batch means (20 batches per
-run, pooled over the seeds, :mod:`arm_selforg.core.uncertainty`). Breakdown: from sigma = 0
+run, pooled over the seeds, :mod:`arm_selforg.stats`). Breakdown: from sigma = 0
 up, the first grid amplitude where a statistic is below half of its noise-free value.
 
 Beside Eq. (9)'s P_close and P_new, two measures that noise cannot fool by cutting an episode
@@ -20,7 +20,8 @@ import numpy as np
 
 from ..core.config import preset
 from ..core import following as fl
-from ..core.uncertainty import MIN_BATCH_S, batch_increments, batch_means, seed_spread
+from ..stats import (MIN_BATCH_S, batch_increments, batch_means, seed_spread,
+                     standard_error)
 from .. import figures as pl
 from .machinery.context import run_points, stat
 from .machinery.report import table
@@ -61,7 +62,7 @@ def switch_rate(runs, dt: float) -> tuple[float, float]:
     t = inc[:, fl.N_STEPS] * dt
     rate = 100.0 * inc[:, fl.N_SWITCH].sum() / t.sum()
     if len(inc) > 1 and t.min() >= MIN_BATCH_S:
-        se = float(np.std(100.0 * inc[:, fl.N_SWITCH] / t, ddof=1) / np.sqrt(len(inc)))
+        se = standard_error(100.0 * inc[:, fl.N_SWITCH] / t)
     else:
         se = seed_spread([100.0 * r['batch_stats'][-1][fl.N_SWITCH] /
                           (r['batch_stats'][-1][fl.N_STEPS] * dt) for r in runs])['se']

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from ..core.config import preset
-from ..core.uncertainty import seed_spread
+from ..stats import seed_spread, standard_error
 from .. import figures as pl
 from .distinguishable import cyclic_fraction, visits
 from .machinery.context import run_points
@@ -160,7 +160,7 @@ def run(ctx) -> str:
             rr = runs[('b', mode, tuple(s))]
             sh = np.array([achieved_shares(r) for r in rr])
             m = np.nanmean(sh, axis=0)
-            se = np.nanstd(sh, axis=0, ddof=1) / np.sqrt(len(sh)) if len(sh) > 1 else 0 * m
+            se = standard_error(sh, axis=0) if len(sh) > 1 else 0 * m
             kls = seed_spread([kl(s, x) for x in sh])
             pc = seed_spread([r['geo']['p_close'] for r in rr])
             b_rows.append([', '.join(f'{x:g}' for x in s), mode,

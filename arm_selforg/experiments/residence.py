@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from ..core.params import TAU_GAP
-from ..core.uncertainty import seed_spread
+from ..stats import seed_spread, standard_error
 from .. import figures as pl
 from .machinery.context import run_points
 from .machinery.report import table
@@ -79,7 +79,7 @@ def mean_excess(x: np.ndarray, q: float) -> tuple[float, float, int]:
     ex = x[x > u] - u
     if len(ex) < 2:
         return math.nan, math.nan, len(ex)
-    return float(ex.mean()), float(ex.std(ddof=1) / math.sqrt(len(ex))), len(ex)
+    return float(ex.mean()), standard_error(ex), len(ex)
 
 
 def describe(per_run: list[np.ndarray]) -> dict:

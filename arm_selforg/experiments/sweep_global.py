@@ -81,9 +81,9 @@ def scheme_part(ctx, trend_md: str, figure: str) -> list[str]:
 
 def flat_claim(sweep, data, seeds) -> str:
     """The paper's "without affecting" tested: the range of the point means against the 95 %
-    range of as many means with no effect (:func:`~arm_selforg.core.uncertainty.
+    range of as many means with no effect (:func:`~arm_selforg.stats.
     range_quantile` standard errors; s.e. = the largest seed s.d. / sqrt(seeds))."""
-    from ..core.uncertainty import range_quantile
+    from ..stats import range_quantile
     q = range_quantile(len(data))
     parts = []
     for j, name in ((1, 'P_close'), (2, 'P_new')):

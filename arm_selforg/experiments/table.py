@@ -6,7 +6,7 @@ P_new = 0.17/0.07/0.14 for ED/TP/AT.
 from __future__ import annotations
 
 from ..core.config import preset
-from ..core.uncertainty import batch_means, seed_spread
+from ..stats import batch_means, seed_spread
 from .paper import PAPER_RESULTS
 from .. import figures as pl
 from .machinery.context import pm, run_points, stat
@@ -17,7 +17,7 @@ TITLE = 'P_close and P_new for ED, TP, AT (paper: 0.44/0.69/0.44 and 0.17/0.07/0
 VARIANTS = ('ED', 'TP', 'AT')
 HIST_BINS = 80
 BATCHES = 20
-"""Batches per run for the batch-means standard errors (core/uncertainty.py)."""
+"""Batches per run for the batch-means standard errors (stats.py)."""
 PAPER_ROUNDING = 0.005
 """The paper gives two decimals: its value is known to +- 0.005."""
 
@@ -90,7 +90,7 @@ def run(ctx) -> str:
           f'{len(points[0][2])} seeds per variant, {steps:.0e} steps of dt = 0.01 s each '
           f'(explicit Euler, n = 3, M-PV, v_max = 0.1 m/s); mean ± seed standard deviation, '
           'then the standard error of the mean two ways: from the seeds (sd / sqrt(seeds)) and '
-          f'from batch means ({BATCHES} batches per run, pooled; `core/uncertainty.py`), which '
+          f'from batch means ({BATCHES} batches per run, pooled; `stats.py`), which '
           'respect the correlation within a run and agree with the seeds\' when the runs are '
           'long enough. Distances to the paper use the larger of the two. '
           'Files: `table.png`, `table.csv`.', '',

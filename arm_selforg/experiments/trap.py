@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.config import preset
-from ..core.uncertainty import batch_increments, poisson_rate
+from ..stats import batch_increments, poisson_rate
 from ..core import following as fl
 from .. import figures as pl
 from .machinery.context import run_points

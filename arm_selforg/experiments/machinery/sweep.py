@@ -13,12 +13,12 @@ from typing import Callable
 
 from ..paper import PAPER_RESULTS
 from ... import figures as pl
-from ...core.uncertainty import batch_means, range_quantile
+from ...stats import batch_means, range_quantile
 from .context import REFERENCE_SCHEME, run_points, stat
 from .report import table
 
 BATCHES = 20
-"""Batches per run for the points' batch-means errors (core/uncertainty.py)."""
+"""Batches per run for the points' batch-means errors (stats.py)."""
 
 
 @dataclass

@@ -14,7 +14,7 @@ Options (all optional):
 * ``geometric``: also score the run with the bias-free geometric criterion (below), from a
   trace taken every ``geo_every`` steps that is dropped afterwards.
 * ``batches``: keep each run's stats at the end of that many equal batches (``batch_stats``),
-  for batch-means error bars (:mod:`arm_selforg.core.uncertainty`).
+  for batch-means error bars (:mod:`arm_selforg.stats`).
 * ``plant``: the fields of :class:`arm_selforg.plant.mujoco_arm.PlantConfig`: each seed runs
   on the physical arm through the seam's loop (:func:`arm_selforg.plant.loop.run_plant`)
   instead of the engine (P_close, P_new, episodes, the runaway record, the plant's failure).

@@ -1,4 +1,6 @@
-"""Error bars that respect the correlation within a run, and rates of rare events (no ROS).
+"""Statistics: every error bar of the experiments and commands (no ROS).
+
+Errors that respect the correlation within a run, and rates of rare events.
 
 Batch means: a run of N steps is cut into B equal batches (``engine.run_many(batches=B)``);
 when a batch is much longer than the correlation time of the following phase (a residence
@@ -24,7 +26,7 @@ import math
 
 import numpy as np
 
-from . import following as fl
+from .core import following as fl
 
 MIN_BATCH_S = 200.0
 """Shortest batch (s) for a batch-means error: ten times the ~20 s residence-plus-exploration
@@ -79,7 +81,19 @@ def seed_spread(values) -> dict:
             'n': n}
 
 
-def _chi2_cdf_even(x: float, k: int) -> float:
+def standard_error(values, axis=None):
+    """Standard error sd / sqrt(n) of n independent values (sample sd; NaN values left out of
+    the sd, not of n); along ``axis`` an array. NaN for n < 2."""
+    v = np.asarray(values, float)
+    n = v.size if axis is None else v.shape[axis]
+    if n < 2:
+        return math.nan if axis is None else np.full(np.delete(v.shape, axis), math.nan)
+    sd = np.nanstd(v, axis=axis, ddof=1) if np.isnan(v).any() else v.std(axis=axis, ddof=1)
+    se = sd / np.sqrt(n)
+    return float(se) if axis is None else se
+
+
+def chi2_cdf_even(x: float, k: int) -> float:
     """The chi-square CDF with an even number k of degrees of freedom, exactly:
     1 - exp(-x/2) sum_{i < k/2} (x/2)^i / i! (the Poisson tail)."""
     term = total = math.exp(-x / 2)
@@ -95,11 +109,11 @@ def _chi2_quantile(p: float, k: int) -> float:
     if k % 2 or k < 2:
         raise ValueError(f'degrees of freedom {k}: an even number >= 2 is needed')
     lo, hi = 0.0, max(10.0, 4.0 * k)
-    while _chi2_cdf_even(hi, k) < p:
+    while chi2_cdf_even(hi, k) < p:
         hi *= 2
     while hi - lo > 1e-12 * hi:
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _chi2_cdf_even(mid, k) < p else (lo, mid)
+        lo, hi = (mid, hi) if chi2_cdf_even(mid, k) < p else (lo, mid)
     return 0.5 * (lo + hi)
 
 
