@@ -5,6 +5,10 @@ from setuptools import find_packages, setup
 
 package_name = 'arm_selforg'
 
+TEST_REQUIRES = ['pytest>=8', 'pytest-timeout>=2.3', 'psutil>=5.9', 'flake8>=7', 'rosbags>=0.10',
+                 'catkin-pkg>=1.0', 'colcon-common-extensions>=0.3']
+"""`pip install -e .[test]`: the test tools, as in requirements.txt (test_dependencies.py)."""
+
 setup(
     name=package_name,
     version='0.1.0',
@@ -24,7 +28,7 @@ setup(
     maintainer_email='arm-selforg@example.org',
     description='Self-organized target switching of a simulated 2-joint arm as ROS 2 nodes',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': TEST_REQUIRES},
     entry_points={
         'console_scripts': [
             'arm_selforg = arm_selforg.cli:main',

@@ -133,3 +133,18 @@ def test_nothing_is_declared_that_nothing_uses(manifest):
         assert name in pips | INDIRECT, f'requirements-python.txt: {name} is unused'
         key = next((k for m, (p, k) in PYTHON.items() if p == name), None)
         assert key is None, f'{name} has the rosdep key {key}: package.xml, not pip'
+
+
+def test_the_test_extra_is_requirements_txts_test_tools():
+    """setup.py's ``test`` extra (pip install -e .[test]) lists the test tools of
+    requirements.txt, no more, no less; tests_require (deprecated) is gone."""
+    with open(os.path.join(REPO, 'setup.py'), encoding='utf-8') as fh:
+        tree = ast.parse(fh.read())
+    extra = next(ast.literal_eval(n.value) for n in ast.walk(tree) if isinstance(n, ast.Assign)
+                 and getattr(n.targets[0], 'id', '') == 'TEST_REQUIRES')
+    names = {re.split(r'[\[<>=!~;\s]', r)[0].lower() for r in extra}
+    tools = {pip for pip, _key in TEST_PYTHON.values()} | {'pytest-timeout',
+                                                           'colcon-common-extensions'}
+    assert names == tools and names <= requirement_names('requirements.txt')
+    assert not any(isinstance(n, ast.keyword) and n.arg == 'tests_require'
+                   for n in ast.walk(tree))
