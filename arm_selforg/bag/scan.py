@@ -319,22 +319,22 @@ class McapScan:
         known = self.channels.get(ch.id)
         if known is not None and (known.topic, known.schema_id, known.metadata) != \
                 (ch.topic, ch.schema_id, ch.metadata):
-            text = (f'the summary says channel {ch.id} is {known.topic!r}, its record in the '
-                    f'data says {ch.topic!r}: the data is used')
-            if text not in self.channel_mismatch:
-                self.channel_mismatch.append(text)
-                self._problem(text)
+            self._mismatch(f'the summary says channel {ch.id} is {known.topic!r}, its record '
+                           f'in the data says {ch.topic!r}: the data is used')
         self.channels[ch.id] = ch
 
     def _note_schema(self, s: Schema) -> None:
         known = self.schemas.get(s.id)
         if known is not None and (known.name, known.data) != (s.name, s.data):
-            text = (f'the summary says schema {s.id} is {known.name!r}, its record in the '
-                    f'data says {s.name!r}: the data is used')
-            if text not in self.channel_mismatch:
-                self.channel_mismatch.append(text)
-                self._problem(text)
+            self._mismatch(f'the summary says schema {s.id} is {known.name!r}, its record in '
+                           f'the data says {s.name!r}: the data is used')
         self.schemas[s.id] = s
+
+    def _mismatch(self, text: str) -> None:
+        """A summary record the data contradicts: noted once (``channel_mismatch``)."""
+        if text not in self.channel_mismatch:
+            self.channel_mismatch.append(text)
+            self._problem(text)
 
     # -- indexed -------------------------------------------------------------------------
     def _indexed(self) -> Iterator[Message]:
