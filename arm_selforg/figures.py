@@ -6,7 +6,9 @@ experiments (engine traces). Plotters take plain arrays; headless (Agg backend).
 * :func:`distance` -- Fig. 2: rho(R_i);
 * :func:`f_and_U` -- f and U against time (Figs. 3, 6, 7; ``animate`` draws its own
   growing f and U panels frame by frame, in the colours defined here);
-* :func:`sweep_panel` -- Figs. 4-5: P_close and P_new against a parameter.
+* :func:`sweep_panel` -- Figs. 4-5: P_close and P_new against a parameter;
+* :func:`settings_panels` -- P_close and P_new of each variant against the integration
+  settings (``convergence``, ``criterion``).
 """
 from __future__ import annotations
 
@@ -155,3 +157,22 @@ def sweep_panel(ax, x, pc, pc_sd, pn, pn_sd, xlabel: str, ref: float | None = No
     ax.set_xlabel(xlabel)
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
+
+
+def settings_panels(variants, labels, draw, title: str, path: str) -> str:
+    """P_close (top row) and P_new (bottom row) of each variant (a column) against the
+    integration settings ``labels`` (x = 0, 1, ...); ``draw(ax, variant, key)`` plots the
+    values of ``key`` ('p_close' or 'p_new'), with labels for the legend of the first panel."""
+    fig, axes = figure(2, len(variants), size=(13, 7))
+    for j, v in enumerate(variants):
+        for row, key in enumerate(('p_close', 'p_new')):
+            ax = axes[row, j]
+            draw(ax, v, key)
+            ax.set_xticks(range(len(labels)), labels, fontsize=7, rotation=20)
+            ax.set_title(f'{v}: {"$P_{close}$" if key == "p_close" else "$P_{new}$"}',
+                         fontsize=10)
+            ax.grid(alpha=0.3)
+            if j == 0 and row == 0:
+                ax.legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    return save(fig, path)

@@ -18,9 +18,10 @@ import math
 
 import numpy as np
 
-from ..stats import chi2_cdf_even, batch_means
 from .. import figures as pl
-from .machinery.context import run_points
+from ..core.names import CRITERIA
+from ..stats import batch_means, chi2_cdf_even
+from .machinery.context import run_points, setting_label
 from .machinery.report import table
 from .table import VARIANTS, paper_points
 
@@ -28,16 +29,11 @@ NAME = 'criterion'
 TITLE = 'A following criterion that converges in dt (eq9, hysteresis, gap)'
 SETTINGS = [('euler', 0.01), ('euler', 0.005), ('euler', 0.0025), ('euler', 0.001),
             ('rk4', 0.01)]
-CRITERIA = ('eq9', 'hysteresis', 'gap')
 FLICKER_S = 1.0
 """A re-entry of the same object after a gap shorter than this (s) is counted as flicker."""
 AGREE_P = 0.05
 """The settings agree when the chi-square of their values about the weighted mean has a
 p-value above this."""
-
-
-def label(method: str, dt: float) -> str:
-    return f'{"RK4" if method == "rk4" else "Euler"} {dt:g}'
 
 
 def points(ctx, criterion: str, settings=SETTINGS, seeds=None):
@@ -98,7 +94,12 @@ def ordering(stats: dict) -> dict:
             'ED switches more than AT': ed[1] > at[1]}
 
 
-def run(ctx) -> str:
+def compute(ctx) -> dict:
+    """The runs of every criterion at every setting, reduced to plain numbers: ``res``
+    (criterion, variant, method, dt) -> pooled P_close, P_new (batch-means s.e.), episodes
+    and flicker per 10^4 s, runaway runs; ``convergence`` (criterion, variant, statistic) ->
+    the consistency of all settings and of the three finest, with Euler's limit at dt = 0;
+    ``order`` criterion -> setting -> the paper's ordering kept."""
     seeds = ctx.seeds(6, 2)
     pts, where, owner = [], [], []
     for c in CRITERIA:
@@ -117,11 +118,9 @@ def run(ctx) -> str:
                         1e4 / seconds,
                         'flicker': flicker(rr, seconds),
                         'runaway': sum(1 for r in rr if r['runaway'])}
-    # --- convergence per criterion, variant and statistic ---------------------------------------
-    verdict, conv_rows, summary = [], [], {}
+    summary = {}
     for c in CRITERIA:
         for v in VARIANTS:
-            cells = [c, v]
             for key in ('p_close', 'p_new'):
                 vals = [res[(c, v, *s)][key] for s in SETTINGS]
                 errs = [res[(c, v, *s)][key + '_se'] for s in SETTINGS]
@@ -132,27 +131,65 @@ def run(ctx) -> str:
                 z = (a - vals[-1]) / math.hypot(ae, errs[-1])
                 k['limit'], k['limit_se'], k['limit_z'] = a, ae, z
                 summary[(c, v, key)] = (k, fine)
+    order = {c: {setting_label(*s): ordering({v: (res[(c, v, *s)]['p_close'],
+                                                  res[(c, v, *s)]['p_new']) for v in VARIANTS})
+                 for s in SETTINGS} for c in CRITERIA}
+    return {'seeds': seeds, 'seconds': seconds, 'res': res, 'convergence': summary,
+            'order': order}
+
+
+def tables(result: dict) -> tuple[list, list, list]:
+    """(the per-point rows, the convergence rows, the CSV rows) of :func:`compute`'s result."""
+    res, summary = result['res'], result['convergence']
+    conv_rows = []
+    for c in CRITERIA:
+        for v in VARIANTS:
+            cells = [c, v]
+            for key in ('p_close', 'p_new'):
+                vals = [res[(c, v, *s)][key] for s in SETTINGS]
+                k, fine = summary[(c, v, key)]
                 cells += [f"{min(vals):.3f} - {max(vals):.3f}",
                           f"{k['chi2']:.1f} / {k['dof']} (p = {k['p']:.2g})",
                           f"{fine['chi2']:.1f} / {fine['dof']} (p = {fine['p']:.2g})",
-                          f'{a:.3f} ± {ae:.3f} vs {vals[-1]:.3f} ({z:+.1f} s.e.)']
+                          f"{k['limit']:.3f} ± {k['limit_se']:.3f} vs {vals[-1]:.3f} "
+                          f"({k['limit_z']:+.1f} s.e.)"]
             conv_rows.append(cells)
     rows, csv = [], []
     for c in CRITERIA:
         for v in VARIANTS:
             for s in SETTINGS:
                 r = res[(c, v, *s)]
-                rows.append([c, v, label(*s), f"{r['p_close']:.3f} ± {r['p_close_se']:.3f}",
+                rows.append([c, v, setting_label(*s),
+                             f"{r['p_close']:.3f} ± {r['p_close_se']:.3f}",
                              f"{r['p_new']:.3f} ± {r['p_new_se']:.3f}", f"{r['episodes']:.0f}",
                              f"{r['flicker']:.0f}", str(r['runaway'])])
                 csv.append([c, v, s[0], s[1], r['p_close'], r['p_close_se'], r['p_new'],
                             r['p_new_se'], r['episodes'], r['flicker'], r['runaway']])
-    ctx.write_csv('criterion.csv', ['criterion', 'variant', 'integrator', 'dt', 'p_close',
-                                    'p_close_se', 'p_new', 'p_new_se', 'episodes_per_1e4_s',
-                                    'flicker_per_1e4_s', 'runaway_runs'], csv)
-    order = {c: {label(*s): ordering({v: (res[(c, v, *s)]['p_close'], res[(c, v, *s)]['p_new'])
-                                      for v in VARIANTS}) for s in SETTINGS}
-             for c in CRITERIA}
+    return rows, conv_rows, csv
+
+
+def figure(result: dict, path: str) -> str:
+    """criterion.png: each criterion's P_close and P_new with batch-means errors per setting."""
+    res = result['res']
+    colours = {'eq9': pl.RED, 'hysteresis': pl.GREEN, 'gap': pl.BLUE}
+    x = np.arange(len(SETTINGS))
+
+    def draw(ax, v, key):
+        for k, c in enumerate(CRITERIA):
+            y = [res[(c, v, *s)][key] for s in SETTINGS]
+            e = [res[(c, v, *s)][key + '_se'] for s in SETTINGS]
+            ax.errorbar(x + (k - 1) * 0.08, y, yerr=e, fmt='o-', ms=4, capsize=3,
+                        color=colours[c], label=c)
+    return pl.settings_panels(VARIANTS, [setting_label(*s) for s in SETTINGS], draw,
+                              f"Pooled over {len(result['seeds'])} seeds x "
+                              f"{result['seconds']:.0f} s per point; error bars: batch-means "
+                              'standard errors', path)
+
+
+def verdicts(result: dict) -> list[str]:
+    """One line per criterion: which statistics converge, flicker, the paper's ordering."""
+    res, summary, order = result['res'], result['convergence'], result['order']
+    verdict = []
     for c in CRITERIA:
         conv = [f"{v} {'P_close' if key == 'p_close' else 'P_new'}"
                 for v in VARIANTS for key in ('p_close', 'p_new')
@@ -175,36 +212,27 @@ def run(ctx) -> str:
                 f"{max(res[(c, v, *s)]['flicker'] for s in SETTINGS):.0f}" for v in VARIANTS) +
             '. Paper ordering kept at ' + ', '.join(
                 f'{n} {k} of {len(SETTINGS)}' for n, k in kept.items()) + ' settings.')
+    return verdict
+
+
+def run(ctx) -> str:
+    result = compute(ctx)
+    res, seeds, seconds = result['res'], result['seeds'], result['seconds']
+    rows, conv_rows, csv = tables(result)
+    ctx.write_csv('criterion.csv', ['criterion', 'variant', 'integrator', 'dt', 'p_close',
+                                    'p_close_se', 'p_new', 'p_new_se', 'episodes_per_1e4_s',
+                                    'flicker_per_1e4_s', 'runaway_runs'], csv)
     ctx.write_json('criterion.json', {
         'settings': SETTINGS, 'seeds': seeds, 'seconds': seconds, 'criteria': CRITERIA,
         'results': [{'criterion': c, 'variant': v, 'integrator': m, 'dt': d, **r}
                     for (c, v, m, d), r in res.items()],
         'convergence': [{'criterion': c, 'variant': v, 'statistic': key, 'all': a,
-                         'fine': f} for (c, v, key), (a, f) in summary.items()],
-        'ordering': order})
-    # --- figure ------------------------------------------------------------------------------
-    fig, axes = pl.figure(2, len(VARIANTS), size=(13, 7))
-    colours = {'eq9': pl.RED, 'hysteresis': pl.GREEN, 'gap': pl.BLUE}
-    x = np.arange(len(SETTINGS))
-    for j, v in enumerate(VARIANTS):
-        for row, key in enumerate(('p_close', 'p_new')):
-            ax = axes[row, j]
-            for k, c in enumerate(CRITERIA):
-                y = [res[(c, v, *s)][key] for s in SETTINGS]
-                e = [res[(c, v, *s)][key + '_se'] for s in SETTINGS]
-                ax.errorbar(x + (k - 1) * 0.08, y, yerr=e, fmt='o-', ms=4, capsize=3,
-                            color=colours[c], label=c)
-            ax.set_xticks(x, [label(*s) for s in SETTINGS], fontsize=7, rotation=20)
-            ax.set_title(f'{v}: {"$P_{close}$" if key == "p_close" else "$P_{new}$"}',
-                         fontsize=10)
-            ax.grid(alpha=0.3)
-            if j == 0 and row == 0:
-                ax.legend(fontsize=8)
-    fig.suptitle(f'Pooled over {len(seeds)} seeds x {seconds:.0f} s per point; error bars: '
-                 'batch-means standard errors', fontsize=10)
-    pl.save(fig, ctx.path('criterion.png'))
+                         'fine': f} for (c, v, key), (a, f) in result['convergence'].items()],
+        'ordering': result['order']})
+    figure(result, ctx.path('criterion.png'))
     runaway = sum(r['runaway'] for r in res.values())
-    trapped = sorted({f'{v} {label(m, d)}' for (c, v, m, d), r in res.items() if r['runaway']})
+    trapped = sorted({f'{v} {setting_label(m, d)}' for (c, v, m, d), r in res.items()
+                      if r['runaway']})
     return '\n'.join([
         '## A following criterion that converges in dt', '',
         'Eq. (9) scored three ways (docs/CHOICES.md, "Following criterion"): **eq9** (the '
@@ -229,7 +257,7 @@ def run(ctx) -> str:
         table(['criterion', 'variant', 'P_close range', 'chi2 all', 'chi2 fine',
                'Euler at dt -> 0 vs RK4', 'P_new range', 'chi2 all', 'chi2 fine',
                'Euler at dt -> 0 vs RK4'], conv_rows), '',
-        '**Which criterion converges?**', '', *verdict, '',
+        '**Which criterion converges?**', '', *verdicts(result), '',
         'The criterion is bookkeeping: at one setting every criterion scores the same '
         'trajectories. Where even the merged criterion does not converge across all five '
         'settings, the dynamics themselves move with dt (explicit Euler at dt = 0.01 damps '

@@ -51,7 +51,9 @@ def cyclic_fraction(targets) -> float:
     return float(np.mean(v[2:] != v[:-2]))
 
 
-def run(ctx) -> str:
+def compute(ctx) -> dict:
+    """The runs: ED and DT (``r_ed``, ``r_dt``), DT per weight (``r_w``, in WEIGHTS order),
+    per (b_max, tau_b_down) of ORDER_SCAN (``scan_runs``) and one traced DT run."""
     steps = ctx.steps(1_000_000, 100_000)
     seeds = ctx.seeds(4, 2)
     opts = {'geometric': True, 'geo_every': 10}
@@ -72,16 +74,58 @@ def run(ctx) -> str:
     for key in scan_keys:
         scan_runs[key] = runs[k]
         k += 1
-    r_trace = runs[k]
+    return {'steps': steps, 'seeds': seeds, 'ed': ed, 'base': base, 'r_ed': r_ed,
+            'r_dt': r_dt, 'r_w': r_w, 'scan_runs': scan_runs, 'r_trace': runs[k]}
 
-    def geo(rr, key):
-        return stat(rr, key, sub='geo')
 
-    # --- figure ---------------------------------------------------------------------------------
+def geo(rr, key):
+    """Mean and seed s.d. of a geometric-criterion statistic."""
+    return stat(rr, key, sub='geo')
+
+
+def tables(result: dict) -> dict:
+    """The comparison, share and order rows, with the numbers the figure draws (``shares``:
+    mean and s.d. per weight; ``cyclic``: b_max -> fraction per tau_b_down; ``ed_cyclic``)."""
+    steps, r_ed, r_dt = result['steps'], result['r_ed'], result['r_dt']
+    share_rows, shares = [], []
+    for w, rr in zip(WEIGHTS, result['r_w']):
+        sh = np.array([r['geo']['share'] for r in rr])
+        m, s = sh.mean(axis=0), sh.std(axis=0, ddof=1) if len(sh) > 1 else 0 * sh[0]
+        shares.append((m, s))
+        share_rows.append(['(' + ', '.join(f'{x:g}' for x in w) + ')',
+                           ', '.join(f'{a:.3f} ± {b:.3f}' for a, b in zip(m, s)),
+                           pm(*geo(rr, 'p_close')), pm(*geo(rr, 'p_new'))])
+    ed_cyc = np.nanmean([cyclic_fraction(r['geo']['targets']) for r in r_ed])
+    order_rows, cyclic = [], {}
+    tds = sorted({td for _, td in ORDER_SCAN})
+    for b in sorted({b for b, _ in ORDER_SCAN}):
+        cyc = [np.nanmean([cyclic_fraction(r['geo']['targets'])
+                           for r in result['scan_runs'][(b, td)]]) for td in tds]
+        cyclic[b] = cyc
+        for td, c in zip(tds, cyc):
+            rr = result['scan_runs'][(b, td)]
+            order_rows.append([f'{b:g}', f'{td:g}', f'{c:.3f}', pm(*geo(rr, 'p_close')),
+                               pm(*geo(rr, 'p_new'))])
+    cmp_rows = []
+    for name, rr, r0 in (('ED', r_ed, result['ed']), ('DT', r_dt, result['base'])):
+        cyc_v = np.nanmean([cyclic_fraction(r['geo']['targets']) for r in rr])
+        per_visit = np.mean([steps * r0.dt / max(1, len(visits(r['geo']['targets'])))
+                             for r in rr])
+        cmp_rows.append([name, pm(*stat(rr, 'p_close')), pm(*stat(rr, 'p_new')),
+                         pm(*geo(rr, 'p_close')), pm(*geo(rr, 'p_new')),
+                         pm(*geo(rr, 'residence_mean_s'), 2), f'{per_visit:.1f}',
+                         f'{cyc_v:.3f}'])
+    return {'cmp_rows': cmp_rows, 'share_rows': share_rows, 'order_rows': order_rows,
+            'shares': shares, 'cyclic': cyclic, 'tds': tds, 'ed_cyclic': ed_cyc}
+
+
+def figure(result: dict, t: dict, path: str) -> str:
+    """distinguishable.png: residence times, biases and distances, shares, cyclic fraction."""
+    base, r_trace = result['base'], result['r_trace']
     fig, axes = pl.figure(2, 2, size=(12, 8.5))
     ax = axes[0, 0]
     bins = np.logspace(-1, 2.5, 36)
-    for rr, name, col in ((r_ed, 'ED', pl.RED), (r_dt, 'DT', pl.BLUE)):
+    for rr, name, col in ((result['r_ed'], 'ED', pl.RED), (result['r_dt'], 'DT', pl.BLUE)):
         d = np.concatenate([np.asarray(r['geo']['durations_s']) for r in rr])
         ax.hist(d, bins=bins, histtype='step', lw=1.5, color=col, density=True,
                 label=f'{name}: mean {d.mean():.2f} s, median {np.median(d):.2f} s')
@@ -94,13 +138,12 @@ def run(ctx) -> str:
     ax = axes[0, 1]
     tr, col = np.asarray(r_trace[0]['trace']), columns(r_trace[0])
     tr = tr[tr[:, col['t']] >= 100.0]
-    t = tr[:, col['t']]
     n = base.n_targets
     R = distances(tr, col, n)
     for i in range(n):
         c = pl.target_colour(i)
-        ax.plot(t, R[:, i], lw=0.7, color=c, alpha=0.55)
-        ax.plot(t, tr[:, col[f'b_{i}']], lw=1.8, color=c, label=f'$b_{i + 1}$')
+        ax.plot(tr[:, col['t']], R[:, i], lw=0.7, color=c, alpha=0.55)
+        ax.plot(tr[:, col['t']], tr[:, col[f'b_{i}']], lw=1.8, color=c, label=f'$b_{i + 1}$')
     ax.axhline(close_radius(base), color=pl.GREY, ls=':', lw=1)
     ax.set_ylim(0, 2.0)
     ax.set_xlabel('t (s)')
@@ -109,31 +152,17 @@ def run(ctx) -> str:
     ax.set_title('DT, seed 0: biases and distances', fontsize=10)
     ax = axes[1, 0]
     width = 0.8 / len(WEIGHTS)
-    share_rows = []
-    for j, (w, rr) in enumerate(zip(WEIGHTS, r_w)):
-        sh = np.array([r['geo']['share'] for r in rr])
-        m, s = sh.mean(axis=0), sh.std(axis=0, ddof=1) if len(sh) > 1 else 0 * sh[0]
+    for j, (w, (m, s)) in enumerate(zip(WEIGHTS, t['shares'])):
         ax.bar(np.arange(n) + (j - 1) * width, m, width, yerr=s, capsize=2,
                label='w = ' + ', '.join(f'{x:g}' for x in w))
-        share_rows.append(['(' + ', '.join(f'{x:g}' for x in w) + ')',
-                           ', '.join(f'{a:.3f} ± {b:.3f}' for a, b in zip(m, s)),
-                           pm(*geo(rr, 'p_close')), pm(*geo(rr, 'p_new'))])
     ax.set_xticks(range(n), [f'object {i + 1}' for i in range(n)])
     ax.set_ylabel('share of the time close to it')
     ax.legend(fontsize=8)
     ax.set_title('b_weights set the share of time', fontsize=10)
     ax = axes[1, 1]
-    ed_cyc = np.nanmean([cyclic_fraction(r['geo']['targets']) for r in r_ed])
-    order_rows = []
-    tds = sorted({td for _, td in ORDER_SCAN})
-    for j, b in enumerate(sorted({b for b, _ in ORDER_SCAN})):
-        cyc = [np.nanmean([cyclic_fraction(r['geo']['targets']) for r in scan_runs[(b, td)]])
-               for td in tds]
+    tds, ed_cyc = t['tds'], t['ed_cyclic']
+    for j, (b, cyc) in enumerate(t['cyclic'].items()):
         ax.plot(tds, cyc, 's-', color=pl.target_colour(j), label=f'$b_{{max}}$ = {b:g} m')
-        for td, c in zip(tds, cyc):
-            rr = scan_runs[(b, td)]
-            order_rows.append([f'{b:g}', f'{td:g}', f'{c:.3f}', pm(*geo(rr, 'p_close')),
-                               pm(*geo(rr, 'p_new'))])
     ax.axhline(ed_cyc, color='k', ls='--', lw=1, label=f'ED: {ed_cyc:.2f}')
     ax.axhline(0.5, color=pl.GREY, ls=':', lw=1, label='random next object')
     ax.set_xscale('log')
@@ -143,26 +172,30 @@ def run(ctx) -> str:
     ax.set_ylabel('cyclic fraction of visits')
     ax.legend(fontsize=7)
     ax.set_title('DT: the bias sets the order (a -> b -> c vs a -> b -> a)', fontsize=10)
-    fig.suptitle(f'Distinguishable targets, f = f_0 = {F_0} 1/s, n = 3; {len(seeds)} seeds x '
-                 f'{steps:.0e} steps', fontsize=10)
-    pl.save(fig, ctx.path('distinguishable.png'))
-    # --- numbers ------------------------------------------------------------------------------
-    cmp_rows = []
-    for name, rr, r0 in (('ED', r_ed, ed), ('DT', r_dt, base)):
-        cyc_v = np.nanmean([cyclic_fraction(r['geo']['targets']) for r in rr])
-        per_visit = np.mean([steps * r0.dt / max(1, len(visits(r['geo']['targets'])))
-                             for r in rr])
-        cmp_rows.append([name, pm(*stat(rr, 'p_close')), pm(*stat(rr, 'p_new')),
-                         pm(*geo(rr, 'p_close')), pm(*geo(rr, 'p_new')),
-                         pm(*geo(rr, 'residence_mean_s'), 2), f'{per_visit:.1f}',
-                         f'{cyc_v:.3f}'])
+    fig.suptitle(f"Distinguishable targets, f = f_0 = {F_0} 1/s, n = 3; "
+                 f"{len(result['seeds'])} seeds x {result['steps']:.0e} steps", fontsize=10)
+    return pl.save(fig, path)
+
+
+def run(ctx) -> str:
+    result = compute(ctx)
+    t = tables(result)
+    figure(result, t, ctx.path('distinguishable.png'))
+    base = result['base']
     ctx.write_json('distinguishable.json', {
-        'steps': steps, 'seeds': seeds, 'f_0': F_0,
+        'steps': result['steps'], 'seeds': result['seeds'], 'f_0': F_0,
         'bias_params': {'tau_b_up': base.tau_b_up, 'tau_b_down': base.tau_b_down,
                         'b_max': base.b_max},
-        'compare': {h: row for h, row in zip(['ED', 'DT'], cmp_rows)},
-        'weights': {str(w): row for w, row in zip(WEIGHTS, share_rows)},
-        'order_scan': order_rows})
+        'compare': {h: row for h, row in zip(['ED', 'DT'], t['cmp_rows'])},
+        'weights': {str(w): row for w, row in zip(WEIGHTS, t['share_rows'])},
+        'order_scan': t['order_rows']})
+    return report(result, t)
+
+
+def report(result: dict, t: dict) -> str:
+    """The section of REPORT.md, its sentences computed from the tables."""
+    steps, seeds, base, ed_cyc = result['steps'], result['seeds'], result['base'], t['ed_cyclic']
+    cmp_rows, share_rows, order_rows = t['cmp_rows'], t['share_rows'], t['order_rows']
     return '\n'.join([
         '## One step past the paper: distinguishable targets (Eq. (10))', '',
         f'Variant DT: constant f = f_0 = {F_0} 1/s, R_i -> sqrt(R_i^2 + b_i^2); bias dynamics '

@@ -86,7 +86,10 @@ def return_map_figure(ctx, sections: dict, periods: dict) -> str:
     return pl.save(fig, ctx.path('fixed-return-map.png'))
 
 
-def run(ctx) -> str:
+def compute(ctx) -> dict:
+    """The ED limit cycle's trace (``trace``, ``columns``), its return-map periods and
+    sections per scheme (``periods``, ``sections``), and the constant-f end states (``ends``:
+    start and final angles, bend, distance R to the object (m), speed (rad/s))."""
     ed = fixed_params('ED')
     steps_cycle = ctx.steps(200_000, 60_000)
     every = 5
@@ -116,10 +119,25 @@ def run(ctx) -> str:
         sections[f'{method} {dt:g}'] = np.asarray(sec['state'])
         periods[f'{method} {dt:g}'] = return_map_period(np.asarray(sec['t']),
                                                         np.asarray(sec['state']))
-    return_map_figure(ctx, sections, periods)
-    per = periods['euler 0.01']
     runs = runs[:1] + runs[1 + len(period_points):]
-    # --- figure: Fig. 7-like panels for the last ~3 periods, plus the fixpoints -----------
+    x0, y0 = target_xy()
+    ends = []
+    for (prm, *_), rr in zip(fp_points, runs[1:]):
+        a, b, va, vb = rr[0]['final_arm']
+        ex, ey, hxe, hye = (float(v[0]) for v in arm_points([a], [b], prm.l1, prm.l2))
+        ends.append({'alpha0': prm.alpha0, 'beta0': prm.beta0, 'alpha': a, 'beta': b,
+                     'bend': 'left' if math.sin(b) > 0 else 'right',
+                     'R': math.hypot(hxe - x0, hye - y0), 'speed': math.hypot(va, vb),
+                     'points': (ex, ey, hxe, hye)})
+    return {'ed': ed, 'steps_cycle': steps_cycle, 'seconds': seconds, 'steps_fp': steps_fp,
+            'trace': tr, 'columns': col, 'periods': periods, 'sections': sections,
+            'ends': ends}
+
+
+def figure(result: dict, path: str) -> str:
+    """fixed.png: Fig. 7-like panels for the last ~3 periods, the hand path, the fixpoints."""
+    ed, tr, col, ends = result['ed'], result['trace'], result['columns'], result['ends']
+    per = result['periods']['euler 0.01']
     fig = pl.plt.figure(figsize=(13, 9))
     gs = fig.add_gridspec(4, 2, width_ratios=[2.2, 1])
     axes = [fig.add_subplot(gs[i, 0]) for i in range(4)]
@@ -140,15 +158,6 @@ def run(ctx) -> str:
     ax.set_ylim(-lim, lim)
     ax.legend(fontsize=7, loc='lower left')
     ax.set_title('hand path over the last 3 periods', fontsize=9)
-    # fixpoints
-    ends = []
-    for (prm, *_), rr in zip(fp_points, runs[1:]):
-        a, b, va, vb = rr[0]['final_arm']
-        ex, ey, hxe, hye = (float(v[0]) for v in arm_points([a], [b], prm.l1, prm.l2))
-        ends.append({'alpha0': prm.alpha0, 'beta0': prm.beta0, 'alpha': a, 'beta': b,
-                     'bend': 'left' if math.sin(b) > 0 else 'right',
-                     'R': math.hypot(hxe - x0, hye - y0), 'speed': math.hypot(va, vb),
-                     'points': (ex, ey, hxe, hye)})
     ax = fig.add_subplot(gs[2:4, 1])
     ax.add_patch(pl.plt.Circle((0, 0), ed.r_area, fill=False, color=pl.GREY, ls=':'))
     shown = set()
@@ -168,7 +177,12 @@ def run(ctx) -> str:
     ax.legend(fontsize=7, loc='lower left')
     ax.set_title(f'f = f_0 = {F0_CONSTANT} 1/s: end states from {len(ends)} initial angle '
                  'pairs', fontsize=9)
-    pl.save(fig, ctx.path('fixed.png'))
+    return pl.save(fig, path)
+
+
+def tables(result: dict) -> tuple[list, list]:
+    """(the fixpoint rows, the period rows per scheme) of the result."""
+    ends, periods = result['ends'], result['periods']
     converged = [e for e in ends if e['R'] < 1e-2 and e['speed'] < 1e-3]
     left = [e for e in converged if e['bend'] == 'left']
     right = [e for e in converged if e['bend'] == 'right']
@@ -178,10 +192,6 @@ def run(ctx) -> str:
             return 'n/a'
         vals = np.unwrap([g[key] for g in group])
         return f'{np.mean(vals) % (2 * math.pi):.4f} (spread {np.ptp(vals):.1e})'
-    ctx.write_json('fixed.json', {'limit_cycle': periods, 'section_R_m': SECTION_R,
-                                  'period_seconds': seconds, 'steps_cycle': steps_cycle,
-                                  'fixpoint_runs': ends, 'f_0': F0_CONSTANT,
-                                  'steps_fixpoint': steps_fp})
     prow = []
     for name, p in periods.items():
         if p['period_crossings'] is None:
@@ -202,6 +212,21 @@ def run(ctx) -> str:
              f"{len(left)}: {spread(left, 'alpha')}, {spread(left, 'beta')}"],
             ['right bend: runs, final (alpha, beta)',
              f"{len(right)}: {spread(right, 'alpha')}, {spread(right, 'beta')}"]]
+    return rows, prow
+
+
+def run(ctx) -> str:
+    result = compute(ctx)
+    return_map_figure(ctx, result['sections'], result['periods'])
+    figure(result, ctx.path('fixed.png'))
+    ctx.write_json('fixed.json', {'limit_cycle': result['periods'], 'section_R_m': SECTION_R,
+                                  'period_seconds': result['seconds'],
+                                  'steps_cycle': result['steps_cycle'],
+                                  'fixpoint_runs': result['ends'], 'f_0': F0_CONSTANT,
+                                  'steps_fixpoint': result['steps_fp']})
+    rows, prow = tables(result)
+    ed, periods, ends = result['ed'], result['periods'], result['ends']
+    steps_cycle, steps_fp, seconds = result['steps_cycle'], result['steps_fp'], result['seconds']
     return '\n'.join([
         '## A single resting object (Fig. 7)', '',
         f'Object fixed at (3/8, 3/8) L = (0.75, 0.75) m, deterministic. ED: the figure shows '

@@ -105,7 +105,10 @@ def fmt(s: dict, digits: int = 3) -> str:
              else ''))
 
 
-def run(ctx) -> str:
+def compute(ctx) -> dict:
+    """Every cell's runs and their exponents: ``runs`` and ``res`` keyed ('case', variant,
+    objects, method, dt), ('renorm', T_r), ('fixpoint', method, dt); ``theory`` the
+    linearised exponent (1/s) at the constant-f arm's rest state ``rest``."""
     seconds = ctx.steps(200_000, 50_000) * 0.01
     seeds = ctx.seeds(8, 2)
     opts = {'lyapunov': {'renorm_s': RENORM_S, 'transient_s': TRANSIENT_S, 'd0': D0}}
@@ -147,7 +150,14 @@ def run(ctx) -> str:
     for tr in RENORM_CHECK:
         if tr == RENORM_S:
             res[('renorm', tr)] = res[('case', 'ED', 'moving', 'rk4', 0.01)]
-    # --- figure -------------------------------------------------------------------------------
+    return {'seconds': seconds, 'seeds': seeds, 'runs': runs, 'res': res, 'rest': rest,
+            'theory': theory}
+
+
+def figure(result: dict, path: str) -> str:
+    """lyapunov.png: the exponents per case and scheme, the running estimate, T_r check."""
+    res, runs, theory = result['res'], result['runs'], result['theory']
+    seeds, seconds = result['seeds'], result['seconds']
     fig, axes = pl.figure(1, 3, size=(15, 4.6))
     ax = axes[0, 0]
     colours = {SCHEMES[0]: pl.BLUE, SCHEMES[1]: pl.GREEN, SCHEMES[2]: pl.RED}
@@ -196,8 +206,13 @@ def run(ctx) -> str:
     fig.suptitle('Largest Lyapunov exponent, two-trajectory renormalisation '
                  f'(d0 = {D0:g}, T_r = {RENORM_S:g} s, {TRANSIENT_S:g} s transient)',
                  fontsize=10)
-    pl.save(fig, ctx.path('lyapunov.png'))
-    # --- numbers ------------------------------------------------------------------------------
+    return pl.save(fig, path)
+
+
+def tables(result: dict) -> tuple[list, list, list, list]:
+    """(case rows, fixpoint rows, T_r rows, CSV rows) of the result."""
+    res, theory, seconds = result['res'], result['theory'], result['seconds']
+    trs = list(RENORM_CHECK)
     rows, csv = [], []
     for variant, where in CASES:
         cells = [f'{variant}, {where} object' + ('s' if where == 'moving' else '')]
@@ -221,13 +236,28 @@ def run(ctx) -> str:
         if tr != RENORM_S:
             csv.append(['ED', 'moving', 'rk4', 0.01, tr, s['mean'], s['sd'], s['se_seeds'],
                         s['se_batches'], s['seeds'], seconds])
+    return rows, fp_rows, tr_rows, csv
+
+
+def run(ctx) -> str:
+    result = compute(ctx)
+    figure(result, ctx.path('lyapunov.png'))
+    rows, fp_rows, tr_rows, csv = tables(result)
+    res, seconds = result['res'], result['seconds']
     ctx.write_csv('lyapunov.csv', ['variant', 'objects', 'integrator', 'dt', 'renorm_s',
                                    'exponent', 'exponent_sd', 'se_seeds', 'se_batches',
                                    'seeds', 'seconds'], csv)
     ctx.write_json('lyapunov.json', {
-        'seconds': seconds, 'seeds': seeds, 'renorm_s': RENORM_S, 'transient_s': TRANSIENT_S,
-        'd0': D0, 'fixpoint_theory': theory, 'fixpoint_rest_state': rest,
+        'seconds': seconds, 'seeds': result['seeds'], 'renorm_s': RENORM_S,
+        'transient_s': TRANSIENT_S,
+        'd0': D0, 'fixpoint_theory': result['theory'], 'fixpoint_rest_state': result['rest'],
         'results': {' '.join(str(x) for x in k): v for k, v in res.items()}})
+    return report(result, rows, fp_rows, tr_rows)
+
+
+def report(result: dict, rows: list, fp_rows: list, tr_rows: list) -> str:
+    """The section of REPORT.md, its sentences computed from the exponents."""
+    res, seeds, seconds = result['res'], result['seeds'], result['seconds']
     faults = sum(v['engine_faults'] for k, v in res.items()
                  if not (k[0] == 'renorm' and k[1] == RENORM_S))
     total = sum(v['seeds'] + v['engine_faults'] for k, v in res.items()

@@ -96,7 +96,8 @@ def breakdown(values, rows, key: str) -> tuple[str, float | None]:
     return f'none up to {values[-1]:g}', None
 
 
-def run(ctx) -> str:
+def compute(ctx) -> dict:
+    """Every point's statistics (``got``: (variant, noise, sigma) -> :func:`summarise`)."""
     steps = ctx.steps(500_000, 100_000)
     seeds = ctx.seeds(8, 2)
     opts = {'batches': BATCHES, 'hist_bins': HIST_BINS}
@@ -112,21 +113,17 @@ def run(ctx) -> str:
     got = {w: summarise(rr, p) for w, rr, (p, *_r) in zip(where, runs, points)}
     for v in VARIANTS:
         got[(v, 'sigma_x', 0.0)] = got[(v, 'sigma_v', 0.0)]
-    fig, axes = pl.figure(2, 3, size=(15, 7.5))
-    colours = dict(zip(VARIANTS, (pl.BLUE, pl.RED, pl.GREEN)))
-    csv, md, out = [], [], {'steps': steps, 'seeds': seeds, 'dt': 0.01, 'batches': BATCHES,
-                            'points': []}
-    for row, (kind, unit, values) in enumerate(KINDS):
-        x = np.arange(len(values))
+    return {'steps': steps, 'seeds': seeds, 'got': got}
+
+
+def tables(result: dict) -> tuple[list, list, dict]:
+    """(the report rows, the CSV rows, the JSON) of the result, with the breakdowns."""
+    steps, got = result['steps'], result['got']
+    csv, md, out = [], [], {'steps': steps, 'seeds': result['seeds'], 'dt': 0.01,
+                            'batches': BATCHES, 'points': []}
+    for kind, unit, values in KINDS:
         for v in VARIANTS:
             rows = [got[(v, kind, s)] for s in values]
-            for col, key in enumerate(('p_close', 'p_new', 'switch_rate')):
-                ax = axes[row, col]
-                ax.errorbar(x, [r[key] for r in rows], [2 * r[f'{key}_se'] for r in rows],
-                            fmt='o-', color=colours[v], ms=4, capsize=2, label=v)
-                if key == 'p_close':
-                    ax.plot(x, [r['near'][0] for r in rows], ':', color=colours[v], lw=1,
-                            label=f'{v} near (R < r_c)')
             brk = {key: breakdown(values, rows, key) for key in STATISTICS}
             md.append([v, f'{kind} ({unit})'] +
                       [' / '.join(f'{_value(r, key):.2f}' for r in rows) for key in STATISTICS] +
@@ -142,6 +139,25 @@ def run(ctx) -> str:
                             steps])
                 out['points'].append({'variant': v, 'kind': kind, 'sigma': s, **r})
             out.setdefault('breakdown', {})[f'{v} {kind}'] = {k: b[1] for k, b in brk.items()}
+    return md, csv, out
+
+
+def figure(result: dict, path: str) -> str:
+    """noise.png: P_close, P_new and the switch rate against each noise's amplitude."""
+    got, seeds, steps = result['got'], result['seeds'], result['steps']
+    fig, axes = pl.figure(2, 3, size=(15, 7.5))
+    colours = dict(zip(VARIANTS, (pl.BLUE, pl.RED, pl.GREEN)))
+    for row, (kind, unit, values) in enumerate(KINDS):
+        x = np.arange(len(values))
+        for v in VARIANTS:
+            rows = [got[(v, kind, s)] for s in values]
+            for col, key in enumerate(('p_close', 'p_new', 'switch_rate')):
+                ax = axes[row, col]
+                ax.errorbar(x, [r[key] for r in rows], [2 * r[f'{key}_se'] for r in rows],
+                            fmt='o-', color=colours[v], ms=4, capsize=2, label=v)
+                if key == 'p_close':
+                    ax.plot(x, [r['near'][0] for r in rows], ':', color=colours[v], lw=1,
+                            label=f'{v} near (R < r_c)')
         for col, name in enumerate(('$P_{close}$', '$P_{new}$', 'switches per 100 s')):
             ax = axes[row, col]
             ax.set_xticks(x, [f'{s:g}' for s in values])
@@ -152,7 +168,14 @@ def run(ctx) -> str:
     fig.suptitle(f'Noise, Euler dt = 0.01, n = 3: {len(seeds)} seeds x {steps * 0.01:.0f} s '
                  'per point; bars: 2 batch-means s.e.; dotted: time near an object',
                  fontsize=10)
-    pl.save(fig, ctx.path('noise.png'))
+    return pl.save(fig, path)
+
+
+def run(ctx) -> str:
+    result = compute(ctx)
+    steps, seeds, got = result['steps'], result['seeds'], result['got']
+    md, csv, out = tables(result)
+    figure(result, ctx.path('noise.png'))
     ctx.write_csv('noise.csv', ['variant', 'noise', 'sigma', 'p_close', 'p_close_se',
                                 'p_close_seed_se', 'p_new', 'p_new_se', 'p_new_seed_se',
                                 'switch_rate', 'switch_rate_se', 'near', 'near_sd',

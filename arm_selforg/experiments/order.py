@@ -100,7 +100,10 @@ def resting_outcome(run: dict, n: int, steps: int, dt: float) -> dict:
             'forward': forward_fraction(t, n), 'p_close': run['geo']['p_close']}
 
 
-def run(ctx) -> str:
+def compute(ctx) -> dict:
+    """The runs of (a), (b) and (c) (``runs``: ('a', 'free') or ('a', b_max, tau_b_down),
+    ('b', order, shares), ('c', setting, geometry) -> the per-seed runs), the step counts and
+    the cyclic setting with the best forward fraction in (a) (``working``)."""
     steps = ctx.steps(500_000, 100_000)
     seeds = ctx.seeds(8, 2)
     points, keys = [], []
@@ -134,18 +137,31 @@ def run(ctx) -> str:
             points.append((prm, steps_rest, [0], OPTS))
             keys.append(('c', j, g))
     runs.update(zip(keys, run_points(ctx, points, NAME)))
+    return {'steps': steps, 'seeds': seeds, 'seconds': seconds, 'steps_rest': steps_rest,
+            'n_geo': n_geo, 'base': base, 'best': best, 'working': working,
+            'resting': resting, 'runs': runs}
+
+
+def order_stats(rr, n=3):
+    """Forward and cyclic fraction, geometric P_close (seed spreads), visits per run."""
+    fw = seed_spread([forward_fraction(r['geo']['targets'], n) for r in rr])
+    cy = seed_spread([cyclic_fraction(r['geo']['targets']) for r in rr])
+    pc = seed_spread([r['geo']['p_close'] for r in rr])
+    nv = np.mean([len(visits(r['geo']['targets'])) for r in rr])
+    return fw, cy, pc, nv
+
+
+def pm(s, d=2):
+    """'mean ± se' of a seed spread (or 'n/a')."""
+    return 'n/a' if not np.isfinite(s['mean']) else f"{s['mean']:.{d}f} ± {s['se']:.{d}f}"
+
+
+def tables(result: dict) -> dict:
+    """The rows and JSON of (a), (b), (c): ``a_rows``, ``a_json``, ``b_rows``, ... ."""
+    runs, base, seconds = result['runs'], result['base'], result['seconds']
+    steps_rest, n_geo, resting = result['steps_rest'], result['n_geo'], result['resting']
     # --- (a) -----------------------------------------------------------------------------------
     a_rows, a_json = [], {}
-
-    def order_stats(rr, n=3):
-        fw = seed_spread([forward_fraction(r['geo']['targets'], n) for r in rr])
-        cy = seed_spread([cyclic_fraction(r['geo']['targets']) for r in rr])
-        pc = seed_spread([r['geo']['p_close'] for r in rr])
-        nv = np.mean([len(visits(r['geo']['targets'])) for r in rr])
-        return fw, cy, pc, nv
-
-    def pm(s, d=2):
-        return 'n/a' if not np.isfinite(s['mean']) else f"{s['mean']:.{d}f} ± {s['se']:.{d}f}"
     for key in [('a', 'free')] + [('a', b, td) for b, td in CYCLE_SCAN]:
         fw, cy, pc, nv = order_stats(runs[key])
         label = ('free (config/dt.yaml)', f'{base.b_max:g}', f'{base.tau_b_down:g}') \
@@ -183,7 +199,15 @@ def run(ctx) -> str:
                        f'{keep} of {n_geo}', f'{every} of {n_geo}',
                        f'{np.mean(fw):.2f}' if fw else 'n/a'])
         c_json[f'{j}: {mode} {extra}'] = outs
-    # --- figure --------------------------------------------------------------------------------
+    return {'a_rows': a_rows, 'a_json': a_json, 'b_rows': b_rows, 'b_json': b_json,
+            'c_rows': c_rows, 'c_json': c_json}
+
+
+def figure(result: dict, t: dict, path: str) -> str:
+    """order.png: (a) forward fraction against b_max, (b) shares, (c) resting geometries."""
+    a_json, b_json, c_rows = t['a_json'], t['b_json'], t['c_rows']
+    seeds, seconds, base = result['seeds'], result['seconds'], result['base']
+    resting, n_geo, steps_rest = result['resting'], result['n_geo'], result['steps_rest']
     fig, axes = pl.figure(1, 3, size=(16, 4.8))
     ax = axes[0, 0]
     tds = sorted({td for _, td in CYCLE_SCAN})
@@ -238,15 +262,35 @@ def run(ctx) -> str:
     fig.suptitle(f'Ordered and weighted sequences (DT, f_0 = {base.f_0:g} 1/s); '
                  f'{seconds:g} s per moving run, {steps_rest * base.dt:g} s per geometry',
                  fontsize=10)
-    pl.save(fig, ctx.path('order.png'))
-    ctx.write_json('order.json', {'steps': steps, 'seeds': seeds, 'steps_resting': steps_rest,
-                                  'geometries': [geometry(g) for g in range(n_geo)],
-                                  'cycle': a_json, 'shares': b_json, 'resting': c_json})
+    return pl.save(fig, path)
+
+
+def run(ctx) -> str:
+    result = compute(ctx)
+    t = tables(result)
+    a_rows, b_rows, c_rows = t['a_rows'], t['b_rows'], t['c_rows']
+    figure(result, t, ctx.path('order.png'))
+    ctx.write_json('order.json', {'steps': result['steps'], 'seeds': result['seeds'],
+                                  'steps_resting': result['steps_rest'],
+                                  'geometries': [geometry(g) for g in range(result['n_geo'])],
+                                  'cycle': t['a_json'], 'shares': t['b_json'],
+                                  'resting': t['c_json']})
     ctx.write_csv('order.csv', ['part', 'setting', 'b_max', 'tau_b_down', 'value_1',
                                 'value_2', 'value_3', 'value_4'],
                   [['a'] + r[:3] + r[3:7] for r in a_rows] +
                   [['b', r[0], r[1], '', r[2], r[3], r[4], r[5]] for r in b_rows] +
                   [['c', r[0], r[1], r[2], r[3], r[4], r[5], r[6]] for r in c_rows])
+    return report(result, t)
+
+
+def report(result: dict, t: dict) -> str:
+    """The section of REPORT.md, its sentences computed from the tables."""
+    seeds, seconds, base = result['seeds'], result['seconds'], result['base']
+    steps_rest, n_geo = result['steps_rest'], result['n_geo']
+    best, working = result['best'], result['working']
+    a_rows, a_json, b_rows, b_json = t['a_rows'], t['a_json'], t['b_rows'], t['b_json']
+    c_rows, c_json = t['c_rows'], t['c_json']
+    free = a_json['free']['forward']
     bf = a_json[f'{best[0]} {best[1]}']
     tds = sorted({td for _, td in CYCLE_SCAN})
     short_wins = all(a_json[f'{b} {tds[0]}']['forward']['mean'] >=

@@ -117,7 +117,10 @@ def log_hist(ax, x: np.ndarray, colour, style, text):
     ax.loglog(mid[ok], dens[ok], style, color=colour, ms=3, lw=1, label=text)
 
 
-def run(ctx) -> str:
+def compute(ctx) -> dict:
+    """Per (criterion, variant) in ``out``: residence and exploration statistics
+    (:func:`describe`), short gaps, transition counts and matrix, runaway runs; ``_res``,
+    ``_exp`` all residence and exploration times (s)."""
     seeds = ctx.seeds(32, 2)
     pts, owner = [], []
     for c in CRITERIA:
@@ -126,39 +129,42 @@ def run(ctx) -> str:
             owner.append((c, prm.variant))
     runs = run_points(ctx, pts, 'residence')
     seconds = pts[0][1] * pts[0][0].dt
-    out, rows, trans_rows, csv = {}, [], [], []
+    out = {}
     for (c, v), rr in zip(owner, runs):
         res, exp, counts = times(rr)
         P = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
-        tau = TAU_GAP
         out[(c, v)] = {'residence': describe(res), 'exploration': describe(exp),
-                       'short_gaps': fast_switches(rr, tau),
+                       'short_gaps': fast_switches(rr, TAU_GAP),
                        'transitions': counts.tolist(), 'transition_matrix': P.tolist(),
                        'runaway_runs': sum(1 for r in rr if r['runaway']),
                        '_res': np.concatenate(res), '_exp': np.concatenate(exp)}
+    return {'seeds': seeds, 'seconds': seconds, 'out': out}
+
+
+def tables(result: dict) -> tuple[list, list, list]:
+    """(the time rows, the transition rows, the CSV rows) of the result."""
+    rows, trans_rows, csv = [], [], []
+    for (c, v), r in result['out'].items():
         for kind in ('residence', 'exploration'):
-            d = out[(c, v)][kind]
+            d = r[kind]
             e1, e2 = d['excess_q50'], d['excess_q90']
             rows.append([c, v, kind, str(d['count']), f"{d['mean']:.2f} ± {d['mean_se']:.2f}",
                          f"{d['median']:.2f}", f"{d['cv']:.2f}",
                          f'{e1[0]:.2f} ± {e1[1]:.2f}', f'{e2[0]:.2f} ± {e2[1]:.2f}', d['tail']])
             csv.append([c, v, kind, d['count'], d['mean'], d['mean_se'], d['median'], d['cv'],
                         e1[0], e1[1], e2[0], e2[1], d['tail']])
+        counts, P = np.asarray(r['transitions']), np.asarray(r['transition_matrix'])
         n = counts.shape[0]
         stay = float(np.trace(counts) / counts.sum()) if counts.sum() else math.nan
         trans_rows.append([c, v, '; '.join(' '.join(f'{P[i, j]:.2f}' for j in range(n))
                                            for i in range(n)),
                            str(int(counts.sum())), f'{stay:.3f}', f'{1 - stay:.3f}'])
-    ctx.write_csv('residence.csv', ['criterion', 'variant', 'kind', 'count', 'mean_s',
-                                    'mean_se_s', 'median_s', 'cv', 'excess_q50_s',
-                                    'excess_q50_se_s', 'excess_q90_s', 'excess_q90_se_s',
-                                    'tail'], csv)
-    ctx.write_json('residence.json', {
-        'seeds': seeds, 'seconds': seconds, 'criteria': CRITERIA,
-        'results': [{'criterion': c, 'variant': v, **{k: x for k, x in r.items()
-                                                      if not k.startswith('_')}}
-                    for (c, v), r in out.items()]})
-    # --- figure --------------------------------------------------------------------------------
+    return rows, trans_rows, csv
+
+
+def figure(result: dict, path: str) -> str:
+    """residence.png: densities of both times (gap, eq9), survival functions (gap)."""
+    out, seeds, seconds = result['out'], result['seeds'], result['seconds']
     fig, axes = pl.figure(2, len(VARIANTS), size=(13, 7.5))
     for j, v in enumerate(VARIANTS):
         ax = axes[0, j]
@@ -189,7 +195,12 @@ def run(ctx) -> str:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(f'Euler dt = 0.01, {len(seeds)} seeds x {seconds:.0f} s per variant', fontsize=10)
-    pl.save(fig, ctx.path('residence.png'))
+    return pl.save(fig, path)
+
+
+def findings(result: dict) -> list[str]:
+    """One line per variant: the gap criterion's times against eq9's."""
+    out = result['out']
     finding = []
     for v in VARIANTS:
         g, e = out[('gap', v)], out[('eq9', v)]
@@ -206,6 +217,23 @@ def run(ctx) -> str:
             f"{e['short_gaps'][0]} gaps shorter than {TAU_GAP:g} s, {e['short_gaps'][1]} "
             f"({e['short_gaps'][1] / max(e['short_gaps'][0], 1):.1%}) lead to another object "
             '(switches the gap criterion merges away).')
+    return finding
+
+
+def run(ctx) -> str:
+    result = compute(ctx)
+    out, seeds, seconds = result['out'], result['seeds'], result['seconds']
+    rows, trans_rows, csv = tables(result)
+    ctx.write_csv('residence.csv', ['criterion', 'variant', 'kind', 'count', 'mean_s',
+                                    'mean_se_s', 'median_s', 'cv', 'excess_q50_s',
+                                    'excess_q50_se_s', 'excess_q90_s', 'excess_q90_se_s',
+                                    'tail'], csv)
+    ctx.write_json('residence.json', {
+        'seeds': seeds, 'seconds': seconds, 'criteria': CRITERIA,
+        'results': [{'criterion': c, 'variant': v, **{k: x for k, x in r.items()
+                                                      if not k.startswith('_')}}
+                    for (c, v), r in out.items()]})
+    figure(result, ctx.path('residence.png'))
     return '\n'.join([
         '## Residence and exploration times', '',
         f'ED, TP, AT presets at Euler dt = 0.01 (n = 3, M-PV), {len(seeds)} seeds x '
@@ -224,4 +252,4 @@ def run(ctx) -> str:
         'objects in index order; the diagonal is a return to the same object, 1 - P_new):', '',
         table(['criterion', 'variant', 'P(next = j | i), rows i', 'pairs', 'same object',
                'new object'], trans_rows), '',
-        *finding])
+        *findings(result)])

@@ -15,17 +15,13 @@ from ..core.config import preset
 from ..stats import batch_increments, poisson_rate
 from ..core import following as fl
 from .. import figures as pl
-from .machinery.context import run_points
+from .machinery.context import run_points, setting_label
 from .machinery.report import table
 
 NAME = 'trap'
 TITLE = "TP's trap: runaway fraction versus time and dt, its hazard, P_close without it"
 SETTINGS = (('euler', 0.01), ('euler', 0.005), ('rk4', 0.01))
 BATCHES = 30
-
-
-def label(method: str, dt: float) -> str:
-    return f'{"RK4" if method == "rk4" else "Euler"} {dt:g}'
 
 
 def summarise(runs: list[dict], seconds: float, dt: float) -> dict:
@@ -60,7 +56,8 @@ def run(ctx) -> str:
         points.append((preset('TP', integrator=method, dt=dt), int(round(seconds / dt)), seeds,
                        {'batches': BATCHES}))
     runs = run_points(ctx, points, 'trap')
-    out = {label(m, dt): summarise(rr, seconds, dt) for (m, dt), rr in zip(SETTINGS, runs)}
+    out = {setting_label(m, dt): summarise(rr, seconds, dt)
+           for (m, dt), rr in zip(SETTINGS, runs)}
     marks = [seconds / 30, seconds / 10, seconds / 3, seconds]
     rows = []
     fig, ax = pl.figure(1, 1, size=(7, 4))

@@ -16,6 +16,11 @@ REFERENCE_SCHEME = ('euler', 0.01)
 """The paper's scheme (section "Parameters"): the experiments' default."""
 
 
+def setting_label(method: str, dt: float) -> str:
+    """An integration setting as the tables and figures name it, e.g. 'Euler 0.01' (dt in s)."""
+    return f'{"RK4" if method == "rk4" else "Euler"} {dt:g}'
+
+
 @dataclass
 class Context:
     """Where outputs go, how tasks run and how much statistics to use.
