@@ -10,7 +10,7 @@ from ..cli import finite
 HELP = 'run the model headless (no ROS) and print P_close, P_new and the episode count'
 
 BATCHES = 20
-"""Batches per run for the batch-means standard errors (arm_selforg.core.uncertainty)."""
+"""Batches per run for the batch-means standard errors (arm_selforg.stats)."""
 
 
 def add_arguments(p) -> None:
@@ -127,7 +127,7 @@ def report(args, params, rows, batch_stats, wall, more=None) -> int:
     ``more``: further JSON fields). Exit status 1 when a run's numbers went non-finite: its
     P_close and P_new are no results (printed as such, null in the JSON, left out of the
     means)."""
-    from ..core.uncertainty import batch_means, seed_spread
+    from ..stats import batch_means, seed_spread
     bad = [r for r in rows if r.get('nonfinite')]
     for r in bad:
         r['p_close'] = r['p_new'] = float('nan')

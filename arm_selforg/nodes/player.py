@@ -1,7 +1,7 @@
 """``player`` node: replays a bag with its original timing (exact recorded bytes).
 
 Publishes every selected topic with the QoS recorded in the bag (see
-:func:`arm_selforg.bag.rosqos.offer_from_bag`), paced by the messages' log (receive) times
+:func:`arm_selforg.nodes.bag_ros.offer_from_bag`), paced by the messages' log (receive) times
 divided by ``rate``; ``start_offset`` s into the bag; ``loop`` repeats. ``/clock``: a bag
 that recorded one (the suite's controller publishes sim time) replays its own, so that the
 messages' stamps and the clock agree for a subscriber on sim time; a bag without one gets a
@@ -19,8 +19,8 @@ import time
 
 
 from .base import QuietNode
+from .bag_ros import message_class, offer_from_bag
 from ..bag import BagReader
-from ..bag.rosqos import message_class, offer_from_bag
 
 CLOCK = '/clock'
 
