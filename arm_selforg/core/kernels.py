@@ -41,7 +41,7 @@ from .mathfn import flush_subnormals_on, restore
 from .names import INTEGRATORS
 from .noise import langevin_increment, normal_pair
 from .objects import DRAWS_PER_SEGMENT, advance_objects
-from .params import kernel_fields
+from .params import kernel_fields, kernel_vector
 from .stability import STABILITY_INTERVAL, f_limit, runaway_step
 
 BLOCK = 8
@@ -673,7 +673,6 @@ def evaluate(params, arm, state, tx, ty, bias=None) -> dict:
     """Eqs. (1)-(8) at one state (arm = alpha, beta, v_alpha, v_beta; the variant's state;
     the objects at (tx, ty) with biases b_i): the rates, U, f, the hand velocity, the
     nearest object and the gradient of U, as a dict (``RHS_FIELDS`` and ``'state_rates'``)."""
-    from .params import kernel_vector
     k = build(params.variant_module)
     n = len(tx)
     out, ds = np.zeros(len(RHS_FIELDS)), np.zeros(k.n_state)
