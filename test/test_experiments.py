@@ -3,6 +3,7 @@ the report puts the paper's numbers beside ours; the cache resumes; Dask gives t
 numbers. Kept small: the whole file runs in well under three minutes on two shared cores."""
 import csv
 import glob
+import json
 import os
 
 import numpy as np
@@ -276,6 +277,12 @@ def test_every_task_records_the_code_that_ran_it_and_a_foreign_one_is_refused(
     for exp, info in summary['experiments'].items():     # as benchmark.json has it
         assert info['code'] and set(info['code']) <= set(names), exp
     assert {'ED', 'TP', 'AT'} <= {names[c] for c in summary['experiments']['table']['code']}
+    again = run_experiments(out, ['table'], quick=True, scale=SCALE, workers=1,
+                            progress=False, log=lambda s: None)      # cached: files anew
+    assert again['tasks_computed'] == 0
+    with open(os.path.join(out, 'benchmark.json'), encoding='utf-8') as fh:
+        assert json.load(fh)['experiments']['table']['code'] == again['experiments']['table'][
+            'code'] == summary['experiments']['table']['code']
     assert '`' + code_name(load('TP')) + '`' in open(os.path.join(out, 'REPORT.md')).read()
     # a cached result that another variant's code computed is refused, naming both
     cache = Cache(str(tmp_path / 'cache'))
