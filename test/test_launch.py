@@ -138,6 +138,62 @@ def test_the_launch_file_is_a_thin_shell_over_launching():
         assert word not in text, word
 
 
+def launch_file_text(name):
+    with open(os.path.join(REPO, 'launch', name), encoding='utf-8') as fh:
+        return fh.read()
+
+
+def test_both_launch_files_take_one_set_of_arguments_with_one_meaning():
+    """ros2_control.launch.py is arm_selforg.launch.py with other defaults: the same arguments
+    (launching.ARGUMENTS) build the same node list through launching.plan (issue 20, item 7)."""
+    for name in ('arm_selforg.launch.py', 'ros2_control.launch.py'):
+        text = launch_file_text(name)
+        assert 'launching.ARGUMENTS' in text, name
+        assert "Node(package='arm_selforg'" not in text and "'external.yaml'" not in text, name
+    assert 'launching.plan(' in launch_file_text('arm_selforg.launch.py')
+    assert 'arm_selforg.launch.py' in launch_file_text('ros2_control.launch.py')   # includes it
+    ros2_control = plan(**launching.defaults(**launching.ROS2_CONTROL_DEFAULTS))
+    same = plan(**launching.defaults(overlay='external.yaml', ros2_control='true'))
+    assert ros2_control == same
+    # the suite's part is what arm_selforg.launch.py starts for those files
+    suite = plan('ed.yaml', 'external.yaml')
+    assert [n for n in ros2_control.nodes if n.package != 'controller_manager'] == suite.nodes
+    assert ros2_control.files == suite.files
+    assert {n.executable for n in ros2_control.nodes} - {n.executable for n in suite.nodes} == \
+        {'ros2_control_node', 'spawner'}
+    # config and overlay mean the same in both: a preset, then the overlay, bare names found
+    # in the package's config/ (the ros2_control file used to take paths only)
+    a = plan(**launching.defaults(config='tp.yaml', overlay='external.yaml'))
+    b = plan(**launching.defaults(**launching.ROS2_CONTROL_DEFAULTS, config='tp.yaml'))
+    assert a.files == b.files == [os.path.join(REPO, 'config', f)
+                                  for f in ('tp.yaml', 'external.yaml')]
+    # ros2_control is the arm: only for an external arm, and no driver of ours beside it
+    for kw in ({'overlay': ''}, {'arm_driver': 'mock'}):
+        with pytest.raises(ParameterError, match='ros2_control'):
+            plan(**launching.defaults(**{**launching.ROS2_CONTROL_DEFAULTS, **kw}))
+    with pytest.raises(KeyError):
+        launching.defaults(overlays='x.yaml')
+
+
+def test_the_namespace_argument_puts_every_node_in_it():
+    """namespace:=a (issue 23, item 5: it was ignored): the plan carries /a, the launch file
+    pushes it for every node, robot_state_publisher prefixes the frames as the suite does."""
+    assert plan('ed.yaml').namespace == '/'
+    for given in ('a', '/a', '/a/'):
+        p = plan('ed.yaml', namespace=given)
+        assert p.namespace == '/a'
+        assert overrides(by_name(p)['robot_state_publisher'])['frame_prefix'] == 'a/'
+    assert 'frame_prefix' not in overrides(by_name(plan('ed.yaml'))['robot_state_publisher'])
+    assert plan(**launching.defaults(**launching.ROS2_CONTROL_DEFAULTS,
+                                     namespace='x/y')).namespace == '/x/y'
+    for bad in ('1a', 'a b', 'a//b', 'a-b'):
+        with pytest.raises(ParameterError, match='namespace') as exc:
+            plan('ed.yaml', namespace=bad)
+        assert '\n' not in str(exc.value)
+    text = launch_file_text('arm_selforg.launch.py')
+    assert 'PushRosNamespace(plan.namespace)' in text and 'GroupAction(' in text
+
+
 # --- the real launch file (where ros2 launch is installed) ---------------------------------
 def _have_launch() -> str:
     for module in ('launch_ros', 'launch'):

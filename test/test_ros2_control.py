@@ -1,12 +1,12 @@
 """The ros2_control files agree with each other, the URDF and the controller node. They cannot
 run here (ros2_control is not on PyPI): what is checked is that they parse, name the same joints
 and interfaces, and that the launch file points at files the package installs."""
-import ast
 import os
 import xml.etree.ElementTree as ET
 
 import yaml
 
+from arm_selforg.graph import launching
 from arm_selforg.graph.parameters import CONTROLLER_SETTINGS, MUJOCO_DRIVER_SETTINGS
 from arm_selforg.graph.topics import TOPIC_COMMANDS
 
@@ -37,12 +37,12 @@ def test_the_ros2_control_block_has_velocity_commands_on_the_urdfs_joints():
 
 def test_the_controllers_drive_those_interfaces_in_the_controllers_order():
     c = controllers()
-    manager = c['controller_manager']['ros__parameters']
+    manager = c['/**/controller_manager']['ros__parameters']
     assert manager['joint_state_broadcaster']['type'] == \
         'joint_state_broadcaster/JointStateBroadcaster'
     assert manager['forward_velocity_controller']['type'] == \
         'forward_command_controller/ForwardCommandController'
-    fwd = c['forward_velocity_controller']['ros__parameters']
+    fwd = c['/**/forward_velocity_controller']['ros__parameters']
     assert fwd['interface_name'] == 'velocity'
     assert fwd['joints'] == CONTROLLER_SETTINGS['joints'].default          # command order
     assert fwd['joints'] == MUJOCO_DRIVER_SETTINGS['joints'].default
@@ -52,22 +52,22 @@ def test_the_controllers_drive_those_interfaces_in_the_controllers_order():
 
 
 def test_the_launch_file_starts_the_manager_spawners_and_suite_with_installed_files():
-    path = os.path.join(REPO, 'launch', 'ros2_control.launch.py')
-    with open(path, encoding='utf-8') as fh:
-        tree = ast.parse(fh.read(), path)
-    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)
-             and getattr(n.func, 'id', '') == 'Node']
-    execs = {next(k.value.value for k in c.keywords if k.arg == 'executable') for c in calls}
+    """What ros2_control.launch.py starts by default (launching.plan with its defaults)."""
+    p = launching.plan(**launching.defaults(**launching.ROS2_CONTROL_DEFAULTS), share=REPO,
+                       is_installed=lambda pkg: True)
+    execs = {n.executable for n in p.nodes}
     assert execs == {'ros2_control_node', 'spawner', 'robot_state_publisher', 'controller',
                      'targets', 'metrics'}
-    spawned = {a.value for c in calls for k in c.keywords if k.arg == 'arguments'
-               for a in k.value.elts}
-    assert spawned == set(controllers()['controller_manager']['ros__parameters']) - \
-        {'update_rate'}
-    strings = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
-               and isinstance(n.value, str)}
-    for name in ('ros2_controllers.yaml', 'arm.urdf', 'external.yaml', 'ed.yaml'):
-        assert name in strings
+    spawners = [n for n in p.nodes if n.executable == 'spawner']
+    assert {a for n in spawners for a in n.arguments} == set(
+        controllers()['/**/controller_manager']['ros__parameters']) - {'update_rate'}
+    assert not any(n.required for n in spawners)      # they exit once their controller is in
+    assert all(n.required for n in p.nodes if n.executable != 'spawner')
+    (manager,) = [n for n in p.nodes if n.executable == 'ros2_control_node']
+    assert manager.parameters[1] == os.path.join(REPO, 'config', 'ros2_controllers.yaml')
+    with open(os.path.join(REPO, 'urdf', 'arm.urdf'), encoding='utf-8') as fh:
+        assert manager.parameters[0] == {'robot_description': fh.read()}
+    assert [os.path.basename(f) for f in p.files] == ['ed.yaml', 'external.yaml']
     with open(os.path.join(REPO, 'setup.py'), encoding='utf-8') as fh:
         setup = fh.read()
     assert "glob('config/*.yaml')" in setup and "glob('urdf/*.urdf')" in setup

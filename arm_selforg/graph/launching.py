@@ -1,15 +1,20 @@
-"""What ``launch/arm_selforg.launch.py`` starts, without ROS: the launch file is a thin shell
-that turns :func:`plan` into ``launch_ros`` Nodes.
+"""What the launch files start, without ROS: ``launch/arm_selforg.launch.py`` and
+``launch/ros2_control.launch.py`` are thin shells that declare :data:`ARGUMENTS` and turn
+:func:`plan` into ``launch_ros`` Nodes, so an argument means the same in both; only the
+defaults differ (:data:`ROS2_CONTROL_DEFAULTS`).
 
 The parameter files (``config`` and then ``overlay``, each one or more, comma-separated) are
 resolved and checked exactly as ``arm_selforg up`` does (:mod:`arm_selforg.core.config`,
 :func:`~arm_selforg.graph.parameters.check_suite`) before anything starts, so a bad file
 starts nothing. Every node gets the files in order and the suite's one time base
 (:func:`~arm_selforg.graph.parameters.use_sim_time`); the arm driver is the files'
-``arm_driver`` (or the ``arm_driver`` argument, as ``up --mock-driver``). robot_state_publisher
-draws the arm for RViz/Foxglove; where it is not installed the suite starts without it, with a
-note saying how to install it. Every node is required: the launch file shuts everything down
-when any of them exits, so none is left running on its own.
+``arm_driver`` (or the ``arm_driver`` argument, as ``up --mock-driver``); ``ros2_control``
+adds ros2_control_node and the spawners of its controllers for an external arm.
+robot_state_publisher draws the arm for RViz/Foxglove; where it is not installed the suite
+starts without it, with a note saying how to install it. ``namespace`` puts every node into
+one namespace (as ``up --namespace``): topics, clock ``<ns>/clock`` and frames
+``<ns>/base_link`` follow it. Every long-running node is required: the launch file shuts
+everything down when any of them exits, so none is left running on its own.
 """
 from __future__ import annotations
 
@@ -20,10 +25,40 @@ from ..core.config import command_line, read_parameter_file
 from ..core.params import ParameterError
 from .parameters import (ALL_SETTINGS, DRIVER_NODES, DRIVERS, check_suite,
                          explicit_use_sim_time, node_use_sim_time)
+from .topics import frame, namespace as ros_namespace
 
 PACKAGE = 'arm_selforg'
 RSP = 'robot_state_publisher'
 BOOLEANS = {'true': True, 'false': False}
+CONTROLLERS = ('joint_state_broadcaster', 'forward_velocity_controller')
+"""The controllers ros2_control.launch.py spawns (config/ros2_controllers.yaml)."""
+
+ARGUMENTS = {
+    'config': ('ed.yaml', 'parameter file(s), comma-separated: a preset (ed.yaml, tp.yaml, '
+               'at.yaml, dt.yaml) or your own; a bare name is one of the package\'s config '
+               'files, ./NAME a local one'),
+    'overlay': ('', 'parameter file(s) loaded after config, e.g. external.yaml or mujoco.yaml'),
+    'arm_driver': ('', 'none, mock or mujoco (empty: the files\' arm_driver, default none)'),
+    'ros2_control': ('false', 'true: also ros2_control_node with urdf/arm.urdf and '
+                     'config/ros2_controllers.yaml and the spawners of its controllers (the '
+                     'arm for arm_interface external)'),
+    'robot_state_publisher': ('true', 'start robot_state_publisher with urdf/arm.urdf'),
+    'use_sim_time': ('', 'empty: /clock exactly when the controller publishes it '
+                     '(publish_clock); true/false: checked against that'),
+    'namespace': ('', 'the namespace of every node (empty: the root), e.g. a: topics /a/..., '
+                  'clock /a/clock, frames a/base_link'),
+}
+"""The launch arguments of both launch files: name -> (default, description)."""
+ROS2_CONTROL_DEFAULTS = {'overlay': 'external.yaml', 'ros2_control': 'true'}
+"""ros2_control.launch.py's defaults where they differ from arm_selforg.launch.py's."""
+
+
+def defaults(**changed) -> dict:
+    """The arguments' default values, with ``changed`` ones replaced."""
+    unknown = set(changed) - set(ARGUMENTS)
+    if unknown:
+        raise KeyError(f'not a launch argument: {", ".join(sorted(unknown))}')
+    return {k: changed.get(k, v) for k, (v, _) in ARGUMENTS.items()}
 
 
 @dataclass(frozen=True)
@@ -33,14 +68,17 @@ class NodeLaunch:
 
     package: str
     executable: str
-    name: str
+    name: str | None            # None: the node's own name (the spawners name themselves)
     parameters: tuple = ()
+    arguments: tuple = ()       # its command line before --ros-args
+    required: bool = True       # its exit shuts the launch down (not the spawners': they end)
 
 
 @dataclass
 class Plan:
     nodes: list = field(default_factory=list)
     files: list = field(default_factory=list)     # the parameter files, in order
+    namespace: str = '/'                          # of every node
     notes: list = field(default_factory=list)     # one line each, for the launch log
 
 
@@ -80,17 +118,22 @@ def flag(value: str, argument: str) -> bool:
             from None
 
 
-def plan(config: str, overlay: str = '', arm_driver: str = '',
-         robot_state_publisher: str = 'true', use_sim_time: str = '', *, share: str,
-         is_installed=installed) -> Plan:
-    """The nodes for the launch arguments (strings, as ``ros2 launch`` gives them; an empty
-    ``use_sim_time`` follows publish_clock, a given one must agree with it); ``share``: the
-    package's share folder (config/, urdf/). ParameterError (one line) for bad input."""
+def plan(config: str = 'ed.yaml', overlay: str = '', arm_driver: str = '',
+         robot_state_publisher: str = 'true', use_sim_time: str = '', namespace: str = '',
+         ros2_control: str = 'false', *, share: str, is_installed=installed) -> Plan:
+    """The nodes for the launch arguments (strings, as ``ros2 launch`` gives them, meaning what
+    :data:`ARGUMENTS` says; an empty ``use_sim_time`` follows publish_clock, a given one must
+    agree with it); ``share``: the package's share folder (config/, urdf/). ParameterError
+    (one line) for bad input."""
     config_dir = os.path.join(share, 'config')
     files = parameter_files(config, config_dir, 'config') + \
         parameter_files(overlay, config_dir, 'overlay')
     if not files:
         raise ParameterError('launch argument config: give at least one parameter file')
+    try:
+        ns = ros_namespace(namespace)
+    except ValueError as exc:
+        raise ParameterError(f'launch argument {exc}') from None
     res = command_line(files, extra=ALL_SETTINGS)
     settings = {k: v for k, v in res.extra.items() if v is not None}
     overrides = {}
@@ -103,21 +146,36 @@ def plan(config: str, overlay: str = '', arm_driver: str = '',
     if use_sim_time.strip():
         given = flag(use_sim_time, 'use_sim_time')
     check_suite(res.params, {**settings, 'use_sim_time': given})
-    out = Plan(files=files, notes=list(res.notes))
-    names = ['targets', 'controller', 'metrics']
     driver = settings.get('arm_driver', 'none')
+    with_ros2_control = flag(ros2_control, 'ros2_control')
+    if with_ros2_control and (settings.get('arm_interface') != 'external' or driver != 'none'):
+        raise ParameterError('launch argument ros2_control:=true: the files must give '
+                             'arm_interface external (e.g. overlay:=external.yaml) and no '
+                             f'arm_driver of ours (they give arm_interface '
+                             f'{settings.get("arm_interface", "simulated")}, arm_driver {driver})')
+    out = Plan(files=files, notes=list(res.notes), namespace=ns)
+    names = ['targets', 'controller', 'metrics']
     if driver != 'none':
         names.append(DRIVER_NODES[driver])
     for name in names:
         sim_time = node_use_sim_time(name, settings, given)
         out.nodes.append(NodeLaunch(PACKAGE, name, name, (*files, {
             **overrides, 'use_sim_time': sim_time})))
+    urdf_path = os.path.join(share, 'urdf', 'arm.urdf')
+    if with_ros2_control:
+        with open(urdf_path, encoding='utf-8') as fh:
+            description = {'robot_description': fh.read()}
+        out.nodes.append(NodeLaunch('controller_manager', 'ros2_control_node', None, (
+            description, os.path.join(config_dir, 'ros2_controllers.yaml'))))
+        out.nodes += [NodeLaunch('controller_manager', 'spawner', None, arguments=(c,),
+                                 required=False) for c in CONTROLLERS]
     if flag(robot_state_publisher, 'robot_state_publisher'):
         if is_installed(RSP):
-            with open(os.path.join(share, 'urdf', 'arm.urdf'), encoding='utf-8') as fh:
+            with open(urdf_path, encoding='utf-8') as fh:
                 urdf = fh.read()
+            prefix = {'frame_prefix': frame(ns, '')} if ns != '/' else {}
             out.nodes.append(NodeLaunch(RSP, RSP, RSP, ({
-                'robot_description': urdf,
+                'robot_description': urdf, **prefix,
                 'use_sim_time': node_use_sim_time(RSP, settings, given)},)))
         else:
             out.notes.append(

@@ -12,6 +12,7 @@ serial-chain convention (hand = l1 e(q1) + l2 e(q1 + q2)) this is
 from __future__ import annotations
 
 import math
+import re
 
 BASE_FRAME = 'base_link'
 JOINT_NAMES = ('shoulder_joint', 'elbow_joint')
@@ -40,6 +41,20 @@ def frame(namespace: str, name: str = BASE_FRAME) -> str:
     /a (robot_state_publisher's frame_prefix convention)."""
     prefix = namespace.strip('/')
     return f'{prefix}/{name}' if prefix else name
+
+
+NAMESPACE_TOKEN = re.compile(r'[A-Za-z_][A-Za-z0-9_]*')
+
+
+def namespace(text: str) -> str:
+    """``text`` as an absolute ROS namespace ('a', '/a/', '/a/b' -> '/a', '/a/b'; '' or '/'
+    -> '/'); ValueError naming the rule for anything ROS would refuse."""
+    tokens = text.strip().strip('/').split('/') if text.strip().strip('/') else []
+    bad = [t for t in tokens if not NAMESPACE_TOKEN.fullmatch(t)]
+    if bad:
+        raise ValueError(f'namespace {text!r}: each part between slashes must be a letter or _ '
+                         f'followed by letters, digits or _ (not {bad[0]!r})')
+    return '/' + '/'.join(tokens)
 
 
 def namespace_from_args(argv, node: str) -> str:
@@ -78,9 +93,12 @@ MESSAGE_TYPES = {
 against a running suite: test/test_viewers.py)."""
 
 
-def absolute(name: str) -> str:
-    """A topic name with its leading slash (controller/internals -> /controller/internals)."""
-    return name if name.startswith('/') else '/' + name
+def absolute(name: str, namespace: str = '/') -> str:
+    """A topic name resolved in ``namespace`` (controller/internals -> /controller/internals,
+    in /a -> /a/controller/internals); an absolute name stays as it is."""
+    if name.startswith('/'):
+        return name
+    return namespace.rstrip('/') + '/' + name
 
 
 def joint_positions_from_angles(alpha: float, beta: float) -> tuple[float, float]:
