@@ -1,12 +1,15 @@
 """Two suites in one ROS domain, in namespaces /suite_a and /suite_b: each follows its own
 clock (<ns>/clock, also rclpy's use_sim_time clock) and frames (<ns>/base_link), and neither
-disturbs the other (issue 11: namespaced suites shared one global /clock)."""
+disturbs the other (issue 11: namespaced suites shared one global /clock), also when
+``arm_selforg up --namespace`` starts them (issue 23, item 5)."""
 import json
+import subprocess
+import sys
 
 import pytest
 
 from common import wait_for
-from nodes_helpers import Probe, log_text, start_node, stop
+from nodes_helpers import CONFIG, Probe, log_text, start_node, stop
 
 pytestmark = pytest.mark.ros
 
@@ -63,3 +66,49 @@ def test_namespaced_suites_keep_their_own_clock_and_frames(ros_env, tmp_path):
         codes = stop(*procs)
         probe.close()
     assert codes == [0] * len(procs)
+
+
+def test_up_namespace_runs_two_suites_side_by_side(ros_env, tmp_path):
+    """Two ``up --namespace`` runs at once in one domain, each recording its own suite:
+    each sees only its own steps (one segment, nothing stray or missed), and nothing is
+    published on the root's topics."""
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    probe = Probe(ros_env)
+    probe.subscribe(Clock, '/clock')
+    probe.subscribe(JointState, '/joint_states')
+    probe.subscribe(Clock, '/suite_b/clock')
+    runs = {}
+    for ns in ('suite_a', 'suite_b'):
+        runs[ns] = subprocess.Popen(
+            [sys.executable, '-m', 'arm_selforg', 'up', '--namespace', ns, '--config',
+             f'{CONFIG}/ed.yaml', '--set', 'time_mode=lockstep', '--duration', '4',
+             '--json', str(tmp_path / f'{ns}.json'), '--record', str(tmp_path / ns)],
+            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        outs = {ns: p.communicate(timeout=240)[0] for ns, p in runs.items()}
+        for ns, p in runs.items():
+            assert p.returncode == 0, outs[ns][-3000:]
+            assert f'namespace /{ns}' in outs[ns]
+            s = json.loads((tmp_path / f'{ns}.json').read_text())
+            assert s['steps'] > 400, s
+            assert s['missed_steps'] == 0 and s['stray_rows'] == 0 and s['segments'] == 1, s
+            assert s['rejected'] == 0 and s['out_of_order'] == 0, s
+            bag = tmp_path / ns
+            meta = (bag / 'metadata.yaml').read_text()
+            assert f'/{ns}/controller/internals' in meta and f'/{ns}/clock' in meta, meta
+        assert probe.messages('/suite_b/clock')
+        assert probe.messages('/clock') == [] and probe.messages('/joint_states') == []
+    finally:
+        for p in runs.values():
+            if p.poll() is None:
+                p.kill()
+        probe.close()
+
+
+def test_up_refuses_a_namespace_ros_would_refuse():
+    res = subprocess.run([sys.executable, '-m', 'arm_selforg', 'up', '--no-record',
+                          '--namespace', '2a', '--config', f'{CONFIG}/ed.yaml'],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2, res.stderr
+    assert "--namespace '2a'" in res.stderr and 'Traceback' not in res.stderr

@@ -83,6 +83,9 @@ def add_arguments(p) -> None:
     p.add_argument('--duration', type=finite, metavar='S',
                    help='stop S seconds (wall time) after the first step (default: run until '
                         'Ctrl-C)')
+    p.add_argument('--namespace', metavar='NS', default='',
+                   help='start every node in namespace NS (topics /NS/..., clock /NS/clock, '
+                        'frames NS/base_link), so that two suites share one ROS domain')
     p.add_argument('--mock-driver', action='store_true',
                    help='also start mock_arm_driver (for arm_interface: external)')
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
@@ -113,10 +116,15 @@ def _resolve(args) -> tuple[dict, str, str]:
     from ..cli import UserError
     from ..core.config import as_parameter_file, command_line, read_parameter_file, set_layer
     from ..graph.parameters import ALL_SETTINGS, check_suite, explicit_use_sim_time
+    from ..graph.topics import namespace
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise UserError(f'--duration {args.duration}: allowed a positive number of seconds')
     if not 0 <= args.watchdog <= 1e6:
         raise UserError(f'--watchdog {args.watchdog}: allowed [0, 1e6] seconds (0: off)')
+    try:
+        args.namespace = namespace(args.namespace)
+    except ValueError as exc:
+        raise UserError(f'--{exc}') from None
     res = command_line(args.config, None, args.set, extra=ALL_SETTINGS)
     for note in res.notes:
         print(f'arm_selforg up: note: {note}', file=sys.stderr)
@@ -184,6 +192,8 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
         for name in names:
             cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args',
                    '--params-file', params_file]
+            if args.namespace != '/':
+                cmd += ['-r', f'__ns:={args.namespace}']
             if name in SUITE_NODES:     # one time base: /clock iff the controller owns it
                 sim_time = node_use_sim_time(name, settings, settings.get('use_sim_time'))
                 cmd += ['-p', f'use_sim_time:={str(sim_time).lower()}']
@@ -201,7 +211,7 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
                                            stdin=subprocess.DEVNULL, start_new_session=True,
                                            preexec_fn=_pdeathsig)
         print(f'arm_selforg up: {", ".join(names)} started (ROS_DOMAIN_ID='
-              f'{os.environ.get("ROS_DOMAIN_ID", "0")}, config '
+              f'{os.environ.get("ROS_DOMAIN_ID", "0")}, namespace {args.namespace}, config '
               f'{" + ".join(args.config) or "the presets"}); '
               + (f'running {args.duration:g} s' if args.duration else 'Ctrl-C to stop'),
               file=sys.stderr, flush=True)

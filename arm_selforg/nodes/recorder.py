@@ -43,8 +43,9 @@ def default_output() -> str:
 class Selection:
     """Which topics to record: explicit names, include regex, everything, minus exclude."""
 
-    def __init__(self, names=(), include: str = '', exclude: str = '', everything=False):
-        self.names = {T.absolute(n) for n in names if n}
+    def __init__(self, names=(), include: str = '', exclude: str = '', everything=False,
+                 namespace: str = '/'):
+        self.names = {T.absolute(n, namespace) for n in names if n}   # relative: in namespace
         try:
             self.include = re.compile(include) if include else None
             self.exclude = re.compile(exclude) if exclude else None
@@ -84,7 +85,8 @@ class Recorder(QuietNode):
             'params_file': self.declare_parameter('params_file', '').value,
         }
         self.cfg = p
-        self.select = Selection(p['topics'], p['include'], p['exclude'], p['all'])
+        self.select = Selection(p['topics'], p['include'], p['exclude'], p['all'],
+                                self.get_namespace())
         custom = {}
         if p['params_file']:
             with open(p['params_file'], encoding='utf-8') as fh:
