@@ -81,7 +81,7 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     import rclpy
 
-    from arm_selforg.nodes import base
+    from arm_selforg.nodes.executor import ros_executor
     from arm_selforg.nodes.controller import Controller
     with tempfile.TemporaryDirectory() as d:
         procs = [spawn('metrics', env, d, 'use_sim_time:=true'),
@@ -90,7 +90,7 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
                          f'sched_priority:={priority}'])
         os.environ['ARM_SELFORG_EXECUTOR'] = executor
         node = Controller()
-        ex = base.ros_executor()
+        ex = ros_executor()
         ex.add_node(node)
         ticks = []
         inner = node.on_timer

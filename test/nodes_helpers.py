@@ -95,7 +95,7 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
 
     def subscribe(self, msg_type, topic: str, qos=None):
-        from arm_selforg.nodes.base import qos_stream
+        from arm_selforg.nodes.qos import qos_stream
         self.received[topic] = []
 
         def cb(msg, topic=topic):

@@ -155,7 +155,7 @@ def test_replay_into_metrics_reproduces_the_analysis(ros_env, tmp_path):
     summary_file = tmp_path / 'live.json'
     cfg = preset_file('ED')
     # SingleThreadedExecutor: EventsExecutor.spin() of these wheels ignores SIGINT (see
-    # docs/CHOICES.md, Bags); nodes/base.py offers the switch.
+    # docs/CHOICES.md, Bags); nodes/qos.py offers the switch.
     env = dict(ros_env, ARM_SELFORG_EXECUTOR='single')
     metrics = spawn(env, '-m', 'arm_selforg.nodes.metrics', '--ros-args', '--params-file',
                     cfg, '-p', f'summary_file:={summary_file}')

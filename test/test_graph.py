@@ -165,7 +165,7 @@ def test_each_node_declares_only_what_it_uses():
 
 def test_every_parameter_has_a_descriptor_with_unit_and_range():
     pytest.importorskip('rclpy')
-    from arm_selforg.nodes.base import descriptor
+    from arm_selforg.nodes.parameter_bridge import descriptor
     for table in (COMMON, all_parameters(), *SETTINGS.values()):
         for spec in table.values():
             d = descriptor(spec, read_only=False)

@@ -17,7 +17,7 @@ pytestmark = pytest.mark.ros
 
 def pose_array(points, stamp_ns=0):
     from geometry_msgs.msg import Pose, PoseArray
-    from arm_selforg.nodes.base import stamp_ns as to_stamp
+    from arm_selforg.nodes.clocks import stamp_ns as to_stamp
     msg = PoseArray()
     msg.header.frame_id = 'base_link'
     msg.header.stamp = to_stamp(stamp_ns)
@@ -42,7 +42,7 @@ def test_bad_targets_and_internals(ros_env, tmp_path):
     from geometry_msgs.msg import PointStamped
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
-    from arm_selforg.nodes.base import qos_latched, qos_stream
+    from arm_selforg.nodes.qos import qos_latched, qos_stream
     probe = Probe(ros_env)
     probe.subscribe(JointState, TOPIC_JOINT_STATES)
     probe.subscribe(PointStamped, TOPIC_HAND)
@@ -109,7 +109,8 @@ def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
-    from arm_selforg.nodes.base import qos_latched, qos_stream, stamp_ns
+    from arm_selforg.nodes.clocks import stamp_ns
+    from arm_selforg.nodes.qos import qos_latched, qos_stream
     probe = Probe(ros_env)
     probe.subscribe(Float64MultiArray, TOPIC_COMMANDS)
     probe.subscribe(PoseArray, TOPIC_TARGETS, qos_latched(1000))
@@ -193,7 +194,7 @@ def test_a_restarted_controller_is_a_new_segment_that_metrics_counts(ros_env, tm
     import json
     from std_msgs.msg import String
     from arm_selforg.graph.topics import TOPIC_EPISODES
-    from arm_selforg.nodes.base import qos_latched
+    from arm_selforg.nodes.qos import qos_latched
     probe = Probe(ros_env)
     probe.subscribe(String, TOPIC_EPISODES, qos_latched(100))
     summary = tmp_path / 'metrics.json'
@@ -234,7 +235,7 @@ def test_a_targets_stamp_far_ahead_or_back_costs_one_message(ros_env, tmp_path, 
     run: the controller warns naming header.stamp and keeps stepping on the targets node's
     messages (lockstep: the stray is not kept waiting; real time: the estimate restarts)."""
     import json
-    from arm_selforg.nodes.base import qos_latched
+    from arm_selforg.nodes.qos import qos_latched
     probe = Probe(ros_env)
     pub = probe.node.create_publisher(type(pose_array([])), TOPIC_TARGETS, qos_latched(10))
     summary = tmp_path / 'metrics.json'

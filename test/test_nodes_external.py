@@ -16,7 +16,7 @@ pytestmark = pytest.mark.ros
 def test_external_driver_loop_has_episodes_then_stale_gives_zero_velocity(ros_env, tmp_path):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, String
-    from arm_selforg.nodes.base import qos_latched
+    from arm_selforg.nodes.qos import qos_latched
     overlay = f'{CONFIG}/external.yaml'
     probe = Probe(ros_env)
     probe.subscribe(JointState, TOPIC_JOINT_STATES)
@@ -86,7 +86,7 @@ def test_the_suite_runs_through_the_mujoco_arm_and_the_driver_stops_safely(ros_e
     pytest.importorskip('mujoco')
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, String
-    from arm_selforg.nodes.base import qos_latched, qos_stream
+    from arm_selforg.nodes.qos import qos_latched, qos_stream
     overlay = f'{CONFIG}/mujoco.yaml'
     probe = Probe(ros_env)
     probe.subscribe(JointState, TOPIC_JOINT_STATES)

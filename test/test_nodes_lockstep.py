@@ -104,7 +104,7 @@ def test_a_live_runaway_is_flagged_where_the_engine_flags_it(ros_env, tmp_path):
     from std_msgs.msg import Bool, String
     from arm_selforg.core import following as fl
     from arm_selforg.graph.topics import TOPIC_EPISODES, TOPIC_RUNAWAY
-    from arm_selforg.nodes.base import qos_latched
+    from arm_selforg.nodes.qos import qos_latched
 
     def flagged(probe):
         return any(m.data for m in probe.messages(TOPIC_RUNAWAY)) and \

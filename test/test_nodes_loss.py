@@ -1,5 +1,5 @@
 """Real time loses nothing to a stalled reader: the suite's keep-last publishers keep
-base.STALL_S seconds of history (arm_selforg.nodes.base.history_depth), so a recorder that
+qos.STALL_S seconds of history (arm_selforg.nodes.qos.history_depth), so a recorder that
 gets no CPU for seconds still records every message (bench_loss.py measures it on a busy
 machine)."""
 import json
@@ -19,7 +19,7 @@ STREAMS = ('/joint_states', '/hand', '/controller/internals', '/clock', '/target
 
 
 def test_history_depth_holds_stall_seconds_at_the_topic_rate():
-    from arm_selforg.nodes.base import MAX_DEPTH, STALL_S, history_depth
+    from arm_selforg.nodes.qos import MAX_DEPTH, STALL_S, history_depth
     assert STALL_S >= 6.0          # a stall plus two of Fast DDS's 3 s heartbeat periods
     assert history_depth(100.0) == 1000                 # the suite's 100 Hz streams
     assert history_depth(10.0) == 100                   # markers, p_close, p_new

@@ -17,7 +17,8 @@ pytestmark = pytest.mark.ros
 def test_namespaced_suites_keep_their_own_clock_and_frames(ros_env, tmp_path):
     from geometry_msgs.msg import PointStamped, PoseArray
     from rosgraph_msgs.msg import Clock
-    from arm_selforg.nodes.base import ns_of, qos_latched
+    from arm_selforg.nodes.clocks import ns_of
+    from arm_selforg.nodes.qos import qos_latched
     probe = Probe(ros_env)
     for ns in ('suite_a', 'suite_b'):
         probe.subscribe(Clock, f'/{ns}/clock')

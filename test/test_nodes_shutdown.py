@@ -1,4 +1,4 @@
-"""A Ctrl-C that lands while a callback publishes ends the node quietly (base.QuietNode): the
+"""A Ctrl-C that lands while a callback publishes ends the node quietly (suite_node.QuietNode): the
 publish fails because the context is gone, and the executor would log that with a traceback
 as FATAL. Deterministic: the callback itself shuts the context down before it publishes."""
 import subprocess
@@ -12,9 +12,9 @@ SCRIPT = '''
 import sys
 from std_msgs.msg import Float64
 from rclpy.node import Node
-from arm_selforg.nodes import base
+from arm_selforg.nodes import entry, suite_node
 
-class Probe(base.QuietNode if sys.argv[1] == 'quiet' else Node):
+class Probe(suite_node.QuietNode if sys.argv[1] == 'quiet' else Node):
     def __init__(self):
         super().__init__('shutdown_probe')
         self.pub = self.create_publisher(Float64, 'x', 10)
@@ -27,7 +27,7 @@ class Probe(base.QuietNode if sys.argv[1] == 'quiet' else Node):
     def on_shutdown(self):
         pass
 
-sys.exit(base.run('shutdown_probe', Probe, [sys.argv[0]]))
+sys.exit(entry.run('shutdown_probe', Probe, [sys.argv[0]]))
 '''
 
 

@@ -50,7 +50,7 @@ def test_ros2_run_with_a_preset_puts_every_stamp_on_the_controllers_clock(ros_en
     stamped in sim time like joint_states (before, targets stamped wall time)."""
     from geometry_msgs.msg import PoseArray
     from sensor_msgs.msg import JointState
-    from arm_selforg.nodes.base import qos_latched
+    from arm_selforg.nodes.qos import qos_latched
     probe = Probe(ros_env, 'time_probe')
     probe.subscribe(JointState, TOPIC_JOINT_STATES)
     probe.subscribe(PoseArray, TOPIC_TARGETS, qos_latched(1))

@@ -235,9 +235,9 @@ try:                                # an extension's init that turns errors into
     os.kill(os.getpid(), signal.SIGINT)     # as pybind11 does for rclpy's _rclpy_pybind11
 except BaseException as exc:
     raise ImportError('initialization failed') from exc
-from arm_selforg.nodes import base
+from arm_selforg.nodes import entry
 built = []
-sys.exit(base.run('controller', lambda: built.append(1), ['controller']) or len(built))
+sys.exit(entry.run('controller', lambda: built.append(1), ['controller']) or len(built))
 '''
 
 

@@ -2,9 +2,12 @@
 (one module per executable, the node class at module level).
 
 ``targets`` (moving objects), ``controller`` (the arm and its dissipation controller),
-``metrics`` (Eq. (9) online), ``mock_arm_driver`` (a ros2_control-like velocity-controlled
-arm), ``recorder`` and ``player`` (bags). Shared plumbing (parameters declared from the Spec
-tables, descriptors, QoS, clocks, ``main``) is in :mod:`arm_selforg.nodes.base`.
+``metrics`` (Eq. (9) online), ``mock_arm_driver`` and ``mujoco_arm_driver`` (ros2_control-like
+velocity-controlled arms on :mod:`.arm_driver`), ``recorder`` and ``player`` (bags). Shared
+plumbing, one module per concern: :mod:`.suite_node` (the node class), :mod:`.parameter_bridge`
+(Spec tables to ROS parameters: descriptors, declare, validate, apply), :mod:`.qos`,
+:mod:`.clocks` (steady clock, stamps), :mod:`.executor` and :mod:`.entry` (``main``: run,
+help, shutdown).
 """
 import os as _os
 import signal as _signal
@@ -16,7 +19,7 @@ EXECUTABLES = ('recorder', 'player', 'targets', 'controller', 'metrics', 'mock_a
 
 
 PENDING: list = []
-"""Signals that came while a node program was importing: :func:`.base.run` then exits 0
+"""Signals that came while a node program was importing: :func:`.entry.run` then exits 0
 before rclpy.init (and records any further ones in the same list)."""
 
 
@@ -37,6 +40,6 @@ if _starting_a_node_program() and \
         _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:
     # Ctrl-C/SIGTERM while the node's imports run (seconds on a loaded machine, e.g. when up
     # stops the siblings of a node that failed at start): exit 0 without a traceback once
-    # the imports are done, as the node does once base.run took over the signals.
+    # the imports are done, as the node does once entry.run took over the signals.
     for _sig in (_signal.SIGINT, _signal.SIGTERM):
         _signal.signal(_sig, _hold)

@@ -16,22 +16,23 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..graph import internals
 from ..graph import topics as T
-from . import base
+from .qos import history_depth, qos_lossless, qos_stream
+from .suite_node import SuiteNode
 
 
 class ArmOutputs:
     """The publishers of one arm. ``lossless``: keep-all streams and publishing that waits for
-    every reader (lockstep); else keep-last :data:`~base.STALL_S` seconds at ``rate_hz`` (steps
+    every reader (lockstep); else keep-last :data:`~.qos.STALL_S` seconds at ``rate_hz`` (steps
     per wall second), which never waits. ``external``: commands instead of joint_states."""
 
-    def __init__(self, node: base.SuiteNode, *, lossless: bool, external: bool,
+    def __init__(self, node: SuiteNode, *, lossless: bool, external: bool,
                  joints: list[str], state_names: list[str], n_targets: int, rate_hz: float):
-        stream = base.qos_lossless() if lossless else base.qos_stream(base.history_depth(rate_hz))
+        stream = qos_lossless() if lossless else qos_stream(history_depth(rate_hz))
         pub = node.create_publisher
         self.send = node.publish_waiting if lossless else (lambda p, m: p.publish(m))
         self.pub_js = None if external else pub(JointState, T.TOPIC_JOINT_STATES, stream)
         self.pub_cmd = pub(Float64MultiArray, T.TOPIC_COMMANDS,
-                           stream if lossless else base.qos_stream(10)) if external else None
+                           stream if lossless else qos_stream(10)) if external else None
         self.pub_hand = pub(PointStamped, T.TOPIC_HAND, stream)
         self.pub_int = pub(Float64MultiArray, T.TOPIC_INTERNALS, stream)
         self.js = JointState(name=list(joints))

@@ -25,7 +25,11 @@ from ..graph import topics as T
 from ..graph.inputs import InputError, joint_angles, target_positions
 from ..graph.pacing import (MAX_AHEAD, LatestTargets, LockstepArm, LockstepQueue,
                             MeasuredArm, RealtimePacer)
-from . import base
+from .clocks import dt_ns, ns_of, stamp_ns, steady_clock
+from .entry import run
+from .executor import realtime_scheduling
+from .qos import history_depth, qos_latched, qos_lossless, qos_stream
+from .suite_node import SuiteNode
 from .arm_outputs import ArmOutputs
 
 CLOCK_EVERY = 10
@@ -35,36 +39,36 @@ TRIAL_STEPS = 1000
 paper's dt), the objects held where they are: refused if the numbers go non-finite."""
 
 
-class Controller(base.SuiteNode):
+class Controller(SuiteNode):
     def __init__(self):
         super().__init__('controller')
         cfg, prm = self.cfg, self.params
         self.lockstep = cfg['time_mode'] == 'lockstep'
         self.external = cfg['arm_interface'] == 'external'
         if cfg['sched_priority'] > 0:
-            base.realtime_scheduling(self, cfg['sched_priority'])
+            realtime_scheduling(self, cfg['sched_priority'])
         self.arm = Stepper(prm)
         self.arm.warm_up()
-        self.dt_ns = base.dt_ns(prm.dt)
-        self.steady = base.steady_clock()
+        self.dt_ns = dt_ns(prm.dt)
+        self.steady = steady_clock()
         self.queue = LockstepQueue(prm.dt)
         self.targets = LatestTargets(prm.n_targets)
         self.measured = MeasuredArm()
         self.measured_by_step = LockstepArm()
         self.create_subscription(PoseArray, T.TOPIC_TARGETS, self.on_targets,
-                                 base.qos_latched(1000))
+                                 qos_latched(1000))
         # lockstep loses no step: a slow reader (metrics, the recorder) holds the arm back;
-        # real time keeps STALL_S seconds for a reader that stalls (base.history_depth)
+        # real time keeps STALL_S seconds for a reader that stalls (history_depth)
         steps_per_s = cfg['real_time_factor'] / prm.dt
         self.out = ArmOutputs(self, lossless=self.lockstep, external=self.external,
                               joints=cfg['joints'], state_names=self.arm.state_names,
                               n_targets=prm.n_targets, rate_hz=steps_per_s)
         self.pub_clock = self.create_publisher(
-            Clock, T.TOPIC_CLOCK, base.qos_stream(base.history_depth(steps_per_s))) \
+            Clock, T.TOPIC_CLOCK, qos_stream(history_depth(steps_per_s))) \
             if cfg['publish_clock'] else None
         if self.external:
             self.create_subscription(JointState, T.TOPIC_JOINT_STATES, self.on_joint_states,
-                                     base.qos_lossless() if self.lockstep else base.qos_stream(10))
+                                     qos_lossless() if self.lockstep else qos_stream(10))
         self.last_objects = None        # the objects of the last step (a change's trial)
         self.started = self.finished = False
         self.progress_mark = -1
@@ -121,7 +125,7 @@ class Controller(base.SuiteNode):
         if (np.hypot(tx, ty) > reach).any():
             self.warn('targets far', f'targets out of the workspace (beyond r_area + L = '
                       f'{reach:.3g} m): used, the arm cannot reach them', 5.0)
-        ns = base.ns_of(msg.header.stamp)
+        ns = ns_of(msg.header.stamp)
         if self.lockstep:
             step, rest = divmod(ns, self.dt_ns)
             if rest:
@@ -143,7 +147,7 @@ class Controller(base.SuiteNode):
         try:
             a, b = joint_angles(msg.name, msg.position, self.cfg['joints'])
             if self.lockstep:           # the driver's state at the start of step k
-                step, rest = divmod(base.ns_of(msg.header.stamp), self.dt_ns)
+                step, rest = divmod(ns_of(msg.header.stamp), self.dt_ns)
                 if rest:
                     return self.warn('js stamp', 'joint_states stamp is not a multiple of dt: '
                                      'ignored')
@@ -154,7 +158,7 @@ class Controller(base.SuiteNode):
                 if verdict == 'ok':
                     self.run_lockstep()
                 return
-            verdict = self.measured.put(a, b, base.ns_of(msg.header.stamp),
+            verdict = self.measured.put(a, b, ns_of(msg.header.stamp),
                                         self.steady.now().nanoseconds)
             if verdict != 'ok':
                 self.warn('js jump', 'joint_states stamp jumped by more than 1 s: ' + (
@@ -167,12 +171,12 @@ class Controller(base.SuiteNode):
     # --- stepping -----------------------------------------------------------------------------
     def _stamp(self, step):
         if self.pub_clock is not None:
-            return base.stamp_ns(step * self.dt_ns)
+            return stamp_ns(step * self.dt_ns)
         return self.get_clock().now().to_msg()
 
     def publish_clock(self, step):
         if self.pub_clock is not None:
-            self.pub_clock.publish(Clock(clock=base.stamp_ns(step * self.dt_ns)))
+            self.pub_clock.publish(Clock(clock=stamp_ns(step * self.dt_ns)))
 
     def do_step(self, tx, ty, vx, vy) -> bool:
         arm, k = self.arm, self.arm.step
@@ -257,7 +261,7 @@ class Controller(base.SuiteNode):
 
 
 def main(args=None) -> int:
-    return base.run('controller', Controller, args)
+    return run('controller', Controller, args)
 
 
 if __name__ == '__main__':

@@ -20,30 +20,33 @@ from std_msgs.msg import Bool, Float64, Float64MultiArray, Int32, String
 from ..core.following import criterion_of
 from ..graph import topics as T
 from ..graph.monitor import FollowingMonitor, format_summary, warm_up
-from . import base
+from .clocks import steady_clock
+from .entry import run
+from .qos import history_depth, qos_latched, qos_lossless, qos_stream
+from .suite_node import SuiteNode
 
 
-class Metrics(base.SuiteNode):
+class Metrics(SuiteNode):
     def __init__(self):
         super().__init__('metrics')
         self.monitor = FollowingMonitor(criterion=criterion_of(self.params))
         warm_up()
         # keep all: in lockstep the controller waits for us rather than dropping rows
         self.create_subscription(Float64MultiArray, T.TOPIC_INTERNALS, self.on_internals,
-                                 base.qos_lossless())
+                                 qos_lossless())
         pub = self.create_publisher
-        rates = base.qos_stream(base.history_depth(self.cfg['publish_rate']))
+        rates = qos_stream(history_depth(self.cfg['publish_rate']))
         self.pub_close = pub(Float64, T.TOPIC_P_CLOSE, rates)
         self.pub_new = pub(Float64, T.TOPIC_P_NEW, rates)
         # events: the last 100 changes, so a stalled reader misses none (a late joiner gets
         # them in order, the current value last)
-        events = base.qos_latched(100)
+        events = qos_latched(100)
         self.pub_phase = pub(String, T.TOPIC_PHASE, events)
         self.pub_target = pub(Int32, T.TOPIC_TARGET, events)
         self.pub_events = pub(String, T.TOPIC_EPISODES, events)
         self.pub_runaway = pub(Bool, T.TOPIC_RUNAWAY, events)
         self.pub_runaway.publish(Bool(data=False))
-        self.steady = base.steady_clock()
+        self.steady = steady_clock()
         self.timer = None
         self._start_timer()
         self.phase = self.target = None
@@ -147,7 +150,7 @@ class Metrics(base.SuiteNode):
 
 
 def main(args=None) -> int:
-    return base.run('metrics', Metrics, args)
+    return run('metrics', Metrics, args)
 
 
 if __name__ == '__main__':

@@ -18,7 +18,8 @@ import sys
 import time
 
 
-from .base import QuietNode
+from .entry import answer_help, warn_unused_arguments
+from .suite_node import QuietNode
 from .bag_ros import message_class, offer_from_bag
 from ..bag import BagReader
 
@@ -174,7 +175,6 @@ def main(args: list[str] | None = None, **overrides) -> int:
     from rclpy.exceptions import ParameterException
 
     from ..bag import BagError
-    from .base import answer_help, warn_unused_arguments
     argv = sys.argv if args is None else args
     if not overrides and answer_help('player', __doc__, argv):
         return 0

@@ -22,7 +22,8 @@ import sys
 import time
 
 
-from .base import QuietNode
+from .entry import run
+from .suite_node import QuietNode
 from .bag_ros import message_class, profile_from_rclpy, request_for_offers
 from ..bag import BagWriter, UnknownMessageType
 from ..bag.metadata import first_seen_lines
@@ -227,7 +228,6 @@ def main(args: list[str] | None = None, **overrides) -> int:
 
     Spins a SingleThreadedExecutor: the EventsExecutor of the rclpy wheels here delivers
     nothing to subscriptions created after add_node, which is how topics are discovered."""
-    from .base import run
     made = []
 
     def factory():

@@ -21,7 +21,10 @@ from ..core.objects import ObjectStream
 from ..graph import topics as T
 from ..graph.pacing import RealtimePacer
 from ..graph.sequence import HELD, SEGMENT, SequenceGuard
-from . import base
+from .clocks import dt_ns, ns_of, stamp_ns, steady_clock
+from .entry import run
+from .qos import history_depth, qos_latched, qos_stream
+from .suite_node import SuiteNode
 
 CLOCK_SLACK = 20
 """Steps beyond lockstep_window a /clock may move between two messages without being held
@@ -35,23 +38,23 @@ def marker_colour(i: int) -> tuple[float, float, float]:
                  (abs(hue * 6 - 3) - 1, 2 - abs(hue * 6 - 2), 2 - abs(hue * 6 - 4)))
 
 
-class Targets(base.SuiteNode):
+class Targets(SuiteNode):
     def __init__(self):
         super().__init__('targets')
         prm = self.params
         self.objects = ObjectStream(prm)
         self.objects.warm_up()
-        self.dt_ns = base.dt_ns(prm.dt)
+        self.dt_ns = dt_ns(prm.dt)
         self.lockstep = self.cfg['time_mode'] == 'lockstep'
-        # real time: STALL_S seconds of history for a reader that stalls (base.history_depth);
+        # real time: STALL_S seconds of history for a reader that stalls (history_depth);
         # a late joiner gets them too, in order, the current objects last
         rtf = self.cfg['real_time_factor']
         depth = 2 * self.cfg['lockstep_window'] + 10 if self.lockstep else \
-            base.history_depth(rtf / prm.dt)
-        self.pub = self.create_publisher(PoseArray, T.TOPIC_TARGETS, base.qos_latched(depth))
+            history_depth(rtf / prm.dt)
+        self.pub = self.create_publisher(PoseArray, T.TOPIC_TARGETS, qos_latched(depth))
         self.pub_markers = self.create_publisher(
             MarkerArray, T.TOPIC_TARGET_MARKERS,
-            base.qos_latched(base.history_depth(self.cfg['marker_rate'] * rtf)))
+            qos_latched(history_depth(self.cfg['marker_rate'] * rtf)))
         self.msg = PoseArray()
         self.msg.header.frame_id = self.frame
         self.msg.poses = [Pose() for _ in range(prm.n_targets)]
@@ -61,10 +64,10 @@ class Targets(base.SuiteNode):
         self.clock_step = -1
         self.clock_guard = SequenceGuard(self.cfg['lockstep_window'] + CLOCK_SLACK, max_back=0)
         if self.lockstep:
-            self.publish(base.stamp_ns(0))
-            self.create_subscription(Clock, T.TOPIC_CLOCK, self.on_clock, base.qos_stream(100))
+            self.publish(stamp_ns(0))
+            self.create_subscription(Clock, T.TOPIC_CLOCK, self.on_clock, qos_stream(100))
         else:
-            self.steady = base.steady_clock()
+            self.steady = steady_clock()
             self._start_timer()
         self.get_logger().info(f'{prm.n_targets} objects, {prm.target_motion}, seed {prm.seed}, '
                                f'{self.cfg["time_mode"]}')
@@ -98,7 +101,7 @@ class Targets(base.SuiteNode):
             self.publish(self.get_clock().now().to_msg(), markers=False)
 
     def on_clock(self, msg):
-        step = base.ns_of(msg.clock) // self.dt_ns
+        step = ns_of(msg.clock) // self.dt_ns
         if step > self.objects.step + self.cfg['lockstep_window']:
             # the controller waits for our targets: no controller of ours can be there
             return self.warn('clock ahead', f'{self._clock_topic} at step {step}, beyond the '
@@ -113,11 +116,11 @@ class Targets(base.SuiteNode):
                                       f'{self.clock_step}) and stayed: the controller '
                                       'restarted; the objects start again from step 0')
             self.objects = ObjectStream(self.params)
-            self.publish(base.stamp_ns(0))
+            self.publish(stamp_ns(0))
         self.clock_step = step
         while self.objects.step < step + self.cfg['lockstep_window']:
             self.objects.advance()
-            self.publish(base.stamp_ns(self.objects.step * self.dt_ns))
+            self.publish(stamp_ns(self.objects.step * self.dt_ns))
 
     def publish(self, stamp, markers=True):
         self.msg.header.stamp = stamp
@@ -145,7 +148,7 @@ class Targets(base.SuiteNode):
 
 
 def main(args=None) -> int:
-    return base.run('targets', Targets, args)
+    return run('targets', Targets, args)
 
 
 if __name__ == '__main__':
