@@ -1,8 +1,8 @@
 """``controller``: the arm of Eq. (5) with its dissipation controller (its variant).
 
 Each step is one call of the core's :class:`~arm_selforg.core.stepper.Stepper` with the
-targets of that step; :class:`~arm_selforg.nodes.arm_outputs.ArmOutputs` publishes it
-(joint_states, hand, internals, or commands for an external arm). Also publishes ``/clock``
+targets of that step (taken in by :mod:`.controller_inputs`); :mod:`.arm_outputs` publishes
+it (joint_states, hand, internals, or commands for an external arm). Also publishes ``/clock``
 (sim time = step * dt; joint_states are then stamped k * dt for step k).
 
 Time (:mod:`arm_selforg.graph.pacing`): ``lockstep`` takes step k as soon as the targets
@@ -15,22 +15,19 @@ mujoco_arm_driver in lockstep), so runs through a physical arm are deterministic
 from __future__ import annotations
 
 import numpy as np
-from geometry_msgs.msg import PoseArray
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
 
 from ..core.params import ParameterError
 from ..core.stepper import Stepper
 from ..graph import topics as T
-from ..graph.inputs import InputError, joint_angles, target_positions
-from ..graph.pacing import (MAX_AHEAD, LatestTargets, LockstepArm, LockstepQueue,
-                            MeasuredArm, RealtimePacer)
-from .clocks import dt_ns, ns_of, stamp_ns, steady_clock
+from ..graph.pacing import RealtimePacer
+from .arm_outputs import ArmOutputs
+from .clocks import dt_ns, stamp_ns, steady_clock
+from .controller_inputs import ControllerInputs
 from .entry import run
 from .executor import realtime_scheduling
-from .qos import history_depth, qos_latched, qos_lossless, qos_stream
+from .qos import history_depth, qos_stream
 from .suite_node import SuiteNode
-from .arm_outputs import ArmOutputs
 
 CLOCK_EVERY = 10
 """Lockstep publishes /clock every this many steps and whenever it waits for targets."""
@@ -51,12 +48,7 @@ class Controller(SuiteNode):
         self.arm.warm_up()
         self.dt_ns = dt_ns(prm.dt)
         self.steady = steady_clock()
-        self.queue = LockstepQueue(prm.dt)
-        self.targets = LatestTargets(prm.n_targets)
-        self.measured = MeasuredArm()
-        self.measured_by_step = LockstepArm()
-        self.create_subscription(PoseArray, T.TOPIC_TARGETS, self.on_targets,
-                                 qos_latched(1000))
+        self.inputs = ControllerInputs(self, self.run_lockstep)
         # lockstep loses no step: a slow reader (metrics, the recorder) holds the arm back;
         # real time keeps STALL_S seconds for a reader that stalls (history_depth)
         steps_per_s = cfg['real_time_factor'] / prm.dt
@@ -66,9 +58,6 @@ class Controller(SuiteNode):
         self.pub_clock = self.create_publisher(
             Clock, T.TOPIC_CLOCK, qos_stream(history_depth(steps_per_s))) \
             if cfg['publish_clock'] else None
-        if self.external:
-            self.create_subscription(JointState, T.TOPIC_JOINT_STATES, self.on_joint_states,
-                                     qos_lossless() if self.lockstep else qos_stream(10))
         self.last_objects = None        # the objects of the last step (a change's trial)
         self.started = self.finished = False
         self.progress_mark = -1
@@ -108,65 +97,6 @@ class Controller(SuiteNode):
                 self.get_logger().info(f'max_steps {m} reached; stepping stops')
             return True
         return False
-
-    # --- inputs -----------------------------------------------------------------------------
-    def on_targets(self, msg):
-        if msg.header.frame_id != self.frame:
-            return self.warn('targets frame ' + msg.header.frame_id, f'targets in frame '
-                             f'{msg.header.frame_id!r} '
-                             f'(header.frame_id): ignored, allowed only {self.frame!r} (the '
-                             'arm has no TF lookup)')
-        try:
-            tx, ty = target_positions([p.position.x for p in msg.poses],
-                                      [p.position.y for p in msg.poses], self.params.n_targets)
-        except InputError as exc:
-            return self.warn(exc.key, f'{exc}: ignored')
-        reach = self.params.r_area + self.params.L
-        if (np.hypot(tx, ty) > reach).any():
-            self.warn('targets far', f'targets out of the workspace (beyond r_area + L = '
-                      f'{reach:.3g} m): used, the arm cannot reach them', 5.0)
-        ns = ns_of(msg.header.stamp)
-        if self.lockstep:
-            step, rest = divmod(ns, self.dt_ns)
-            if rest:
-                return self.warn('targets stamp', f'targets stamped {ns} ns, not a multiple of '
-                                 'dt: ignored')
-            verdict = self.queue.put(step, tx, ty, self.arm.step)
-            if verdict == 'ahead':
-                return self.warn('targets ahead', f'targets header.stamp is step {step}, more '
-                                 f'than {MAX_AHEAD} steps ahead of the arm (step '
-                                 f'{self.arm.step}): ignored')
-            if verdict == 'ok':
-                self.run_lockstep()
-            return
-        if not self.targets.put(tx, ty, ns):
-            self.warn('targets back', 'targets header.stamp jumped back: taken, the object '
-                      'velocity estimate restarts from it')
-
-    def on_joint_states(self, msg):
-        try:
-            a, b = joint_angles(msg.name, msg.position, self.cfg['joints'])
-            if self.lockstep:           # the driver's state at the start of step k
-                step, rest = divmod(ns_of(msg.header.stamp), self.dt_ns)
-                if rest:
-                    return self.warn('js stamp', 'joint_states stamp is not a multiple of dt: '
-                                     'ignored')
-                verdict = self.measured_by_step.put(step, a, b, self.arm.step)
-                if verdict == 'ahead':
-                    return self.warn('js ahead', f'joint_states header.stamp is step {step}, '
-                                     f'more than {MAX_AHEAD} steps ahead of the arm: ignored')
-                if verdict == 'ok':
-                    self.run_lockstep()
-                return
-            verdict = self.measured.put(a, b, ns_of(msg.header.stamp),
-                                        self.steady.now().nanoseconds)
-            if verdict != 'ok':
-                self.warn('js jump', 'joint_states stamp jumped by more than 1 s: ' + (
-                    'ignored unless the next one continues from it' if verdict == 'held'
-                    else 'the next one did: a new time base, taken'), 5.0)
-        except InputError as exc:
-            self.measured.forget()        # zero velocity until a good one arrives
-            self.warn(exc.key, f'{exc}: ignored')
 
     # --- stepping -----------------------------------------------------------------------------
     def _stamp(self, step):
@@ -209,11 +139,11 @@ class Controller(SuiteNode):
     def run_lockstep(self):
         if not (self.started and self.lockstep):
             return
-        while self.queue.ready(self.arm.step) and not self._limit_reached() and \
-                (not self.external or self.measured_by_step.ready(self.arm.step)):
+        while self.inputs.queue.ready(self.arm.step) and not self._limit_reached() and \
+                (not self.external or self.inputs.by_step.ready(self.arm.step)):
             if self.external:
-                self.arm.arm[0], self.arm.arm[1] = self.measured_by_step.take(self.arm.step)
-            if not self.do_step(*self.queue.take(self.arm.step)):
+                self.arm.arm[0], self.arm.arm[1] = self.inputs.by_step.take(self.arm.step)
+            if not self.do_step(*self.inputs.queue.take(self.arm.step)):
                 return
             if self.arm.step % CLOCK_EVERY == 0:
                 self.publish_clock(self.arm.step)
@@ -231,7 +161,7 @@ class Controller(SuiteNode):
             return
         if self.external:
             return self.external_tick(now)
-        objects = self.targets.get()
+        objects = self.inputs.targets.get()
         if objects is None:
             self.warn('waiting', 'waiting for targets', 5.0)
             self.pacer.reanchor(now, self.arm.step)
@@ -246,15 +176,15 @@ class Controller(SuiteNode):
                       f'{self.pacer.skipped} steps skipped so far', 5.0)
 
     def external_tick(self, now):
-        why = self.measured.why_not(now, self.cfg['joint_states_timeout'])
-        objects = self.targets.get()
+        why = self.inputs.measured.why_not(now, self.cfg['joint_states_timeout'])
+        objects = self.inputs.targets.get()
         if why or objects is None:
             self.warn('zero velocity', f'{why or "no targets yet"}: commanding zero velocity')
             self.out.command_zero()
             return self.pacer.reanchor(now, self.arm.step)
         if self.pacer.due(now, self.arm.step) == 0:
             return
-        self.arm.arm[0], self.arm.arm[1] = self.measured.angles[:2]
+        self.arm.arm[0], self.arm.arm[1] = self.inputs.measured.angles[:2]
         zero = np.zeros(self.params.n_targets)
         if self.do_step(objects[0], objects[1], zero, zero):
             self.publish_clock(self.arm.step)

@@ -1,0 +1,93 @@
+"""The controller's inputs, checked (:mod:`arm_selforg.graph.inputs`) and held until their
+step is due (:mod:`arm_selforg.graph.pacing`): the targets (geometry_msgs/PoseArray in the
+suite's base frame) and, for an external arm, its measured joint_states. Bad input is ignored
+with a throttled warning naming the field."""
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import PoseArray
+from sensor_msgs.msg import JointState
+
+from ..graph import topics as T
+from ..graph.inputs import InputError, joint_angles, target_positions
+from ..graph.pacing import MAX_AHEAD, LatestTargets, LockstepArm, LockstepQueue, MeasuredArm
+from .clocks import ns_of
+from .qos import qos_latched, qos_lossless, qos_stream
+
+
+class ControllerInputs:
+    """The inputs of ``node`` (the controller: its params, cfg, frame, arm, dt_ns, steady
+    clock, lockstep and external flags). Lockstep: ``queue`` holds the targets and ``by_step``
+    the measured joint angles by step, and ``on_ready()`` is called when one came in that may
+    complete a step; real time: ``targets`` and ``measured`` hold the latest."""
+
+    def __init__(self, node, on_ready):
+        self.node, self.on_ready = node, on_ready
+        self.queue = LockstepQueue(node.params.dt)
+        self.targets = LatestTargets(node.params.n_targets)
+        self.measured = MeasuredArm()
+        self.by_step = LockstepArm()
+        node.create_subscription(PoseArray, T.TOPIC_TARGETS, self.on_targets, qos_latched(1000))
+        if node.external:
+            node.create_subscription(JointState, T.TOPIC_JOINT_STATES, self.on_joint_states,
+                                     qos_lossless() if node.lockstep else qos_stream(10))
+
+    def on_targets(self, msg):
+        node = self.node
+        if msg.header.frame_id != node.frame:
+            return node.warn('targets frame ' + msg.header.frame_id, f'targets in frame '
+                             f'{msg.header.frame_id!r} '
+                             f'(header.frame_id): ignored, allowed only {node.frame!r} (the '
+                             'arm has no TF lookup)')
+        try:
+            tx, ty = target_positions([p.position.x for p in msg.poses],
+                                      [p.position.y for p in msg.poses], node.params.n_targets)
+        except InputError as exc:
+            return node.warn(exc.key, f'{exc}: ignored')
+        reach = node.params.r_area + node.params.L
+        if (np.hypot(tx, ty) > reach).any():
+            node.warn('targets far', f'targets out of the workspace (beyond r_area + L = '
+                      f'{reach:.3g} m): used, the arm cannot reach them', 5.0)
+        ns = ns_of(msg.header.stamp)
+        if node.lockstep:
+            step, rest = divmod(ns, node.dt_ns)
+            if rest:
+                return node.warn('targets stamp', f'targets stamped {ns} ns, not a multiple of '
+                                 'dt: ignored')
+            verdict = self.queue.put(step, tx, ty, node.arm.step)
+            if verdict == 'ahead':
+                return node.warn('targets ahead', f'targets header.stamp is step {step}, more '
+                                 f'than {MAX_AHEAD} steps ahead of the arm (step '
+                                 f'{node.arm.step}): ignored')
+            if verdict == 'ok':
+                self.on_ready()
+            return
+        if not self.targets.put(tx, ty, ns):
+            node.warn('targets back', 'targets header.stamp jumped back: taken, the object '
+                      'velocity estimate restarts from it')
+
+    def on_joint_states(self, msg):
+        node = self.node
+        try:
+            a, b = joint_angles(msg.name, msg.position, node.cfg['joints'])
+            if node.lockstep:           # the driver's state at the start of step k
+                step, rest = divmod(ns_of(msg.header.stamp), node.dt_ns)
+                if rest:
+                    return node.warn('js stamp', 'joint_states stamp is not a multiple of dt: '
+                                     'ignored')
+                verdict = self.by_step.put(step, a, b, node.arm.step)
+                if verdict == 'ahead':
+                    return node.warn('js ahead', f'joint_states header.stamp is step {step}, '
+                                     f'more than {MAX_AHEAD} steps ahead of the arm: ignored')
+                if verdict == 'ok':
+                    self.on_ready()
+                return
+            verdict = self.measured.put(a, b, ns_of(msg.header.stamp),
+                                        node.steady.now().nanoseconds)
+            if verdict != 'ok':
+                node.warn('js jump', 'joint_states stamp jumped by more than 1 s: ' + (
+                    'ignored unless the next one continues from it' if verdict == 'held'
+                    else 'the next one did: a new time base, taken'), 5.0)
+        except InputError as exc:
+            self.measured.forget()        # zero velocity until a good one arrives
+            node.warn(exc.key, f'{exc}: ignored')
