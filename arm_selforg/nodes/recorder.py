@@ -22,7 +22,8 @@ import sys
 import time
 
 
-from .base import QuietNode
+from .entry import run
+from .suite_node import QuietNode
 from .bag_ros import message_class, profile_from_rclpy, request_for_offers
 from ..bag import BagWriter, UnknownMessageType
 from ..bag.metadata import first_seen_lines
@@ -43,8 +44,9 @@ def default_output() -> str:
 class Selection:
     """Which topics to record: explicit names, include regex, everything, minus exclude."""
 
-    def __init__(self, names=(), include: str = '', exclude: str = '', everything=False):
-        self.names = {T.absolute(n) for n in names if n}
+    def __init__(self, names=(), include: str = '', exclude: str = '', everything=False,
+                 namespace: str = '/'):
+        self.names = {T.absolute(n, namespace) for n in names if n}   # relative: in namespace
         try:
             self.include = re.compile(include) if include else None
             self.exclude = re.compile(exclude) if exclude else None
@@ -84,7 +86,8 @@ class Recorder(QuietNode):
             'params_file': self.declare_parameter('params_file', '').value,
         }
         self.cfg = p
-        self.select = Selection(p['topics'], p['include'], p['exclude'], p['all'])
+        self.select = Selection(p['topics'], p['include'], p['exclude'], p['all'],
+                                self.get_namespace())
         custom = {}
         if p['params_file']:
             with open(p['params_file'], encoding='utf-8') as fh:
@@ -225,7 +228,6 @@ def main(args: list[str] | None = None, **overrides) -> int:
 
     Spins a SingleThreadedExecutor: the EventsExecutor of the rclpy wheels here delivers
     nothing to subscriptions created after add_node, which is how topics are discovered."""
-    from .base import run
     made = []
 
     def factory():
