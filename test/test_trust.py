@@ -10,6 +10,8 @@ import pytest
 from arm_selforg.core.config import read_parameter_file
 from arm_selforg.core.params import ParameterError
 
+from variant_helpers import OVERFLOW_VARIANT
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -83,31 +85,6 @@ def test_the_range_and_its_reason_are_written_in_the_spec_row():
     specs = preset('TP').specs()
     for name in ('U_m', 's_R', 's_v', 'dt', 'kappa_R', 'tau_f', 'tau_T', 'l1', 'kappa_v'):
         assert specs[name].lo > 0 and not specs[name].lo_open and specs[name].why, name
-
-
-OVERFLOW_VARIANT = '''
-"""OV: a test variant whose state grows by e every 10 ms: it overflows within a second."""
-from arm_selforg.core.jit import equation
-from arm_selforg.core.params import Spec
-
-NAME = 'OV'
-STATE = (('g', '1', 'a growing number'),)
-PARAMETERS = (Spec('rate', '1/s', 'growth rate', 'test', lo=0.0, hi=1e3),)
-
-
-def initial_state(params):
-    return (1.0,)
-
-
-@equation
-def dissipation(s, U, p):
-    return -1.0 + 0.0 * s[0]
-
-
-@equation
-def rates(s, U, p):
-    return (p.rate * s[0],)
-'''
 
 
 def test_a_run_whose_numbers_go_non_finite_says_so_and_fails(tmp_path):

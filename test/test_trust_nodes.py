@@ -13,6 +13,7 @@ from arm_selforg.bag import BagWriter, qos_profile
 from bag_helpers import TS, cdr, joint_state_msg
 from common import wait_for
 from nodes_helpers import CONFIG, Probe, log_text, start_node, stop
+from variant_helpers import OVERFLOW_VARIANT
 
 pytestmark = pytest.mark.ros
 
@@ -62,32 +63,6 @@ def test_player_replays_the_bags_own_clock_for_a_sim_time_subscriber(ros_env, tm
         assert len(lags) > 300 and max(lags) < 0.5, (len(lags), max(lags or [0]))
     finally:
         probe.close()
-
-
-OVERFLOW_VARIANT = '''
-"""OV: a test variant whose state g grows as g' = rate g: at rate 1000 1/s it overflows
-within 300 steps of dt = 0.01 s; at rate 0 it stays 1."""
-from arm_selforg.core.jit import equation
-from arm_selforg.core.params import Spec
-
-NAME = 'OV'
-STATE = (('g', '1', 'a growing number'),)
-PARAMETERS = (Spec('rate', '1/s', 'growth rate', 'test', lo=0.0, hi=1e3),)
-
-
-def initial_state(params):
-    return (1.0,)
-
-
-@equation
-def dissipation(s, U, p):
-    return -1.0 + 0.0 * s[0]
-
-
-@equation
-def rates(s, U, p):
-    return (p.rate * s[0],)
-'''
 
 
 def test_a_live_change_that_would_stall_the_arm_is_refused(ros_env, tmp_path):
