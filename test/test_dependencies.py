@@ -51,7 +51,8 @@ a linter run as ``python -m flake8`` (test/test_flake8.py)."""
 def third_party_imports(*folders) -> dict[str, set]:
     """Top-level module -> files that import it, for the .py files below ``folders``."""
     std = set(sys.stdlib_module_names)
-    local = {'arm_selforg', 'common', 'nodes_helpers', 'bag_helpers', 'conftest'}
+    local = {'arm_selforg', 'common', 'nodes_helpers', 'bag_helpers', 'variant_helpers',
+             'conftest'}
     out: dict[str, set] = {}
     for folder in folders:
         for root, _dirs, files in os.walk(os.path.join(REPO, folder)):
