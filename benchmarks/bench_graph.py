@@ -102,7 +102,7 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
         node.timer = node.create_timer(node.params.dt, timed, clock=node.steady)
         try:
             end = time.monotonic() + 60
-            while node.targets.latest is None and time.monotonic() < end:   # targets are in
+            while node.inputs.targets.latest is None and time.monotonic() < end:   # targets in
                 ex.spin_once(timeout_sec=0.1)
             warm = time.monotonic() + 2.0
             while time.monotonic() < warm:
