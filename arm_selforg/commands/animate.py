@@ -207,7 +207,7 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    from ..core.kernels import arm_points
+    from ..core.arms.planar import arm_points
     from ..figures import BLUE, GREY, RED, SHADE, target_colour
     ext = os.path.splitext(out)[1].lower()
     fig = plt.figure(figsize=(10, 5), dpi=dpi)

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import arms
 from . import following as fl
 from .kernels import BLOCK, INTEGRATOR_CODE, N_MAX, build, trace_columns
 from .names import MOTIONS
@@ -36,7 +37,7 @@ class RunResult:
     steps: int
     stats: np.ndarray
     episodes: np.ndarray          # rows (start step, end step exclusive, target)
-    hist: np.ndarray | None = None        # counts of R_i over bins of [0, r_area + L]
+    hist: np.ndarray | None = None        # counts of R_i over bins of [0, span] (arms)
     hist_edges: np.ndarray | None = None  # bin edges (m)
     trace: np.ndarray | None = None       # rows of trace_columns
     final_arm: np.ndarray = field(default_factory=lambda: np.zeros(4))
@@ -89,8 +90,8 @@ class RunResult:
     @property
     def columns(self) -> dict[str, int]:
         """Trace column name -> index (:func:`.kernels.trace_columns`)."""
-        return {c: i for i, c in enumerate(trace_columns(self.params.variant_module,
-                                                         self.params.n_targets))}
+        return {c: i for i, c in enumerate(trace_columns(
+            self.params.variant_module, self.params.n_targets, arms.of(self.params)))}
 
     def summary(self) -> dict:
         return {'p_close': self.p_close, 'p_new': self.p_new, 'episodes': self.n_episodes,
@@ -123,7 +124,8 @@ class Ensemble:
             raise ValueError(f'kernel {kernel!r}: allowed one of {", ".join(KERNELS)}')
         if n > N_MAX:
             raise ValueError(f'n_targets {n} > {N_MAX}')
-        self.kernels = build(variant)
+        kind = arms.of(first)
+        self.kernels = build(variant, kind)
         self.kernel = kernel
         R = len(params_list)
         self.params_list = list(params_list)
@@ -132,8 +134,9 @@ class Ensemble:
         self.P = np.array([kernel_vector(prm) for prm in params_list], dtype=float)
         self.motion = np.array([MOTIONS.index(prm.target_motion) for prm in params_list],
                                np.int64)
-        self.arm = np.array([[prm.alpha0, prm.beta0, prm.v_alpha0, prm.v_beta0]
-                             for prm in params_list], dtype=float)
+        self.arm = np.array([list(q) + list(v) for q, v in (kind.initial(prm)
+                                                             for prm in params_list)],
+                            dtype=float)
         self.state = np.array([variant.initial_state(prm) for prm in params_list],
                               dtype=float).reshape(R, len(variant.state))
         self.generators = [np.random.Generator(np.random.PCG64(prm.seed))
@@ -150,10 +153,11 @@ class Ensemble:
         self.counts = np.zeros((R, n), np.int64)
         self.episodes = np.zeros((R, episode_capacity, 3), np.int64)
         self.hist = np.zeros((R, hist_bins), np.int64)
-        self.hist_range = np.array([prm.r_area + prm.L for prm in params_list])
+        self.hist_range = np.array([kind.span(self.kernels.parameters(*row))
+                                    for row in self.P])
         self.trace_every = max(int(trace_every), 1)
         rows = int(trace_rows) if trace_every > 0 else 0
-        width = len(trace_columns(variant, n))
+        width = len(trace_columns(variant, n, kind))
         self.trace = np.zeros((R, rows, width)) if rows else np.zeros((R, 0, 0))
 
     @property

@@ -4,7 +4,8 @@ Every path calls these: the per-arm loop and the SIMD lane loop of :mod:`.kernel
 ensemble engine and the experiments) and the nodes' stepper. They are inlined into their
 callers (:func:`.jit.equation`) and use only the transcendentals of :mod:`.mathfn`, so every
 path computes the same bits. The dissipation functions, Eqs. (6)-(8), are in
-:mod:`.variants` (one module each).
+:mod:`.variants` (one module each); the arm's kinematics, Eqs. (1)-(2), in its arm kind
+(:mod:`.arms`).
 
 Units: lengths m, angles rad, time s, energies J (the paper is dimensionless; we read its
 units as SI, docs/CHOICES.md). ``p`` is the parameter tuple of a kernel
@@ -17,26 +18,6 @@ from .mathfn import sincos, sqrt, tanh
 from .names import M_CV, M_PV
 
 
-# --- Eqs. (1)-(2): kinematics -----------------------------------------------------------------
-@equation
-def hand(alpha, beta, l1, l2):
-    """The hand r = (r1, r2) (m) and the Jacobian dr/d(alpha, beta) (m/rad), Eqs. (1)-(2).
-
-    Returns (r1, r2, dr1/dalpha, dr2/dalpha, dr1/dbeta, dr2/dbeta)."""
-    sa, ca = sincos(alpha)
-    sba, cba = sincos(beta - alpha)
-    r1 = l1 * ca - l2 * cba
-    r2 = l1 * sa + l2 * sba
-    return r1, r2, -l1 * sa - l2 * sba, l1 * ca - l2 * cba, l2 * sba, l2 * cba
-
-
-@equation
-def elbow(alpha, l1):
-    """The elbow, the end of the upper arm (m): the first term of Eqs. (1)-(2)."""
-    sa, ca = sincos(alpha)
-    return l1 * ca, l1 * sa
-
-
 # --- Eq. (4): the squashing function T --------------------------------------------------------
 @equation
 def squash(z, kappa, s):
@@ -46,13 +27,13 @@ def squash(z, kappa, s):
 
 # --- Eq. (3), with the bias of Eq. (10): one object's well ----------------------------------
 @equation
-def well(dx, dy, b, s_R, kappa_R):
+def well(d2, b, s_R, kappa_R):
     """Object i's factor of Eq. (3) and its slope.
 
-    (dx, dy) = r - m_i (m), b = b_i (m, Eq. (10); 0 for ED/TP/AT), R_i = sqrt(dx^2 + dy^2 + b^2).
+    d2 = |r - m_i|^2 (m^2), b = b_i (m, Eq. (10); 0 for ED/TP/AT), R_i = sqrt(d2 + b^2).
     Returns (T^2(R_i), g) with g = d(T^2)/dR / R_i (1/m^2), so that
     d(T^2(R_i))/dr = g (r - m_i); finite and exact at R_i = 0 (tanh(x)/x -> 1)."""
-    x = sqrt(dx * dx + dy * dy + b * b) / s_R
+    x = sqrt(d2 + b * b) / s_R
     th = tanh(x)
     t = kappa_R * th
     small = x < 1e-4
@@ -69,35 +50,26 @@ def closer(d2, best, i, nearest):
 
 
 @equation
-def gradient_term(gx, gy, suffix, g, prefix, dx, dy, t2):
-    """One object's term of Eq. (3)'s gradient, objects taken last to first:
-    (gx, gy) += g_i (r - m_i) prod_{j<i} T_j^2 prod_{j>i} T_j^2; returns (gx, gy, the suffix
-    product with T_i^2). The prefix and suffix products make it exact on an object."""
-    w = g * prefix * suffix
-    return gx + w * dx, gy + w * dy, suffix * t2
+def gradient_weight(g, prefix, suffix):
+    """Object i's weight in Eq. (3)'s gradient, objects taken last to first:
+    dU/dr = U_m sum_i w_i (r - m_i) with w_i = g_i prod_{j<i} T_j^2 prod_{j>i} T_j^2 (the
+    prefix and the suffix product; they make it exact on an object)."""
+    return g * prefix * suffix
 
 
 @equation
-def potential(U_m, product, gx, gy, j0, j1, j2, j3):
-    """U = U_m prod_i T^2(R_i) (J), Eq. (3), and (dU/dalpha, dU/dbeta) (J/rad) from the
-    gradient sum (gx, gy) = sum_i g_i (r - m_i) prod_{j != i} T_j^2 and the Jacobian."""
-    return U_m * product, U_m * (gx * j0 + gy * j1), U_m * (gx * j2 + gy * j3)
+def potential(U_m, product):
+    """U = U_m prod_i T^2(R_i) (J), Eq. (3). Its gradient dU/dq = J^T dU/dr (J/rad) is
+    summed by the kernels from :func:`gradient_weight` and the arm's Jacobian."""
+    return U_m * product
 
 
 # --- Eq. (5): the arm as an adaptive mechanical system --------------------------------------
 @equation
-def arm_rates(v_alpha, v_beta, f, dU_alpha, dU_beta, kappa_v, s_v):
-    """Eq. (5) for both angles: (d alpha/dt, d beta/dt, d v_alpha/dt, d v_beta/dt), with
-    d alpha/dt = T(v_alpha), d v_alpha/dt = f T(v_alpha) - dU/dalpha (same for beta)."""
-    ta = squash(v_alpha, kappa_v, s_v)
-    tb = squash(v_beta, kappa_v, s_v)
-    return ta, tb, f * ta - dU_alpha, f * tb - dU_beta
-
-
-@equation
-def hand_velocity(j0, j1, j2, j3, da, db):
-    """v_arm = dr/dt (m/s) from the Jacobian and the joint speeds."""
-    return j0 * da + j2 * db, j1 * da + j3 * db
+def joint_rates(v, f, dU, kappa_v, s_v):
+    """Eq. (5) for one joint: (dq/dt, dv/dt) = (T(v), f T(v) - dU/dq)."""
+    t = squash(v, kappa_v, s_v)
+    return t, f * t - dU
 
 
 @equation

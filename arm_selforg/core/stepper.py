@@ -11,8 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .equations import hand, squash
-from .kernels import INTEGRATOR_CODE, SCRATCH_ROWS, build
+from . import arms
+from . import following as fl
+from .kernels import INTEGRATOR_CODE, build
 from .params import Params, kernel_vector
 from .stability import limit_of
 
@@ -41,11 +42,16 @@ class Stepper:
     def __init__(self, params: Params):
         n = params.n_targets
         variant = params.variant_module
-        self.arm = np.array([params.alpha0, params.beta0, params.v_alpha0, params.v_beta0])
-        self.state = np.array(variant.initial_state(params), dtype=float)
-        self.bias = np.zeros(n)
-        self._scratch = (np.empty((SCRATCH_ROWS, n)), np.empty((4, len(variant.state))),
-                         np.empty(len(variant.state)))
+        self.kind = arms.of(params)
+        q0, v0 = self.kind.initial(params)
+        self._arm = np.array([list(q0) + list(v0)], dtype=float)
+        self._state = np.array([variant.initial_state(params)], dtype=float).reshape(1, -1)
+        self._bias = np.zeros((1, n))
+        self.arm, self.state, self.bias = self._arm[0], self._state[0], self._bias[0]
+        """The joint positions then velocities (rad, rad/s), the variant's state, the biases
+        b_i (m): views of the kernel's rows, changed in place."""
+        self._objects = np.zeros((5, 1, n))      # tx, ty, vx, vy, left of the step's call
+        self._stats = np.zeros((1, fl.N_STATS), np.int64)
         self._obs = np.zeros(5)
         self._R = np.zeros(n)
         self.step = 0
@@ -54,10 +60,11 @@ class Stepper:
     def set_params(self, params: Params) -> None:
         """Take changed parameters from the next step on (variant and n_targets fixed)."""
         self.params = params
-        self._kernels = build(params.variant_module)
-        self._p = np.array(kernel_vector(params))
+        self._kernels = build(params.variant_module, self.kind)
+        self._p = np.array([kernel_vector(params)])
         self._method = INTEGRATOR_CODE[params.integrator]
-        self._weights = np.array(params.variant_module.weights(params), dtype=float)
+        self._weights = np.array([params.variant_module.weights(params)], dtype=float)
+        self._block = np.zeros(self._kernels.step_size)
         self.f_limit = limit_of(params)
 
     def warm_up(self) -> None:
@@ -73,7 +80,7 @@ class Stepper:
         The controller refuses a parameter change that would stall the arm so; this arm is
         not touched."""
         copy = Stepper(params)
-        copy.arm, copy.state, copy.bias = self.arm.copy(), self.state.copy(), self.bias.copy()
+        copy.arm[:], copy.state[:], copy.bias[:] = self.arm, self.state, self.bias
         copy.step = self.step
         for k in range(steps):
             if copy.advance(tx, ty, vx, vy) is None:
@@ -84,31 +91,38 @@ class Stepper:
     def state_names(self) -> tuple[str, ...]:
         return self.params.variant_module.state_names
 
-    def joint_speeds(self) -> tuple[float, float]:
-        """(d alpha/dt, d beta/dt) = (T(v_alpha), T(v_beta)) in rad/s, Eq. (5)."""
-        p = self.params
-        return (squash(self.arm[2], p.kappa_v, p.s_v), squash(self.arm[3], p.kappa_v, p.s_v))
+    def joint_speeds(self) -> tuple[float, ...]:
+        """dq/dt of each joint (rad/s), Eq. (5) as the arm kind keeps it (its limits too)."""
+        kind, nq = self.kind, self.kind.NQ
+        rates = kind.rates(tuple(self.arm[:nq]), tuple(self.arm[nq:2 * nq]), 0.0,
+                           (0.0,) * nq, kind.kinematics(tuple(self.arm[:nq]), self._tuple()),
+                           self._tuple())
+        return tuple(float(r) for r in rates[:nq])
 
-    def hand(self) -> tuple[float, float]:
-        """The hand position (m), Eqs. (1)-(2)."""
-        r = hand(self.arm[0], self.arm[1], self.params.l1, self.params.l2)
-        return float(r[0]), float(r[1])
+    def hand(self) -> tuple[float, ...]:
+        """The hand position (m), the arm kind's kinematics (Eqs. (1)-(2) for the paper's)."""
+        kind = self.kind
+        r = kind.kinematics(tuple(self.arm[:kind.NQ]), self._tuple())
+        return tuple(float(v) for v in r[:kind.DIM])
+
+    def _tuple(self):
+        return self._kernels.parameters(*self._p[0])
 
     def advance(self, tx, ty, vx, vy) -> Observables | None:
         """One step with the objects at (tx, ty) moving with (vx, vy) (m, m/s; RK4 uses the
         velocity). Returns the observables at its start, or None when the step would leave
         non-finite numbers (the state is then kept)."""
         saved = self.arm.copy(), self.state.copy(), self.bias.copy()
-        self._kernels.step(self._p, self._method, self.arm, self.state,
-                           np.ascontiguousarray(tx, float), np.ascontiguousarray(ty, float),
-                           np.ascontiguousarray(vx, float), np.ascontiguousarray(vy, float),
-                           self.bias, self._weights, *self._scratch, self._obs, self._R,
-                           self.step)
+        obj = self._objects
+        obj[0, 0], obj[1, 0], obj[2, 0], obj[3, 0] = tx, ty, vx, vy
+        self._kernels.step(self._p, self._method, self._arm, self._state, obj[0], obj[1],
+                           obj[2], obj[3], obj[4], self._bias, self._weights, self._stats,
+                           self._block, self._obs, self._R, self.step)
         U, f, v_arm, nearest, follow = self._obs
         if not (np.isfinite(self.arm).all() and np.isfinite(self.state).all() and
                 np.isfinite(self.bias).all() and math.isfinite(U) and math.isfinite(f) and
                 math.isfinite(v_arm)):
-            self.arm, self.state, self.bias = saved
+            self.arm[:], self.state[:], self.bias[:] = saved
             return None
         self.step += 1
         return Observables(float(U), float(f), float(v_arm), int(nearest), bool(follow),

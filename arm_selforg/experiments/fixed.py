@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from ..core.config import preset
-from ..core.kernels import arm_points
+from ..core.arms.planar import arm_points
 from .. import figures as pl
 from .machinery.context import run_points
 from .machinery.report import table
