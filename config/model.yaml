@@ -8,6 +8,7 @@
 /**:
   ros__parameters:
     variant: ED             # Eq. (6); TP Eq. (7), AT Eq. (8), DT Eq. (10) (ours)
+    arm: planar             # the paper's 2-joint arm, Eqs. (1)-(2); chain: a URDF (ur5.yaml, ...)
     integrator: euler       # Parameters: explicit Euler
     dt: 0.01                # s, Parameters
     seed: 0

@@ -13,6 +13,7 @@ from arm_selforg.core import variants
 from arm_selforg.core.config import (Layer, command_line, preset, preset_file,
                                      read_parameter_file, resolve, with_variant)
 from arm_selforg.core.noise import noise_key
+from arm_selforg.core import arms
 from arm_selforg.core.params import COMMON, ParameterError, kernel_fields, kernel_vector
 from arm_selforg.core.paths import config_dir
 from arm_selforg.experiments.paper import PAPER_RESULTS
@@ -63,11 +64,14 @@ def test_each_value_has_one_home():
 def test_the_kernel_parameter_tuple_follows_the_spec_tables():
     for name in variants.builtin_names():
         v = variants.load(name)
-        fields = kernel_fields(v)
-        floats = [k for k, s in {**COMMON, **v.parameters}.items() if s.kind == 'float']
+        arm = arms.module('planar')
+        fields = kernel_fields(v, arm)
+        floats = [k for k, s in {**COMMON, **arm.PARAMETERS, **v.parameters}.items()
+                  if s.kind == 'float']
         assert fields == tuple(floats) + ('E_t', 'noise_key') + v.derived_names
     params = preset('ED', seed=5, noise_seed=2)
-    vector = dict(zip(kernel_fields(params.variant_module), kernel_vector(params)))
+    vector = dict(zip(kernel_fields(params.variant_module, params.arm_module),
+                      kernel_vector(params)))
     assert vector['noise_key'] == noise_key(2, 5) and vector['noise_key'] < 2 ** 53
     assert vector['noise_key'] == float(int(vector['noise_key']))       # exact in a double
 

@@ -25,8 +25,9 @@ from typing import Any, Mapping
 
 import yaml
 
-from . import variants
+from . import arms, variants
 from .params import COMMON, ParameterError, Params, Spec, complete, unknown_error
+from .names import ARM_KINDS
 from .paths import model_file
 
 ROS_RESERVED = ('use_sim_time', 'start_type_description_service')
@@ -157,8 +158,17 @@ def set_layer(items, source: str = '--set') -> Layer:
     return Layer(source, out)
 
 
-def _known_model(variant) -> dict[str, Spec]:
-    return {**COMMON, **variant.parameters}
+def _known_model(variant, arm) -> dict[str, Spec]:
+    return {**COMMON, **arm.PARAMETERS, **variant.parameters}
+
+
+def _other_arms(arm) -> dict[str, Spec]:
+    """The parameters of the arm kinds other than ``arm``."""
+    out: dict[str, Spec] = {}
+    for name in ARM_KINDS:
+        if name != arm.NAME:
+            out.update(arms.module(name).PARAMETERS)
+    return out
 
 
 def _reserved(name: str) -> bool:
@@ -179,6 +189,11 @@ def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
         if 'variant' in layer.values:
             name = layer.values['variant']
     variant = variants.load(name)
+    arm_name = base.get('arm')
+    for layer in layers:
+        if 'arm' in layer.values:
+            arm_name = layer.values['arm']
+    arm = arms.module(arm_name)
     preset_path = variant.preset_path()
     preset = read_parameter_file(preset_path) if preset_path else {}
     values: dict[str, Any] = {**base, **preset}
@@ -202,9 +217,10 @@ def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
                              f'{", ".join(dropped)} come from the {name} preset')
         values.update(vals)
         given.update(vals)
-    known = _known_model(variant)
+    known = _known_model(variant, arm)
     others = variants.all_parameters()
-    model_values, extra_values, ignored = {}, {}, []
+    other_arms = {k: s for k, s in _other_arms(arm).items() if k not in known}
+    model_values, extra_values, ignored, ignored_arm = {}, {}, [], []
     for key, value in values.items():
         if key in known:
             model_values[key] = value
@@ -214,12 +230,17 @@ def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
             continue
         elif key in others:
             ignored.append(key)
+        elif key in other_arms:
+            if key in given:
+                ignored_arm.append(key)
         elif strict:
             raise unknown_error(key, list(known) + list(extra) + list(others))
         else:
             notes.append(f'unknown parameter {key!r} ignored')
     if ignored:
         notes.append(f'variant {name} has no {", ".join(sorted(ignored))}: ignored')
+    if ignored_arm:
+        notes.append(f'arm {arm.NAME} has no {", ".join(sorted(ignored_arm))}: ignored')
     for key, spec in known.items():
         if model_values.get(key) is None and not (spec.derived or spec.kind == 'floats'):
             if key in model_values:
@@ -228,7 +249,7 @@ def resolve(layers: list[Layer], extra: Mapping[str, Spec] | None = None,
             raise ParameterError(f'parameter {key!r} has no value: neither {model_file()} '
                                  f'nor the {name} preset nor the given files set it')
     params = complete(model_values, variant,
-                      frozenset(k for k in given if values.get(k) is not None))
+                      frozenset(k for k in given if values.get(k) is not None), arm)
     checked = params.public()
     changed = {k: f'{k} = {checked[k]!r} ({name} preset {reference[k]!r})' for k in known
                if k in reference and k in given and checked[k] != reference[k]

@@ -139,7 +139,7 @@ def build(variant, arm=None) -> Kernels:
     """Compile (or load from the cache) the kernels of ``variant`` on ``arm`` (an arm kind,
     :mod:`.arms`; default the paper's planar arm)."""
     arm = arm or arms.planar()
-    fields = kernel_fields(variant)
+    fields = kernel_fields(variant, arm.module)
     fam = family(variant, arm)     # every closure below is named into it (.jit)
     P = namedtuple(f'Parameters{fam.suffix}', fields)
     NP, NS, NQ, DIM = len(fields), len(variant.state), arm.NQ, arm.DIM

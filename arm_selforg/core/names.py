@@ -12,3 +12,7 @@ M_PV, M_CV, FIXED = range(len(MOTIONS))
 
 CRITERIA = ('eq9', 'hysteresis', 'gap')
 """The following criteria of the metrics (parameter ``criterion``, docs/CHOICES.md)."""
+
+ARM_KINDS = ('planar', 'chain')
+"""The arm kinds (parameter ``arm``): the paper's planar arm, or a serial chain from a URDF
+(:mod:`.arms`)."""

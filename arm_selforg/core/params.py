@@ -19,7 +19,7 @@ import sys
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from .names import CRITERIA, INTEGRATORS, MOTIONS
+from .names import ARM_KINDS, CRITERIA, INTEGRATORS, MOTIONS
 
 KINDS = ('float', 'int', 'str', 'bool', 'floats', 'names')
 
@@ -158,16 +158,14 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
          'Eqs. (6)-(8); DT: Eq. (10), docs/CHOICES.md', 'str'),
     Spec('integrator', '', 'time stepping scheme', 'Parameters (explicit Euler); rk4: '
          'docs/CHOICES.md', 'str', choices=INTEGRATORS),
+    Spec('arm', '', "the arm kind: the paper's planar 2-joint arm, or a serial chain read from "
+         'a URDF (robot_description)', 'Eqs. (1)-(2); chain: docs/CHOICES.md', 'str',
+         choices=ARM_KINDS),
     _f('dt', 's', 'integration time step', 'Parameters', 1e-6, 1.0,
        why='the nodes stamp step k at k dt in integer nanoseconds and tau_gap / dt is a step '
            'count: dt >= 1 us keeps both exact (docs/CHOICES.md, "Meaningful ranges")'),
     Spec('seed', '', 'seed of the numpy Generator (PCG64) of the objects; with noise_seed, '
          'of the noise', 'docs/CHOICES.md', 'int', 0, 2**63 - 1),
-    # --- arm, Eqs. (1)-(2) ------------------------------------------------------------------
-    _f('l1', 'm', 'upper arm length', 'Parameters', 1e-3, 100.0,
-       why="the derived s_R = sqrt(3/n) L/2 divides: L >= 2 mm keeps it >= 1e-4 m (s_R's bound)"),
-    _f('l2', 'm', 'forearm length', 'Parameters', 1e-3, 100.0,
-       why="the derived s_R = sqrt(3/n) L/2 divides: L >= 2 mm keeps it >= 1e-4 m (s_R's bound)"),
     # --- potential, Eqs. (3)-(4) --------------------------------------------------------------
     _f('U_m', 'J', 'maximal value of the potential U', 'Parameters', 1e-6, 1e4,
        why='mu = mu_U_m / U_m (Table 1) divides by it: U_m >= 1e-6 J keeps mu <= 1e10 1/J'),
@@ -177,7 +175,7 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
        why='U = U_m prod_i T^2(R_i) (Eq. (3)) multiplies up to 128 factors of kappa_R: '
            '[0.01, 100] keeps the product a normal number (1e-256 .. 1e256)'),
     _f('s_R', 'm', 'scale of the distance squashing T(R)', 'Parameters', 1e-4, 100.0,
-       derived='sqrt(3/n_targets) (l1 + l2)/2',
+       derived='sqrt(3/n_targets) L/2, L the reach (planar: l1 + l2)',
        why="R / s_R and the well's slope 2 kappa_R^2 / s_R^2 (Eq. (4)): " + DIVIDES),
     # --- velocity squashing of Eq. (5) ----------------------------------------------------
     _f('kappa_v', 'rad/s', 'maximal joint speed T(v)', 'Table 1', 1e-3, 1e3,
@@ -185,11 +183,6 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
            'in 10 s)'),
     _f('s_v', 'rad/s', 'scale of the velocity squashing T(v)', 'Table 1', 1e-6, 1e3,
        why='v / s_v in T(v) = kappa_v tanh(v / s_v) (Eq. (4)): ' + DIVIDES),
-    # --- initial state (the paper gives none) -------------------------------------------------
-    _f('alpha0', 'rad', 'initial angle alpha', 'docs/CHOICES.md', -1e3, 1e3),
-    _f('beta0', 'rad', 'initial angle beta', 'docs/CHOICES.md', -1e3, 1e3),
-    _f('v_alpha0', 'rad/s', 'initial v_alpha', 'docs/CHOICES.md', -1e3, 1e3),
-    _f('v_beta0', 'rad/s', 'initial v_beta', 'docs/CHOICES.md', -1e3, 1e3),
     # --- noise (the paper has none; core/noise.py) ------------------------------------------
     _f('sigma_v', 'rad/s/sqrt(s)', 'Langevin noise on v_alpha, v_beta of Eq. (5): sigma_v '
        'sqrt(dt) N(0, 1) per step (Euler-Maruyama)', 'docs/CHOICES.md (Noise)', 0.0, 1e3),
@@ -207,7 +200,7 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
        'section "Moving objects"', 1e-6, 1e6,
        why='segments shorter than 1 us would draw a new velocity every step of any dt'),
     _f('r_area', 'm', 'objects stay in a disc of this radius (reflecting)',
-       'section "Moving objects"', 1e-3, 100.0, derived='l1 + l2',
+       'section "Moving objects"', 1e-3, 100.0, derived='L, the reach (planar: l1 + l2)',
        why='the reflection divides by |m| > r_area; 1 mm as the smallest arm (l1, l2)'),
     Spec('target_positions', 'm', 'initial object positions x1, y1, x2, y2, ... (unset or '
          'empty: uniform in the disc)', 'Fig. 7: one object at (3/8, 3/8) L', 'floats'),
@@ -240,10 +233,11 @@ def mu(params) -> dict:
     return {'mu': params.mu_U_m / params.U_m}
 
 
-def derive(values: dict) -> dict:
-    """Fill the derived parameters that ``values`` leaves unset (``Spec.derived``)."""
+def derive(values: dict, reach: float) -> dict:
+    """Fill the derived parameters that ``values`` leaves unset (``Spec.derived``); ``reach``
+    is the arm's L (m: the paper's l1 + l2, a chain's bound of |r - base|)."""
     out = dict(values)
-    L = out['l1'] + out['l2']
+    L = reach
     if out.get('s_R') is None:
         out['s_R'] = math.sqrt(3.0 / out['n_targets']) * L / 2.0
     if out.get('r_area') is None:
@@ -291,12 +285,13 @@ def unknown_error(name: str, known) -> ParameterError:
     return ParameterError(f'unknown parameter {name!r}{hint}')
 
 
-def complete(values: Mapping, variant, given: frozenset = frozenset()) -> 'Params':
-    """The validated :class:`Params` of ``values`` (every parameter of ``variant``; None: unset):
-    each value checked against its Spec, unset derived values derived, cross-parameter rules
-    run (ParameterError naming the parameter and what is allowed)."""
+def complete(values: Mapping, variant, given: frozenset = frozenset(), arm=None) -> 'Params':
+    """The validated :class:`Params` of ``values`` (every parameter of ``variant`` and of the
+    arm kind ``arm``, a module of :mod:`.arms`; None: unset): each value checked against its
+    Spec, unset derived values derived, cross-parameter rules run (ParameterError naming the
+    parameter and what is allowed)."""
     checked: dict[str, Any] = {}
-    for key, spec in {**COMMON, **variant.parameters}.items():
+    for key, spec in {**COMMON, **arm.PARAMETERS, **variant.parameters}.items():
         value = values.get(key)
         if value is None:
             if not (spec.derived or spec.kind == 'floats'):
@@ -305,21 +300,27 @@ def complete(values: Mapping, variant, given: frozenset = frozenset()) -> 'Param
             checked[key] = None if spec.derived else []
         else:
             checked[key] = spec.check(value)
-    checked = derive(checked)
+    if checked['arm'] != arm.NAME:
+        raise ParameterError(f"parameter 'arm' = {checked['arm']!r}: the arm kind given is "
+                             f'{arm.NAME!r}')
+    arm.check(checked)
+    checked = derive(checked, arm.reach(checked))
     check_common(checked)
     variant.check(checked)
-    return Params(checked, variant, given)
+    return Params(checked, variant, given, arm)
 
 
 class Params(Mapping):
     """A complete, validated parameter set: the common parameters and those of its variant.
 
     Read values as attributes (``params.U_m``) or items; ``variant_module`` is the loaded
-    :class:`~arm_selforg.core.variants.Variant`. Build with :func:`.config.resolve`."""
+    :class:`~arm_selforg.core.variants.Variant`, ``arm_module`` the arm kind's module
+    (:mod:`.arms`). Build with :func:`.config.resolve`."""
 
-    def __init__(self, values: dict, variant, given: frozenset = frozenset()):
+    def __init__(self, values: dict, variant, given: frozenset = frozenset(), arm=None):
         self._values = dict(values)
         self.variant_module = variant
+        self.arm_module = arm
         self.given = given          # names the sources set (derived ones may be among them)
 
     def __getitem__(self, name):
@@ -347,8 +348,8 @@ class Params(Mapping):
 
     @property
     def L(self) -> float:
-        """Arm reach l1 + l2 (m)."""
-        return self.l1 + self.l2
+        """The arm's reach (m): the paper's L = l1 + l2, a chain's bound of |r - base|."""
+        return self.arm_module.reach(self._values)
 
     @property
     def E_t(self) -> float:
@@ -356,8 +357,8 @@ class Params(Mapping):
         return self.E_t_over_U_m * self.U_m
 
     def specs(self) -> dict[str, Spec]:
-        """The Spec rows of this set: common ones, then the variant's."""
-        return {**COMMON, **self.variant_module.parameters}
+        """The Spec rows of this set: common ones, the arm kind's, then the variant's."""
+        return {**COMMON, **self.arm_module.PARAMETERS, **self.variant_module.parameters}
 
     def replace(self, **changes) -> 'Params':
         """A new validated set with ``changes`` (same variant); derived values are derived
@@ -375,18 +376,20 @@ class Params(Mapping):
                   specs[k].derived}
         values.update(changes)
         return complete(values, self.variant_module,
-                        frozenset(k for k, v in values.items() if v is not None))
+                        frozenset(k for k, v in values.items() if v is not None),
+                        self.arm_module)
 
     def public(self) -> dict:
         """Plain dict of every value (for JSON and parameter files)."""
         return dict(self._values)
 
 
-def kernel_fields(variant) -> tuple[str, ...]:
-    """Names of a kernel's parameter tuple ``p``: every floating-point parameter (common, then
-    the variant's), the derived E_t (J) and noise key (:func:`.noise.noise_key`), then the
-    variant's derived quantities (its ``derived``, e.g. ED's mu = mu_U_m / U_m)."""
-    specs = {**COMMON, **variant.parameters}
+def kernel_fields(variant, arm) -> tuple[str, ...]:
+    """Names of a kernel's parameter tuple ``p``: every floating-point parameter (common, the
+    arm kind's, then the variant's), the derived E_t (J) and noise key
+    (:func:`.noise.noise_key`), then the variant's derived quantities (its ``derived``, e.g.
+    ED's mu = mu_U_m / U_m)."""
+    specs = {**COMMON, **arm.PARAMETERS, **variant.parameters}
     return tuple(n for n, s in specs.items() if s.kind == 'float') + ('E_t', 'noise_key') + \
         tuple(variant.derived_names)
 
@@ -397,5 +400,5 @@ def kernel_vector(params: Params):
     variant = params.variant_module
     extra = {'E_t': params.E_t, 'noise_key': noise_key(params.noise_seed, params.seed),
              **variant.derived(params)}
-    fields = kernel_fields(variant)
+    fields = kernel_fields(variant, params.arm_module)
     return [float(extra[n] if n in extra else params[n]) for n in fields]

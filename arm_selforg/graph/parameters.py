@@ -11,6 +11,7 @@ runs it before anything starts, each node at its own start.
 """
 from __future__ import annotations
 
+from ..core import arms
 from ..core.params import COMMON, CRITERION_PARAMETERS, ParameterError, Spec
 from .topics import JOINT_NAMES, joint_positions_from_angles
 
@@ -165,12 +166,14 @@ two nodes share (dt, real_time_factor, r_area, v_max which v_tar_max follows) is
 so that they can never silently differ."""
 
 
-def model_names(node: str, variant) -> tuple[str, ...]:
-    """The model parameters ``node`` declares, for ``variant``."""
+def model_names(node: str, variant, arm=None) -> tuple[str, ...]:
+    """The model parameters ``node`` declares, for ``variant`` on the arm kind ``arm`` (a module
+    of core.arms; default the planar arm)."""
     if node == 'targets':
         return TARGETS_MODEL
     if node == 'controller':
-        return CONTROLLER_MODEL + tuple(variant.parameters)
+        arm = arm if arm is not None else arms.module('planar')
+        return CONTROLLER_MODEL + tuple(arm.PARAMETERS) + tuple(variant.parameters)
     if node == 'metrics':
         return METRICS_MODEL
     return ()

@@ -101,7 +101,7 @@ class ParameterBridge:
         """Log the resolution's notes, declare what the node uses, check and apply changes."""
         resolved = self._resolution
         variant = self.params.variant_module
-        self._model = gp.model_names(name, variant)
+        self._model = gp.model_names(name, variant, self.params.arm_module)
         # the resolution's notes; of the values that differ from the preset only the ones
         # this node uses
         for note in resolved.notes:

@@ -7,11 +7,16 @@ What an arm kind defines is in :mod:`arm_selforg.core.arms`.
 """
 from __future__ import annotations
 
+import sys
+from functools import lru_cache
+
 import numpy as np
 
 from ..equations import joint_rates
-from ..jit import entry, equation
+from ..jit import entry, equation, source_hash
 from ..mathfn import sincos
+from ..params import Spec
+from .kind import Arm
 
 NAME = 'planar'
 NQ = 2
@@ -21,6 +26,38 @@ DIM = 2
 COORDINATES = ('alpha', 'beta')
 SPEEDS = ('v_alpha', 'v_beta')
 """The state's names in traces: the angles (rad), then Eq. (5)'s velocities (rad/s)."""
+_LENGTH = "the derived s_R = sqrt(3/n) L/2 divides: L >= 2 mm keeps it >= 1e-4 m (s_R's bound)"
+PARAMETERS = (
+    Spec('l1', 'm', 'upper arm length', 'Parameters', lo=1e-3, hi=100.0, why=_LENGTH),
+    Spec('l2', 'm', 'forearm length', 'Parameters', lo=1e-3, hi=100.0, why=_LENGTH),
+    # the initial state (the paper gives none)
+    Spec('alpha0', 'rad', 'initial angle alpha', 'docs/CHOICES.md', lo=-1e3, hi=1e3),
+    Spec('beta0', 'rad', 'initial angle beta', 'docs/CHOICES.md', lo=-1e3, hi=1e3),
+    Spec('v_alpha0', 'rad/s', 'initial v_alpha', 'docs/CHOICES.md', lo=-1e3, hi=1e3),
+    Spec('v_beta0', 'rad/s', 'initial v_beta', 'docs/CHOICES.md', lo=-1e3, hi=1e3),
+)
+"""This kind's parameters (Spec rows, as a variant's); their values in config/model.yaml."""
+PARAMETERS = {s.name: s for s in PARAMETERS}
+
+
+def reach(values) -> float:
+    """L = l1 + l2 (m), the reach of the arm."""
+    return values['l1'] + values['l2']
+
+
+def check(values) -> None:
+    """No rule ties this kind's parameters together."""
+
+
+@lru_cache(maxsize=None)
+def arm() -> Arm:
+    """This kind as the kernels take it (one object: the kernels are cached by it)."""
+    return Arm(NAME, source_hash([__file__]), sys.modules[__name__])
+
+
+def kind(params) -> Arm:
+    """The arm of ``params`` for the kernels: always :func:`arm`."""
+    return arm()
 
 
 # --- Eqs. (1)-(2): kinematics -----------------------------------------------------------------
