@@ -1,4 +1,4 @@
-"""A serial chain read from a URDF: the joints from ``base_link`` to ``tip_link`` (no ROS, no numba).
+"""A serial chain read from a URDF: the joints from ``base_link`` to ``tip_link`` (no ROS/numba).
 
 :func:`read_chain` takes a URDF file path or the URDF text itself (as ROS passes
 ``robot_description``) and returns a :class:`Chain`: the moving joints (revolute, continuous,
@@ -252,8 +252,9 @@ def read_chain(robot_description, base_link: str | None = None, tip_link: str | 
                 raise rd.error(f'{where} <{tag} link={got!r}>', 'unknown link')
         parent, child = (e.get('link') for e in ends)
         if child in parent_of:
+            other = parent_of[child].get('name')
             raise rd.error(f'{where} <child link={child!r}>',
-                           f'the link already has the parent joint {parent_of[child].get("name")!r}')
+                           f'the link already has the parent joint {other!r}')
         parent_of[child] = el
         children[parent].append(el)
     for label, name in (('base_link', base_link), ('tip_link', tip_link)):
