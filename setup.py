@@ -21,6 +21,7 @@ setup(
         ('share/' + package_name + '/config/plotjuggler', glob('config/plotjuggler/*.xml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
         ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
+        ('share/' + package_name + '/urdf/robots', glob('urdf/robots/*')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

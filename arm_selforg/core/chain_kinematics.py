@@ -17,7 +17,6 @@ given points within the joint limits.
 """
 from __future__ import annotations
 
-
 import numpy as np
 
 from .urdf import Chain
@@ -252,40 +251,67 @@ def _bounds(chain: Chain, margin: float):
     return lo, hi
 
 
+def _dls_step(J, e, lam):
+    """dq = J^T (J J^T + lambda^2 I)^-1 e, for a batch: J (n, 3, N), e (n, 3), lam (n,)."""
+    A = J @ np.swapaxes(J, 1, 2) + (lam ** 2)[:, None, None] * np.eye(3)
+    return np.einsum('nij,ni->nj', J, np.linalg.solve(A, e[:, :, None])[:, :, 0])
+
+
 def reachable(chain: Chain, points, margin: float = 0.0, *, tol: float = 1e-4,
-              restarts: int = 8, iterations: int = 300, seed: int = 0) -> np.ndarray:
+              restarts: int = 32, iterations: int = 200, seed: int = 0) -> np.ndarray:
     """For each point (n, 3) (m, base frame): whether the hand gets within ``tol`` (m) of it
     with every joint inside [lower + margin, upper - margin] (rad or m; continuous joints
-    unbounded). Damped least squares on :func:`fk_jacobian` with the step clipped to the
-    limits, from ``restarts`` starts per point (the first the middle of the range, the others
-    uniform in it, from ``numpy.random.default_rng(seed)``): a True is a configuration found,
-    a False that none of the starts converged (a point outside :func:`reach` always)."""
+    unbounded). Damped least squares (Levenberg-Marquardt: dq = J^T (J J^T + lambda^2 I)^-1 e,
+    lambda per start shrunk after a step that lowers |e|, raised and the step refused
+    otherwise; a joint on its limit that the step pushes outwards left out of that step;
+    steps clipped to 0.5 rad and to the limits) on :func:`fk_jacobian`, at most
+    ``iterations`` steps from each of up to ``restarts`` starts per point, in rounds of 8 for
+    the points not reached yet: the middle of the range first, then uniform in it from
+    ``numpy.random.default_rng(seed)``. True: a configuration was found; False: no start
+    converged (always so for a point beyond :func:`reach`)."""
     P = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     lo, hi = _bounds(chain, margin)
     slo, shi = np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
     rng = np.random.default_rng(seed)
-    n, N = len(P), chain.n
-    starts = [np.broadcast_to((slo + shi) / 2.0, (n, N))] + \
-        [slo + (shi - slo) * rng.random((n, N)) for _ in range(restarts - 1)]
-    Q = np.concatenate(starts)
-    target = np.tile(P, (restarts, 1))
-    damping2 = (1e-3 * reach(chain)) ** 2
-    step_max = 0.5
-    done = np.zeros(len(Q), dtype=bool)
-    for _ in range(iterations):
-        active = ~done
-        if not active.any():
+    found = np.zeros(len(P), dtype=bool)
+    for first in range(0, restarts, 8):
+        todo = np.flatnonzero(~found)
+        m = min(8, restarts - first)
+        if todo.size == 0:
             break
-        q = Q[active]
-        r, J = fk_jacobian(chain, q)
-        e = target[active] - r
-        err = np.linalg.norm(e, axis=1)
-        ok = err < tol
-        idx = np.flatnonzero(active)
-        done[idx[ok]] = True
-        A = J @ np.swapaxes(J, 1, 2) + damping2 * np.eye(3)
-        dq = np.einsum('nij,ni->nj', J, np.linalg.solve(A, e[:, :, None])[:, :, 0])
-        big = np.abs(dq).max(axis=1, keepdims=True)
-        dq *= np.minimum(1.0, step_max / np.maximum(big, 1e-300))
-        Q[idx[~ok]] = np.clip(q[~ok] + dq[~ok], lo, hi)
-    return done.reshape(restarts, n).any(axis=0)
+        Q = slo + (shi - slo) * rng.random((m * todo.size, chain.n))
+        if first == 0:
+            Q[:todo.size] = (slo + shi) / 2.0
+        ok = _converges(chain, Q, np.tile(P[todo], (m, 1)), lo, hi, tol, iterations)
+        found[todo] = ok.reshape(m, todo.size).any(axis=0)
+    return found
+
+
+def _converges(chain: Chain, Q, target, lo, hi, tol: float, iterations: int) -> np.ndarray:
+    """Whether damped least squares from each row of Q (reachable's method) brings the hand
+    within tol of the same row of target."""
+    scale = reach(chain)
+    lam = np.full(len(Q), 1e-2 * scale)
+    r, J = fk_jacobian(chain, Q)
+    err = np.linalg.norm(target - r, axis=1)
+    live = np.flatnonzero(err >= tol)
+    for _ in range(iterations):
+        if live.size == 0:
+            break
+        e, q = target[live] - r[live], Q[live]
+        dq = _dls_step(J[live], e, lam[live])
+        pinned = ((q <= lo) & (dq < 0.0)) | ((q >= hi) & (dq > 0.0))
+        if pinned.any():                # a joint on its limit pushed outwards: solve without it
+            dq = _dls_step(J[live] * ~pinned[:, None, :], e, lam[live])
+        dq *= np.minimum(1.0, 0.5 / np.maximum(np.abs(dq).max(axis=1), 1e-300))[:, None]
+        q = np.clip(q + dq, lo, hi)
+        r_new, J_new = fk_jacobian(chain, q)
+        err_new = np.linalg.norm(target[live] - r_new, axis=1)
+        better = err_new < err[live]
+        take = live[better]
+        Q[take], r[take], J[take], err[take] = q[better], r_new[better], J_new[better], \
+            err_new[better]
+        lam[live] = np.clip(np.where(better, lam[live] * 0.3, lam[live] * 10.0),
+                            1e-5 * scale, 10.0 * scale)
+        live = live[err[live] >= tol]
+    return err < tol

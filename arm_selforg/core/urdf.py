@@ -153,8 +153,7 @@ class _Reader:
         return None if text is None else self.floats(text, 1, f'{where} {attr}')[0]
 
 
-def _xacro_hint(where: str) -> str:
-    return f'{where}: xacro input is out of scope: run `xacro` on it first and pass the URDF'
+_XACRO = 'xacro input is out of scope: run `xacro` on it first and pass the URDF it writes'
 
 
 def _parse(robot_description) -> tuple[ET.Element, _Reader]:
@@ -164,7 +163,7 @@ def _parse(robot_description) -> tuple[ET.Element, _Reader]:
     else:
         rd = _Reader(text)
         if text.endswith('.xacro'):
-            raise rd.error('', _xacro_hint('a .xacro file'))
+            raise rd.error('a .xacro file', _XACRO)
         try:
             with open(text, encoding='utf-8') as fh:
                 text = fh.read()
@@ -176,11 +175,11 @@ def _parse(robot_description) -> tuple[ET.Element, _Reader]:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         if '<xacro:' in text:
-            raise rd.error('', _xacro_hint('<xacro:...> elements')) from None
+            raise rd.error('<xacro:...>', _XACRO) from None
         raise rd.error('', f'not well-formed XML ({exc})') from None
     for el in root.iter():
         if isinstance(el.tag, str) and el.tag.startswith('{') and 'xacro' in el.tag:
-            raise rd.error(f'<xacro:{el.tag.rpartition("}")[2]}>', _xacro_hint('xacro element'))
+            raise rd.error(f'<xacro:{el.tag.rpartition("}")[2]}>', _XACRO)
     if root.tag != 'robot':
         raise rd.error(f'<{root.tag}>', 'the root element is not <robot>')
     return root, rd
