@@ -15,6 +15,7 @@ from arm_selforg.core import equations
 from arm_selforg.core.chain_kinematics import (compiled_kinematics, fk_jacobian,
                                                kinematics_source, reach, reachable)
 from arm_selforg.core.jit import Family
+from arm_selforg.core.paths import robot_urdf
 from arm_selforg.core.urdf import URDFError, joint_limits, read_chain
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -114,6 +115,23 @@ def test_robot_urdfs_give_their_arms_with_limits(name, n, joints):
     assert os.path.getsize(CHAINS[name][0]) < 20000
 
 
+def test_robot_urdf_finds_the_files_and_names_the_robots():
+    assert robot_urdf('panda') == CHAINS['panda'][0]
+    with pytest.raises(FileNotFoundError, match="robot 'ur10'.*panda, so101, ur5, xarm7"):
+        robot_urdf('ur10')
+
+
+def test_reading_a_chain_loads_no_numba():
+    """urdf.py and the numpy kinematics stay cheap: numba comes with compiled_kinematics."""
+    code = ('import sys; from arm_selforg.core.chain_kinematics import fk_jacobian, reach; '
+            'from arm_selforg.core.urdf import read_chain; '
+            f'c = read_chain({ARM!r}); fk_jacobian(c, [[0.1, 0.2]]); reach(c); '
+            'print("numba" in sys.modules)')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == 'False'
+
+
 def test_the_robot_files_are_installed_with_their_licence(monkeypatch):
     """setup.py's data_files install every file of urdf/robots, the LICENSE among them."""
     import runpy
@@ -194,6 +212,42 @@ def test_kin_returns_3_plus_3n_floats_column_major():
     assert len(out) == 3 + 3 * c.n
     assert np.abs(np.array(out[3:6]) - J[0, :, 0]).max() < 1e-12     # column 0 = dr/dq_0
     assert np.abs(np.array(out[6:9]) - J[0, :, 1]).max() < 1e-12
+
+
+def _lanes(kin, n, family):
+    """A numba loop calling kin on W = 8 lanes of a block at a time, the lanes innermost (the
+    kernels' SIMD layout): row k of block b holds joint k of its 8 configurations."""
+    args = ', '.join(f'B[b, {k * 8} + j]' for k in range(n))
+    src = ('def lanes(B, out):\n    for b in range(B.shape[0]):\n        for j in range(8):\n'
+           f'            v = kin(({args},))\n' + ''.join(
+               f'            out[b, {m * 8} + j] = v[{m}]\n' for m in range(3 + 3 * n)))
+    scope = {'kin': kin, '__name__': __name__}
+    exec(src, scope)
+    return family.helper(scope['lanes'])
+
+
+def test_kin_gives_the_same_bits_in_a_lane_loop_and_without_jit():
+    """The compiled kin called from Python, inlined into a SIMD lane loop, and run as plain
+    Python (NUMBA_DISABLE_JIT=1, another process) give identical floats."""
+    c = chain_of('ur5')
+    Q = configurations(c, 64, seed=21)
+    direct = np.array([compiled(c)(tuple(q)) for q in Q])
+    B = Q.reshape(8, 8, c.n).transpose(0, 2, 1).reshape(8, 8 * c.n).copy()
+    out = np.empty((8, 8 * (3 + 3 * c.n)))
+    _lanes(compiled(c), c.n, Family('chain_lanes', c.key))(B, out)
+    lanes = out.reshape(8, 3 + 3 * c.n, 8).transpose(0, 2, 1).reshape(64, -1)
+    assert np.array_equal(lanes, direct)
+    code = ('import numpy as np; from arm_selforg.core.urdf import read_chain; '
+            'from arm_selforg.core.chain_kinematics import compiled_kinematics; '
+            'from arm_selforg.core.jit import Family; '
+            f'c = read_chain({CHAINS["ur5"][0]!r}, tip_link="tool0", '
+            f'tool_offset={CHAINS["ur5"][2]!r}); '
+            'kin = compiled_kinematics(c, Family("chain", c.key)); '
+            f'Q = np.array({Q.tolist()!r}); '
+            'print(" ".join(x.hex() for q in Q for x in kin(tuple(q))))')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True, env={**os.environ, 'NUMBA_DISABLE_JIT': '1'}).stdout
+    assert out.split() == [float(x).hex() for x in direct.ravel()]
 
 
 def test_chain_key_and_source_are_the_same_in_any_process():

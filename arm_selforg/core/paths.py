@@ -34,3 +34,14 @@ def builtin_preset(label: str) -> str:
 def urdf_file() -> str:
     """``urdf/arm.urdf`` beside the config folder (source tree or installed share folder)."""
     return os.path.join(os.path.dirname(config_dir()), 'urdf', 'arm.urdf')
+
+
+def robot_urdf(name: str) -> str:
+    """``urdf/robots/<name>.urdf``, a robot's kinematic URDF (ur5, panda, xarm7, so101)."""
+    folder = os.path.join(os.path.dirname(urdf_file()), 'robots')
+    path = os.path.join(folder, name + '.urdf')
+    if not os.path.isfile(path):
+        known = sorted(f[:-5] for f in os.listdir(folder) if f.endswith('.urdf')) \
+            if os.path.isdir(folder) else []
+        raise FileNotFoundError(f'robot {name!r}: no {path} (robots: {", ".join(known)})')
+    return path
