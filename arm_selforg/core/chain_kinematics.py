@@ -220,9 +220,15 @@ def reach(chain: Chain) -> float:
     rho + max(dist(e_lo, a), dist(e_hi, a)) (the distance from an axis is convex along a
     segment). At the base the bound is max(|e_lo|, |e_hi|) + rho. Each step is a triangle
     inequality, so the result bounds the reach; it is exact for the planar arm (2 m) and
-    keeps offsets along parallel axes that cancel (UR5) from adding up."""
+    keeps offsets along parallel axes that cancel (UR5) from adding up. Where consecutive
+    axes are perpendicular it can exceed the plain sum of the link lengths (|t_k|, plus the
+    strokes of prismatic joints, plus |tip_point|), also a bound: the smaller one is returned."""
     tip = np.array(chain.tip_point)
     joints = chain.joints
+    lengths = float(np.linalg.norm(tip)) + sum(
+        float(np.linalg.norm(j.origin.translation)) + (max(abs(j.lower), abs(j.upper))
+                                                       if j.type == 'prismatic' else 0.0)
+        for j in joints)
     a = np.array(joints[-1].axis)
     h = float(a @ tip)
     rho, lo, hi = float(np.linalg.norm(tip - a * h)), h, h
@@ -234,7 +240,7 @@ def reach(chain: Chain) -> float:
         u = Ro @ np.array(j.axis)
         ends = (t + u * lo, t + u * hi)
         if k == 0:
-            return max(float(np.linalg.norm(e)) for e in ends) + rho
+            return min(lengths, max(float(np.linalg.norm(e)) for e in ends) + rho)
         a = np.array(joints[k - 1].axis)
         along = [float(a @ e) for e in ends]
         rho += max(float(np.linalg.norm(e - a * h)) for e, h in zip(ends, along))
