@@ -135,10 +135,11 @@ def test_reading_a_chain_loads_no_numba():
 def test_the_robot_files_are_installed_with_their_licence(monkeypatch):
     """setup.py's data_files install every file of urdf/robots, the LICENSE among them."""
     import runpy
-
-    import setuptools
+    import types
     seen = {}
-    monkeypatch.setattr(setuptools, 'setup', lambda **kw: seen.update(kw))
+    fake = types.ModuleType('setuptools')           # setup.py run with setup() recording
+    fake.setup, fake.find_packages = (lambda **kw: seen.update(kw)), (lambda **kw: [])
+    monkeypatch.setitem(sys.modules, 'setuptools', fake)
     monkeypatch.chdir(REPO)
     runpy.run_path(os.path.join(REPO, 'setup.py'))
     installed = {os.path.basename(f) for dest, files in seen['data_files']

@@ -187,8 +187,7 @@ def kinematics_source(chain: Chain, name: str = 'kin') -> str:
         if j.type == 'prismatic':
             out += z
         else:
-            d = [code.lin([(r[i], one), (_neg(pk[i]) if not isinstance(pk[i], float)
-                                         else -pk[i], one)]) for i in range(3)]
+            d = [code.lin([(r[i], one), (_neg(pk[i]), one)]) for i in range(3)]
             out += _cross(code, z, d)
     body = '\n'.join(code.lines)
     items = ', '.join(code.text(v) for v in out)
