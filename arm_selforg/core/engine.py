@@ -78,6 +78,13 @@ class RunResult:
         return float(self.stats[fl.RUNAWAY_STEPS]) / self.steps if self.steps else 0.0
 
     @property
+    def limit_share(self) -> float:
+        """Fraction of the steps that started in a limit's zone (a joint within twice its
+        joint_margin of a limit, or the hand near the floor: core/arms/chain.py); 0 for the
+        paper's arm, which has none."""
+        return float(self.stats[fl.LIMIT_STEPS]) / self.steps if self.steps else 0.0
+
+    @property
     def f_limit(self) -> float:
         return limit_of(self.params)
 
@@ -98,6 +105,7 @@ class RunResult:
                 'steps': self.steps, 'seed': self.params.seed, 'variant': self.params.variant,
                 'runaway': self.runaway, 'runaway_t': self.runaway_t,
                 'runaway_share': self.runaway_share, 'f_limit': self.f_limit,
+                'limit_share': self.limit_share,
                 'nonfinite': self.nonfinite}
 
 

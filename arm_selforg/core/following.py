@@ -30,10 +30,11 @@ import numpy as np
 from .equations import criterion_holds
 from .jit import entry, equation, helper
 
-# layout of an arm's ``stats`` row: the tracker's, then the runaway record (.stability)
+# layout of an arm's ``stats`` row: the tracker's, then the runaway record (.stability), then
+# the steps that started in a limit's zone (an arm kind's ``contact``, core/arms)
 N_STEPS, N_CLOSE, N_EPISODES, N_SWITCH, IN_EPISODE, EPISODE_START, LAST_TARGET, \
-    OVERFLOW, RUNAWAY_AT, RUNAWAY_STEPS, GAP = range(11)
-N_STATS = 11
+    OVERFLOW, RUNAWAY_AT, RUNAWAY_STEPS, GAP, LIMIT_STEPS = range(12)
+N_STATS = 12
 """GAP: steps of the open episode's current gap (steps since it last followed)."""
 
 

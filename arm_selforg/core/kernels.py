@@ -124,7 +124,7 @@ class Layout:
                            ('XS', NX), ('KIN', DIM + DIM * NQ), ('BEST', 1), ('ACC', 1),
                            ('SUF', 1), ('GR', DIM), ('DU', NQ), ('K1', self.KR),
                            ('K2', self.KR), ('K3', self.KR), ('K4', self.KR), ('OBS', 4),
-                           ('FL', 1), ('RA', 1), ('RB', 1),
+                           ('FL', 1), ('RA', 1), ('RB', 1), ('CT', 1),
                            *((name, N_MAX) for name in ('TX', 'TY', 'VX', 'VY', 'BIAS', 'LEFT',
                                                         'SX', 'SY', 'MX', 'MY', 'T2', 'G',
                                                         'PRE', 'RR')),
@@ -149,8 +149,8 @@ def build(variant, arm=None) -> Kernels:
         fields.index(f) for f in ('sigma_v', 'sigma_x', 'noise_key', 'dt', 'E_t', 'v_tar_max',
                                   'r_area', 'v_max', 't_max'))
     dissipation, rates = variant.dissipation, variant.rates
-    kinematics, object_point, arm_rates, span = arm.kinematics, arm.object_point, arm.rates, \
-        arm.span
+    kinematics, object_point, arm_rates, span, contact = arm.kinematics, arm.object_point, \
+        arm.rates, arm.span, arm.contact
     HAS_BIAS = variant.bias_rate is not None
     bias_rate = variant.bias_rate if HAS_BIAS else _no_bias
     load_p = loader(NP, P, fam)
@@ -192,7 +192,8 @@ def build(variant, arm=None) -> Kernels:
         L = Layout(W, NP, NX, NQ, DIM)
         PB, MOV, FOL, HR, X, XS, KIN, BEST, ACC, SUF, GR, DU = (
             L.PB, L.MOV, L.FOL, L.HR, L.X, L.XS, L.KIN, L.BEST, L.ACC, L.SUF, L.GR, L.DU)
-        K1, K2, K3, K4, OBS, FL, RA, RB = L.K1, L.K2, L.K3, L.K4, L.OBS, L.FL, L.RA, L.RB
+        K1, K2, K3, K4, OBS, FL, RA, RB, CT = L.K1, L.K2, L.K3, L.K4, L.OBS, L.FL, L.RA, \
+            L.RB, L.CT
         TX, TY, VX, VY, BIAS, LEFT, SX, SY, MX, MY, T2, G, PRE, RR, D = (
             L.TX, L.TY, L.VX, L.VY, L.BIAS, L.LEFT, L.SX, L.SY, L.MX, L.MY, L.T2, L.G, L.PRE,
             L.RR, L.D)
@@ -315,10 +316,13 @@ def build(variant, arm=None) -> Kernels:
         @sub.helper
         def step_block(B, n, method, step, noisy_x, noisy_v):
             """Step ``step`` of every lane: the sensed objects, Euler or RK4 of the rates,
-            the noise kick; Eq. (9)'s observables at the step's start to the OBS rows."""
+            the noise kick; Eq. (9)'s observables at the step's start to the OBS rows, the
+            arm kind's limit contact to the CT row."""
             sense_block(B, n, step, noisy_x)
             rates_block(B, n, X, MX, MY, K1)
             for j in range(W):
+                B[CT + j] = contact(load_q(B, X + j, W), load_kin(B, KIN + j, W),
+                                    load_p(B, PB + j, W))
                 B[OBS + j], B[OBS + W + j] = B[K1 + KU * W + j], B[K1 + KF * W + j]
                 v = B[K1 + KV * W + j]
                 s = v * v
@@ -478,6 +482,7 @@ def build(variant, arm=None) -> Kernels:
                     if change != 0:
                         fl.episode_event(stats, counts, episodes, k, at, change)
                     counts[k, nearest] += 1 if held else 0
+                    stats[k, fl.LIMIT_STEPS] += int(B[CT + j])
                     if HAS_BIAS:
                         bias_step(B, j, p, weights, k, n, nearest, follow)
                     if tr:
@@ -574,7 +579,7 @@ def build(variant, arm=None) -> Kernels:
 
     load_one, store_one, step_one = ONE['load_block'], ONE['store_block'], ONE['step_block']
     bias_one, distances_one, rates_one = ONE['bias_step'], ONE['distances'], ONE['rates_block']
-    O_OBS, O_K1 = one.OBS, one.K1
+    O_OBS, O_K1, O_CT = one.OBS, one.K1, one.CT
     ONE_SIZE, O_X, O_TX, O_TY, O_DU = one.size, one.X, one.TX, one.TY, one.DU
     KU1, KF1, KV1, KN1 = one.KU, one.KF, one.KV, one.KN
 
@@ -582,7 +587,8 @@ def build(variant, arm=None) -> Kernels:
     def step(P1, method, arm_, S1, tx, ty, vx, vy, left, bias, weights, stats, B, obs, R, k):
         """Step k of one arm (the nodes' stepper; rows of one arm in 2D arrays of one row,
         ``B`` a block buffer of :attr:`Kernels.step_size`): obs <- (U, f, |v_arm|, nearest,
-        following) and R <- the distances R_i (m), at the start of the step."""
+        following, limit contact) and R <- the distances R_i (m), at the start of the
+        step."""
         csr = flush_subnormals_on()
         n = tx.shape[1]
         motion = np.full(1, FIXED, np.int64)    # the objects are the caller's: they rest
@@ -597,6 +603,7 @@ def build(variant, arm=None) -> Kernels:
             bias_one(B, 0, p, weights, 0, n, nearest, follow)
         store_one(B, 0, 1, n, arm_, S1, tx, ty, vx, vy, left, bias, stats)
         obs[0], obs[1], obs[2], obs[3], obs[4] = U, f, speed, nearest, follow
+        obs[5] = B[O_CT]
         restore(csr)
 
     @one_fam.entry

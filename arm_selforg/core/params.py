@@ -303,8 +303,8 @@ def complete(values: Mapping, variant, given: frozenset = frozenset(), arm=None)
     if checked['arm'] != arm.NAME:
         raise ParameterError(f"parameter 'arm' = {checked['arm']!r}: the arm kind given is "
                              f'{arm.NAME!r}')
-    arm.check(checked)
     checked = derive(checked, arm.reach(checked))
+    arm.check(checked)
     check_common(checked)
     variant.check(checked)
     return Params(checked, variant, given, arm)

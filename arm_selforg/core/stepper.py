@@ -52,7 +52,9 @@ class Stepper:
         b_i (m): views of the kernel's rows, changed in place."""
         self._objects = np.zeros((5, 1, n))      # tx, ty, vx, vy, left of the step's call
         self._stats = np.zeros((1, fl.N_STATS), np.int64)
-        self._obs = np.zeros(5)
+        self._obs = np.zeros(6)
+        self.limit_steps = 0
+        """Steps that started in a limit's zone (core/arms: the kind's contact)."""
         self._R = np.zeros(n)
         self.step = 0
         self.set_params(params)
@@ -118,12 +120,13 @@ class Stepper:
         self._kernels.step(self._p, self._method, self._arm, self._state, obj[0], obj[1],
                            obj[2], obj[3], obj[4], self._bias, self._weights, self._stats,
                            self._block, self._obs, self._R, self.step)
-        U, f, v_arm, nearest, follow = self._obs
+        U, f, v_arm, nearest, follow, contact = self._obs
         if not (np.isfinite(self.arm).all() and np.isfinite(self.state).all() and
                 np.isfinite(self.bias).all() and math.isfinite(U) and math.isfinite(f) and
                 math.isfinite(v_arm)):
             self.arm[:], self.state[:], self.bias[:] = saved
             return None
         self.step += 1
+        self.limit_steps += int(contact)
         return Observables(float(U), float(f), float(v_arm), int(nearest), bool(follow),
                            tuple(float(r) for r in self._R), self.f_limit)
