@@ -11,6 +11,10 @@ compiled kernels come from numba's cache or are compiled during the warm-up):
   the per-arm loop (``reference``); they compute the same bits, and the engine's default
   (``auto``) takes the reference loop for a single arm and the block loop otherwise;
 * a plain vectorised-numpy baseline (``numpy_baseline`` below) of 10,000 arms, for the ratio;
+* a URDF chain (UR5, Panda; core/arms/chain.py) in an ensemble of 1,000 arms through the
+  block loop, against ``numpy_chain`` (the same Euler step of the chain model as plain
+  vectorised numpy, ``chain_kinematics.fk_jacobian`` for FK and J) and against the planar
+  arm's ensemble of 10,000 (``--no-chains`` skips them: compiling a chain takes minutes);
 * the wall time of the paper reproduction: ED, TP, AT, Euler, n = 3, M-PV, 8 seeds x 10^6
   steps each through ``engine.run_many`` (--quick: 10^5 steps), with P_close and P_new.
 
@@ -27,7 +31,8 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
 
 from arm_selforg.core.config import preset  # noqa: E402
 from arm_selforg.core.engine import Ensemble, run_many  # noqa: E402
@@ -97,6 +102,71 @@ def numpy_baseline(params, steps: int, seed: int = 0) -> float:
     return R * steps / (time.perf_counter() - t0)
 
 
+def numpy_chain(params, steps: int) -> float:
+    """Plain numpy version of one ED Euler step of the chain model (core/arms/chain.py: Eq. (3)
+    over 3D distances, dU/dq = J^T dU/dr, Eq. (5) per joint with the speed bounds and the
+    position and floor gates), objects fixed in place (their motion is the planar baseline's),
+    vectorised over the arms; only for the speed ratio. Returns arm-steps/s."""
+    from arm_selforg.core.arms.chain import chain_of, disc_points
+    from arm_selforg.core.chain_kinematics import fk_jacobian
+    R, p = len(params), params[0]
+    chain = chain_of(p)
+    n = p.n_targets
+    m = disc_points(p)[1:1 + n]                         # n points of the disc (fixed)
+    lo = np.array([j.lower for j in chain.joints]) + p.joint_margin
+    hi = np.array([j.upper for j in chain.joints]) - p.joint_margin
+    kap = np.minimum(p.kappa_v, np.array([j.velocity for j in chain.joints]))
+    q = np.tile(np.array(p.q0, float), (R, 1))
+    v, f0 = np.zeros_like(q), np.zeros(R)
+    mu, s_r, k_r, um, h = p.mu_U_m / p.U_m, p.s_R, p.kappa_R, p.U_m, p.dt
+    close = np.zeros(R, np.int64)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        r, J = fk_jacobian(chain, q)                    # (R, 3), (R, 3, N)
+        d = r[:, None, :] - m[None]                     # (R, n, 3)
+        x = np.sqrt((d * d).sum(-1)) / s_r
+        th = np.tanh(x)
+        t2 = (k_r * th) ** 2
+        pre = np.cumprod(np.concatenate([np.ones((R, 1)), t2[:, :-1]], axis=1), axis=1)
+        suf = np.cumprod(np.concatenate([np.ones((R, 1)), t2[:, :0:-1]], axis=1),
+                         axis=1)[:, ::-1]
+        tc = np.where(x < 1e-4, 1 - x * x / 3, th / np.maximum(x, 1e-300))
+        w = 2 * k_r * k_r * (1 - th * th) * tc / (s_r * s_r) * pre * suf
+        grad = (w[:, :, None] * d).sum(1)               # dU/dr / U_m
+        u = um * pre[:, -1] * t2[:, -1]
+        dU = um * np.einsum('rc,rck->rk', grad, J)
+        f = f0 * np.exp(-mu * u)
+        t = kap * np.tanh(v / p.s_v)
+        vz = (J[:, 2] * t).sum(1)
+        jz2 = (J[:, 2] ** 2).sum(1)
+        g = np.clip((r[:, 2] - p.floor_z) / p.floor_margin, 0, 1)
+        c = np.where((vz < 0) & (jz2 > 1e-300), (1 - g) * vz / np.maximum(jz2, 1e-300), 0.0)
+        dq = t - c[:, None] * J[:, 2]
+        left = np.where(dq > 0, hi - q, q - lo) / p.joint_margin
+        dq = dq * np.clip(left, 0, 1)
+        speed = np.sqrt((np.einsum('rck,rk->rc', J, dq) ** 2).sum(1))
+        close += (u < p.E_t) & (f < 0) & (speed < p.v_tar_max)
+        q, v = q + h * dq, v + h * (f[:, None] * t - dU)
+        f0 = f0 + h * (p.E_t - u) / p.tau_f
+    return R * steps / (time.perf_counter() - t0)
+
+
+def chain_rate(name: str, R: int, steps: int, repeats: int) -> tuple[float, float]:
+    """Median arm-steps/s (wall, CPU) of an ensemble of ``R`` arms of a robot preset."""
+    from arm_selforg.core.config import command_line
+    prm = command_line([os.path.join(ROOT, 'config', f'{name}.yaml')]).params
+    ens = Ensemble([prm.replace(seed=s) for s in range(R)], kernel='fast',
+                   episode_capacity=100)
+    ens.advance(max(1, steps // 10))
+    rates, cpu = [], []
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        ens.advance(steps)
+        rates.append(R * steps / (time.perf_counter() - t0))
+        cpu.append(R * steps / max(time.process_time() - c0, 1e-9))
+    return statistics.median(rates), statistics.median(cpu)
+
+
 # --- measurements ----------------------------------------------------------------------------
 def ensemble_rate(R: int, steps: int, repeats: int, kernel: str) -> float:
     """Median arm-steps/s of ``Ensemble.advance(steps)`` over ``repeats`` after a warm-up."""
@@ -129,6 +199,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--quick', action='store_true', help='fewer steps and repeats (~1 min)')
     ap.add_argument('--no-repro', action='store_true', help='skip the reproduction row')
+    ap.add_argument('--no-chains', action='store_true', help='skip the UR5 and Panda rows')
     args = ap.parse_args(argv)
     q = args.quick
     reps = 3 if q else 5
@@ -154,6 +225,16 @@ def main(argv=None) -> int:
         print(f'{label:<{w}}{f:>14.3g}{r:>14.3g}{f / r:>10.1f}{fc:>14.3g}{rc:>14.3g}')
     print(f'{"numpy baseline, 10,000 arms":<{w}}{base:>14.3g}{"":>14}'
           f'{"fast/np":>6} {fast[10_000][0] / base:.1f}')
+    if not args.no_chains:
+        planar = fast[10_000][0]
+        for name in ('ur5', 'panda'):
+            from arm_selforg.core.config import command_line
+            prm = command_line([os.path.join(ROOT, 'config', f'{name}.yaml')]).params
+            c, cc = chain_rate(name, 1_000, 100 if q else 500, reps)
+            npy = statistics.median(numpy_chain([prm] * 1_000, 20 if q else 50)
+                                    for _ in range(reps))
+            print(f'{name + " ensemble  1,000 arms":<{w}}{c:>14.3g}{"":>14}{"":>10}{cc:>14.3g}'
+                  f'   numpy {npy:.3g}: fast/np {c / npy:.1f}, /planar {c / planar:.2f}')
     print(f'  engine default (kernel="auto"): the reference loop for a single arm '
           f'({rows[0][2]:.3g} steps/s), the fast one for more')
     print('  (arm-steps/s of wall time; /CPU-s: per second of CPU time summed over threads,\n'

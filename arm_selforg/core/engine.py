@@ -142,9 +142,8 @@ class Ensemble:
         self.P = np.array([kernel_vector(prm) for prm in params_list], dtype=float)
         self.motion = np.array([MOTIONS.index(prm.target_motion) for prm in params_list],
                                np.int64)
-        self.arm = np.array([list(q) + list(v) for q, v in (kind.initial(prm)
-                                                             for prm in params_list)],
-                            dtype=float)
+        starts = [kind.initial(prm) for prm in params_list]
+        self.arm = np.array([list(q) + list(v) for q, v in starts], dtype=float)
         self.state = np.array([variant.initial_state(prm) for prm in params_list],
                               dtype=float).reshape(R, len(variant.state))
         self.generators = [np.random.Generator(np.random.PCG64(prm.seed))

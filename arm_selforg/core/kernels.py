@@ -120,7 +120,7 @@ class Layout:
         self.KR = NX + 3 + DIM      # stage rows: NX rates, then U, f, nearest, v_arm (DIM)
         self.KU, self.KF, self.KN, self.KV = NX, NX + 1, NX + 2, NX + 3
         pos = 0
-        for name, rows in (('PB', NP), ('MOV', 1), ('FOL', 1), ('HR', DIM), ('X', NX),
+        for name, rows in (('PB', NP), ('MOV', 1), ('FOL', 1), ('X', NX),
                            ('XS', NX), ('KIN', DIM + DIM * NQ), ('BEST', 1), ('ACC', 1),
                            ('SUF', 1), ('GR', DIM), ('DU', NQ), ('K1', self.KR),
                            ('K2', self.KR), ('K3', self.KR), ('K4', self.KR), ('OBS', 4),
@@ -190,8 +190,8 @@ def build(variant, arm=None) -> Kernels:
         closures are other code than another width's)."""
         sub = Family(f'{variant.name}_{arm.name}_w{W}', fam.key)
         L = Layout(W, NP, NX, NQ, DIM)
-        PB, MOV, FOL, HR, X, XS, KIN, BEST, ACC, SUF, GR, DU = (
-            L.PB, L.MOV, L.FOL, L.HR, L.X, L.XS, L.KIN, L.BEST, L.ACC, L.SUF, L.GR, L.DU)
+        PB, MOV, FOL, X, XS, KIN, BEST, ACC, SUF, GR, DU = (
+            L.PB, L.MOV, L.FOL, L.X, L.XS, L.KIN, L.BEST, L.ACC, L.SUF, L.GR, L.DU)
         K1, K2, K3, K4, OBS, FL, RA, RB, CT = L.K1, L.K2, L.K3, L.K4, L.OBS, L.FL, L.RA, \
             L.RB, L.CT
         TX, TY, VX, VY, BIAS, LEFT, SX, SY, MX, MY, T2, G, PRE, RR, D = (

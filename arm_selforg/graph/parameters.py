@@ -247,6 +247,10 @@ def check_suite(params, settings: dict) -> None:
     """Rules across nodes (ParameterError): run by ``up`` and the launch file before start
     (with the ``use_sim_time`` the files give, if any), by each node (which only warns about
     its use_sim_time: :func:`time_base_problem`)."""
+    if params.arm != 'planar':
+        raise ParameterError(f"parameter 'arm' = {params.arm!r}: the nodes run the paper's "
+                             "planar arm only so far (a chain's joints through the graph are "
+                             "issue 22's); 'arm_selforg simulate' runs it")
     if settings.get('use_sim_time') is not None:
         problem = time_base_problem('targets', settings, settings['use_sim_time'])
         if problem:

@@ -1,0 +1,168 @@
+"""Arm kinds in the model: a URDF chain (UR5, Panda) run by the engine within its limits, the
+paper's arm through the chain path, robot presets composed with variants, bad input.
+
+core/arms/chain.py keeps the limits in Eq. (5)'s joint speeds; here they are checked on every
+step of a trace: positions inside [lower + joint_margin, upper - joint_margin], speeds at most
+the URDF's velocity limit, the hand above the floor (to the floor gate's linearisation error,
+stated below). The runs are short (compiling a 6-7 joint chain's kernels takes minutes on a
+loaded 2-core machine), seeded, Euler at the presets' dt.
+"""
+import math
+import os
+
+import numpy as np
+import pytest
+
+from arm_selforg.core import config
+from arm_selforg.core.arms.chain import chain_of
+from arm_selforg.core.chain_kinematics import fk_jacobian
+from arm_selforg.core.engine import Ensemble
+from arm_selforg.core.params import ParameterError
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+STEPS = 20_000          # 200 s at dt = 0.01: several episodes and limit contacts per arm
+
+
+def robot(name, variant='ED', **changes):
+    prm = config.command_line([os.path.join(ROOT, 'config', f'{name}.yaml')],
+                              variant=variant).params
+    return prm.replace(**changes) if changes else prm
+
+
+@pytest.fixture(scope='module', params=['ur5', 'panda'])
+def run(request):
+    """Four seeds of a robot preset (ED), traced at every step, through the block loop."""
+    plist = [robot(request.param, seed=s) for s in range(4)]
+    ens = Ensemble(plist, kernel='fast', trace_every=1, trace_rows=STEPS)
+    ens.advance(STEPS)
+    return request.param, plist, ens, ens.results()
+
+
+def test_every_joint_stays_inside_its_limits_less_the_margin(run):
+    name, plist, _, results = run
+    chain = chain_of(plist[0])
+    m = plist[0].joint_margin
+    for res in results:
+        assert not res.nonfinite
+        q = res.trace[:, 1:1 + chain.n]
+        for k, j in enumerate(chain.joints):
+            assert q[:, k].min() >= j.lower + m - 1e-12, (name, j.name, q[:, k].min())
+            assert q[:, k].max() <= j.upper - m + 1e-12, (name, j.name, q[:, k].max())
+
+
+def test_no_joint_moves_faster_than_its_velocity_limit(run):
+    """Euler: q(t + dt) - q(t) = dt dq/dt, so the speed of each step is exact."""
+    name, plist, _, results = run
+    chain = chain_of(plist[0])
+    vmax = np.array([min(plist[0].kappa_v, j.velocity) for j in chain.joints])
+    fastest = np.zeros(chain.n)
+    for res in results:
+        dq = np.abs(np.diff(res.trace[:, 1:1 + chain.n], axis=0)) / plist[0].dt
+        fastest = np.maximum(fastest, dq.max(axis=0))
+        assert (dq <= vmax * (1 + 1e-9)).all(), (name, dq.max(axis=0), vmax)
+    assert fastest.max() > 0.5 * vmax.min()     # the arm does move: the bound is met, not idle
+
+
+def test_the_hand_stays_above_the_floor(run):
+    """The floor gate scales the hand's downward speed J_z dq/dt linearly: one Euler step can
+    undershoot by the curvature of FK, O(dt^2 |dq|^2 reach), < 1e-3 m here (stated bound)."""
+    name, plist, _, results = run
+    chain = chain_of(plist[0])
+    for res in results:
+        hand, _ = fk_jacobian(chain, res.trace[:, 1:1 + chain.n])
+        assert hand[:, 2].min() >= plist[0].floor_z - 1e-3, (name, hand[:, 2].min())
+
+
+def test_limit_contacts_are_counted_and_the_arm_follows(run):
+    name, _, _, results = run
+    shares = [r.limit_share for r in results]
+    assert all(0.0 <= s <= 1.0 for s in shares)
+    assert max(shares) > 0.0            # 200 s of wandering touch a limit or the floor
+    assert max(r.p_close for r in results) > 0.0, name   # Eq. (9) holds at some steps
+    assert sum(r.n_episodes for r in results) > 4
+
+
+def test_both_loops_give_the_same_bits_on_a_chain():
+    plist = [robot('ur5', seed=s) for s in range(3)]
+    a, b = Ensemble(plist, kernel='fast'), Ensemble(plist, kernel='reference')
+    a.advance(3000)
+    b.advance(3000)
+    for x, y in zip(a.results(), b.results()):
+        for field in ('stats', 'episodes', 'final_arm', 'final_state'):
+            assert np.array_equal(getattr(x, field), getattr(y, field)), field
+
+
+def _planar_as_chain(**changes):
+    """The paper's arm (urdf/arm.urdf) as a chain, with the planar preset's values: objects
+    in the plane z = 0 around the base, no floor in reach, the same disc and scales."""
+    base = config.preset('ED', **changes)
+    values = {'arm': 'chain', 'robot_description': os.path.join(ROOT, 'urdf', 'arm.urdf'),
+              'base_link': '', 'tip_link': '', 'tool_offset': [], 'joint_limits': '',
+              'q0': [base.alpha0, math.pi - base.beta0], 'joint_margin': 0.05,
+              'floor_z': -10.0, 'floor_margin': 0.1, 'disc_x': 0.0, 'disc_y': 0.0,
+              'disc_z': 0.0, 'r_area': base.r_area, 's_R': base.s_R, **changes}
+    return base, config.resolve([config.Layer('planar as chain', values)]).params
+
+
+@pytest.mark.parametrize('integrator', ['euler', 'rk4'])
+def test_the_papers_arm_through_the_chain_path_reproduces_the_planar_path(integrator):
+    """Item 8: shoulder_joint = alpha, elbow_joint = pi - beta (urdf/arm.urdf), hence
+    v_elbow = -v_beta (T is odd); the same trajectory to 1e-9 over 10^3 steps."""
+    base, chain = _planar_as_chain(integrator=integrator, seed=3)
+    a = Ensemble([base], trace_every=1, trace_rows=1000)
+    b = Ensemble([chain], trace_every=1, trace_rows=1000)
+    a.advance(1000)
+    b.advance(1000)
+    ta, tb = a.results()[0].trace, b.results()[0].trace
+    alpha, beta, va, vb = ta[:, 1], ta[:, 2], ta[:, 3], ta[:, 4]
+    assert np.abs(tb[:, 1] - alpha).max() < 1e-9
+    assert np.abs(tb[:, 2] - (math.pi - beta)).max() < 1e-9
+    assert np.abs(tb[:, 3] - va).max() < 1e-9 and np.abs(tb[:, 4] + vb).max() < 1e-9
+    assert np.abs(ta[:, 5] - tb[:, 5]).max() < 1e-9     # the variant's state (ED's f0)
+    moved = np.abs(alpha - alpha[0]).max() + np.abs(beta - beta[0]).max()
+    assert moved > 0.1                                   # the arm did go somewhere
+
+
+def test_a_robot_preset_composes_with_a_variant():
+    tp = robot('ur5', 'TP')
+    assert tp.variant == 'TP' and tp.kappa_v == config.preset('TP').kappa_v
+    assert tp.arm == 'chain' and tp.r_area == robot('ur5').r_area and tp.disc_x > 0
+    assert len(tp.q0) == 6
+
+
+@pytest.mark.parametrize('change,match', [
+    ({'robot_description': '<robot name="x"><link name="a"/>'}, 'robot_description'),
+    ({'robot_description': '/no/such.urdf'}, 'robot_description'),
+    ({'q0': [0.0, 0.0]}, "'q0' has 2 numbers: allowed exactly one per joint"),
+    ({'q0': [0.0, 0.0, 7.0, 0.0, 0.0, 0.0]}, "joint 'elbow_joint' at 7.0 is outside"),
+    ({'disc_x': 3.0}, 'out of the arm.s reach'),
+    ({'joint_margin': 0.001}, 'below dt kappa_v'),
+    ({'disc_z': -0.5}, 'below floor_z'),
+])
+def test_bad_robot_input_is_one_line_naming_the_parameter(change, match):
+    with pytest.raises(ParameterError, match=match) as err:
+        robot('ur5', **change)
+    assert '\n' not in str(err.value)
+
+
+def test_the_chains_gradient_matches_central_differences():
+    """dU/dq = J^T dU/dr (core/kernels.py) against central differences of U, Eq. (3), on
+    the UR5 at 20 configurations within its limits (seed 4), objects in its disc."""
+    from arm_selforg.core.kernels import evaluate
+    prm = robot('ur5')
+    chain = chain_of(prm)
+    rng = np.random.default_rng(4)
+    names = [f'dU_{j}' for j in chain.names]
+    for _ in range(20):
+        q = rng.uniform(-2.5, 2.5, chain.n)
+        tx, ty = rng.uniform(-prm.r_area, prm.r_area, (2, prm.n_targets)) / 1.5
+
+        def U(qq):
+            return evaluate(prm, list(qq) + [0.0] * chain.n, [0.0], tx, ty)['U']
+        res = evaluate(prm, list(q) + [0.0] * chain.n, [0.0], tx, ty)
+        h = 1e-6
+        for k, name in enumerate(names):
+            e = np.zeros(chain.n)
+            e[k] = h
+            fd = (U(q + e) - U(q - e)) / (2 * h)
+            assert abs(res[name] - fd) < 1e-6 * max(1.0, abs(fd)), (k, res[name], fd)
