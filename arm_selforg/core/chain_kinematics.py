@@ -46,38 +46,38 @@ def _joint_matrices(chain: Chain):
 
 def fk_jacobian(chain: Chain, Q) -> tuple[np.ndarray, np.ndarray]:
     """The hand r (n, 3) (m, base frame) and the Jacobian J (n, 3, N) at the configurations
-    Q (n, N) (rad, m for prismatic joints); numpy, vectorised over the n configurations."""
+    Q (n, N) (rad, m for prismatic joints); numpy, vectorised over the n configurations, which
+    run along the last axis inside (R[i, m] is a row of n numbers): per joint one product of
+    the joint's constants [Ro a | t | M2 | M0 | M1]^T with the rotations, then
+    R = R M2 + cos q R M0 + sin q R M1."""
     Q = np.asarray(Q, dtype=np.float64)
     if Q.ndim != 2 or Q.shape[1] != chain.n:
         raise ValueError(f'Q: shape {Q.shape}, expected (n, {chain.n}) for the joints '
                          f'{list(chain.names)}')
     n = Q.shape[0]
-    R = None                                            # the base's identity, kept implicit
-    p = np.zeros((n, 3))
-    origins, axes = np.empty((n, 3, chain.n)), np.empty((n, 3, chain.n))
+    Qt = np.ascontiguousarray(Q.T)
+    R = np.broadcast_to(np.eye(3)[:, :, None], (3, 3, n))
+    p = np.zeros((3, n))
+    J = np.empty((3, chain.n, n))
+    origins = {}
     for k, (prismatic, t, Ro, Ro_a, M2, M0, M1) in enumerate(_joint_matrices(chain)):
-        if R is None:
-            p = p + t
-            z = np.broadcast_to(Ro_a, (n, 3))
-        else:
-            p = p + R @ t
-            z = R @ Ro_a
-        axes[:, :, k] = z
+        consts = np.column_stack([Ro_a, t] + ([Ro] if prismatic else [M2, M0, M1]))
+        X = np.matmul(consts.T, R)              # X[i, c] = sum_m R[i, m] consts[m, c]
+        J[:, k] = X[:, 0]                       # z_k; a revolute column is replaced below
+        p = p + X[:, 1]
         if prismatic:
-            p = p + z * Q[:, k, None]
-            R = np.broadcast_to(Ro, (n, 3, 3)) if R is None else R @ Ro
+            p = p + X[:, 0] * Qt[k]
+            R = X[:, 2:5]
         else:
-            origins[:, :, k] = p
-            c, s = np.cos(Q[:, k])[:, None, None], np.sin(Q[:, k])[:, None, None]
-            B = M2 + c * M0 + s * M1
-            R = B if R is None else R @ B
-    r = p + R @ np.array(chain.tip_point)
-    J = axes.copy()
-    revolute = [k for k, j in enumerate(chain.joints) if j.type != 'prismatic']
-    if revolute:
-        J[:, :, revolute] = np.cross(axes[:, :, revolute], r[:, :, None] - origins[:, :, revolute],
-                                     axis=1)
-    return r, J
+            origins[k] = p
+            R = X[:, 2:5] + np.cos(Qt[k]) * X[:, 5:8] + np.sin(Qt[k]) * X[:, 8:11]
+    r = p + np.matmul(np.array(chain.tip_point)[None, :], R)[:, 0]
+    for k, pk in origins.items():
+        z, d = J[:, k].copy(), r - pk
+        J[0, k] = z[1] * d[2] - z[2] * d[1]
+        J[1, k] = z[2] * d[0] - z[0] * d[2]
+        J[2, k] = z[0] * d[1] - z[1] * d[0]
+    return np.ascontiguousarray(r.T), np.ascontiguousarray(J.transpose(2, 0, 1))
 
 
 # --- compiled: one straight-line scalar function per chain --------------------------------
