@@ -23,7 +23,7 @@ ROBOTS = os.path.join(REPO, 'urdf', 'robots')
 ARM = os.path.join(REPO, 'urdf', 'arm.urdf')
 
 CHAINS = {
-    # name: (file, tip_link, tool offset in the tip frame (m))
+    # name: (file, tip_link, tool offset in the tip frame (m)[, base_link])
     'ur5': (os.path.join(ROBOTS, 'ur5.urdf'), 'tool0', (0.01, -0.02, 0.15)),
     'panda': (os.path.join(ROBOTS, 'panda.urdf'), 'panda_hand_tcp', (0.0, 0.0, 0.0)),
     'xarm7': (os.path.join(ROBOTS, 'xarm7.urdf'), None, (0.0, 0.03, 0.1)),
@@ -31,14 +31,16 @@ CHAINS = {
     # a prismatic joint at the end: the Panda's left finger (8 joints)
     'panda_finger': (os.path.join(ROBOTS, 'panda.urdf'), 'panda_leftfinger', (0.0, 0.01, 0.0)),
     'planar': (ARM, None, (0.0, 0.0, 0.0)),
+    # a base that is not the root: the UR5 from its shoulder link on (5 joints)
+    'ur5_shoulder': (os.path.join(ROBOTS, 'ur5.urdf'), 'tool0', (0.0, 0.0, 0.1), 'shoulder_link'),
 }
 TOL_MUJOCO = 1e-9       # m, m/rad: the bound
 TOL_PATHS = 1e-12       # numpy against compiled
 
 
 def chain_of(name):
-    path, tip, tool = CHAINS[name]
-    return read_chain(path, tip_link=tip, tool_offset=tool)
+    path, tip, tool, *base = CHAINS[name]
+    return read_chain(path, base_link=(base or [None])[0], tip_link=tip, tool_offset=tool)
 
 
 def configurations(chain, n, seed, margin=0.0):
@@ -84,7 +86,7 @@ def mujoco_fk(path, chain, Q):
     jacp = np.zeros((3, model.nv))
     r, J = np.empty((len(Q), 3)), np.empty((len(Q), 3, chain.n))
     for i, q in enumerate(Q):
-        data.qpos[:] = 0.0
+        data.qpos[:] = 0.3          # joints outside the chain too: a base link can move
         data.qpos[qadr] = q
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
@@ -152,7 +154,8 @@ def test_the_robot_files_are_installed_with_their_licence(monkeypatch):
 
 
 # --- against MuJoCo ---------------------------------------------------------------------
-@pytest.mark.parametrize('name', ['ur5', 'panda', 'xarm7', 'so101', 'panda_finger', 'planar'])
+@pytest.mark.parametrize('name', ['ur5', 'panda', 'xarm7', 'so101', 'panda_finger', 'planar',
+                                  'ur5_shoulder'])
 def test_fk_and_jacobian_agree_with_mujoco_and_between_paths(name):
     c = chain_of(name)
     Q = configurations(c, 1000, seed=11)
