@@ -208,6 +208,18 @@ def test_kin_source_folds_exact_zeros_and_ones():
     assert src.count(' * ') < 250
 
 
+def test_names_do_not_enter_the_key_or_the_source():
+    """Renamed joints and links (even to text that would end a string literal): the same key
+    and the same generated code; only numbers from the URDF reach exec."""
+    odd = 'e\\"""x' + "'''"
+    xml = odd.replace('"', '&quot;')
+    renamed = read_chain(_arm_text().replace('elbow_joint', xml).replace('forearm', xml + 'f')
+                         .replace('"hand"', f'"{xml}h"'))
+    assert renamed.names[1] == odd and renamed.tip_link == odd + 'h'
+    assert renamed.key == chain_of('planar').key
+    assert kinematics_source(renamed) == kinematics_source(chain_of('planar'))
+
+
 def test_kin_returns_3_plus_3n_floats_column_major():
     c = chain_of('panda')
     q = tuple(configurations(c, 1, seed=3)[0])

@@ -151,7 +151,9 @@ def kinematics_source(chain: Chain, name: str = 'kin') -> str:
     """Python source of ``name(q)``: q a tuple of N float64 (rad, m) -> the flat tuple
     (r_x, r_y, r_z, J[0,0], J[1,0], J[2,0], J[0,1], J[1,1], J[2,1], ...): the hand (m, base
     frame), then J column by column (column k = dr/dq_k), 3 + 3N floats. Straight-line code
-    calling ``sincos`` once per revolute joint; the chain's constants are float literals."""
+    calling ``sincos`` once per revolute joint; the chain's constants are float literals. Only
+    numbers enter the source (no names from the URDF): the same ``chain.key``, the same
+    source."""
     code = _Code()
     one, zero = 1.0, 0.0
     R = [[one if i == k else zero for k in range(3)] for i in range(3)]
@@ -191,8 +193,8 @@ def kinematics_source(chain: Chain, name: str = 'kin') -> str:
             out += _cross(code, z, d)
     body = '\n'.join(code.lines)
     items = ', '.join(code.text(v) for v in out)
-    return (f'def {name}(q):\n    """{chain.tip_link} of {chain.base_link}: '
-            f'{_COLUMN_MAJOR}"""\n{body}\n    return ({items})\n')
+    return (f'def {name}(q):\n    """{_COLUMN_MAJOR} (generated)"""\n{body}\n'
+            f'    return ({items})\n')
 
 
 def compiled_kinematics(chain: Chain, family):
