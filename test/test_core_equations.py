@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from arm_selforg.core import equations as eq
+from arm_selforg.core.arms.planar import hand
 from arm_selforg.core.config import preset
 from arm_selforg.core.engine import Ensemble, run, run_many
 from arm_selforg.core.following import FollowingTracker
@@ -19,7 +20,7 @@ def _potential(params, alpha, beta, tx, ty, bias=None):
 
 
 def hand_position(a, b, l1=1.0, l2=1.0):
-    return eq.hand(a, b, l1, l2)[:2]
+    return hand(a, b, l1, l2)[:2]
 
 
 @pytest.mark.parametrize('n', [1, 3, 8])
@@ -87,7 +88,7 @@ def test_reach_and_kinematics():
     assert hand_position(0.7, 0.0) == pytest.approx((0.0, 0.0), abs=1e-15)
     # the Jacobian is the derivative of the hand position
     a, b, h = 0.4, 2.2, 1e-7
-    j = eq.hand(a, b, 1.0, 1.0)[2:]
+    j = hand(a, b, 1.0, 1.0)[2:]
     hp = hand_position
     da = np.subtract(hp(a + h, b), hp(a - h, b)) / (2 * h)
     db = np.subtract(hp(a, b + h), hp(a, b - h)) / (2 * h)
@@ -98,15 +99,16 @@ def test_squashing_function():
     assert eq.squash(0.0, 2.8, 1.0) == 0.0
     assert eq.squash(50.0, 2.8, 1.0) == pytest.approx(2.8)
     assert eq.squash(-0.1, 4.0, 2.0) == pytest.approx(4.0 * math.tanh(-0.05), rel=1e-15)
-    # one object's well: T^2 and its slope g = d(T^2)/dR / R, finite at R = 0
-    t2, g = eq.well(0.0, 0.0, 0.0, 1.0, 1.0)
+    # one object's well: T^2 and its slope g = d(T^2)/dR / R, finite at R = 0 (the well
+    # takes the squared distance |r - m|^2)
+    t2, g = eq.well(0.0, 0.0, 1.0, 1.0)
     assert t2 == 0.0 and g == 2.0
     R = 0.3
-    t2, g = eq.well(R, 0.0, 0.0, 1.0, 1.0)
+    t2, g = eq.well(R * R, 0.0, 1.0, 1.0)
     assert t2 == pytest.approx(math.tanh(R) ** 2, rel=1e-15)
     assert g * R == pytest.approx(2 * math.tanh(R) * (1 - math.tanh(R) ** 2), rel=1e-14)
     # Eq. (10): the bias enters as R -> sqrt(R^2 + b^2)
-    assert eq.well(0.3, 0.0, 0.4, 1.0, 1.0)[0] == pytest.approx(math.tanh(0.5) ** 2, rel=1e-15)
+    assert eq.well(0.3 ** 2, 0.4, 1.0, 1.0)[0] == pytest.approx(math.tanh(0.5) ** 2, rel=1e-15)
 
 
 @pytest.mark.parametrize('motion', ['M-PV', 'M-CV'])
