@@ -61,11 +61,15 @@ class Stepper:
         self.f_limit = limit_of(params)
 
     def warm_up(self) -> None:
-        """Compile (or load from the cache) the step now, on a throw-away copy of the state:
-        a node must not spend its first step's time compiling."""
+        """Compile (or load from the cache) everything a step calls now, on a throw-away copy
+        of the state: the step, and the joint speeds and hand position a node publishes with
+        it (compiled on first call, about 1 s: a real-time node counted it as a stall and
+        skipped about 100 steps). A node must not spend its first step's time compiling."""
         copy = Stepper(self.params)
         n = self.params.n_targets
         copy.advance(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
+        copy.joint_speeds()
+        copy.hand()
 
     def trial(self, params: Params, steps: int, tx, ty, vx, vy) -> int | None:
         """Step a copy of this arm ``steps`` times with ``params``, the objects held at (tx, ty)
