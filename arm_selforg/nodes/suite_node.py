@@ -4,6 +4,7 @@ throttled warnings and callbacks that end quietly at shutdown."""
 from __future__ import annotations
 
 import functools
+import inspect
 import time
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -36,6 +37,9 @@ class QuietNode(Node):
             except Exception:
                 if context.ok():
                     raise
+        # the EventsExecutor reads a timer callback's signature on every call: computed once
+        # here (unwrapping functools.wraps each tick cost about 20-50 us of a 100 Hz tick)
+        guarded.__signature__ = inspect.signature(callback)
         return guarded
 
     def create_timer(self, timer_period_sec, callback, *args, **kwargs):
