@@ -16,7 +16,7 @@ from rclpy.executors import ExternalShutdownException
 
 from ..core.params import ParameterError
 from . import PENDING
-from .executor import ros_executor
+from .executor import ros_executor, spin_for
 
 DESTROY_WAIT_S = 5.0
 """The longest a node's exit waits for rclpy to release its handle (:func:`destroy_bounded`)."""
@@ -112,13 +112,13 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
         node = factory()
         executor = ros_executor(executor_kind)
         executor.add_node(node)
-        # spin_once in a loop: EventsExecutor.spin() does not return on SIGINT/SIGTERM here
+        # in slices of 0.1 s: EventsExecutor.spin() does not return on SIGINT/SIGTERM here
         context = node.context
         if pending:
             context.try_shutdown()
         while context.ok():
             try:
-                executor.spin_once(timeout_sec=0.1)
+                spin_for(executor, 0.1)
             except Exception:
                 if context.ok():
                     raise
