@@ -44,6 +44,22 @@ class RealtimePacer:
             return 1
         return max(behind, 0)
 
+    def may_step(self, now_ns: int, step: int) -> bool:
+        """Paced by measurements (an external arm: one step per joint_states message at
+        most): whether the arm at ``step`` may take the next step at ``now_ns``, i.e. it is
+        less than one step ahead of real time. A lag of more than ``max_burst`` steps (a
+        driver slower than 1 / dt, or a stall) is re-anchored and counted in ``skipped``."""
+        if self.anchor is None:
+            self.reanchor(now_ns, step)
+        t0, k0 = self.anchor
+        ahead = (step - k0) - (now_ns - t0) * 1e-9 * self.rtf / self.dt
+        if ahead >= 1.0:
+            return False
+        if ahead < -self.max_burst:
+            self.skipped += int(-ahead)
+            self.reanchor(now_ns, step)
+        return True
+
 
 MAX_AHEAD = 20_000
 """Lockstep: inputs stamped more steps than this ahead of the arm are dropped (twice the

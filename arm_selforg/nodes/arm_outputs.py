@@ -4,7 +4,10 @@
 (T(v_alpha), -T(v_beta)) rad/s at the start of the step), ``hand`` (m, base frame),
 ``controller/internals`` (:mod:`arm_selforg.graph.internals`) and, for an external arm,
 ``forward_velocity_controller/commands`` (joint velocities in ``joints`` order, rad/s, for a
-ros2_control velocity controller). Messages are built once and refilled each step.
+ros2_control velocity controller). Messages are built once and refilled each step, in place.
+A topic without a matched reader is not published (all of them are volatile: a reader that
+matches later would not get the message either), so the cost of a step is that of the topics
+someone reads (:meth:`ArmOutputs.wanted`).
 """
 from __future__ import annotations
 
@@ -36,6 +39,9 @@ class ArmOutputs:
         self.pub_hand = pub(PointStamped, T.TOPIC_HAND, stream)
         self.pub_int = pub(Float64MultiArray, T.TOPIC_INTERNALS, stream)
         self.js = JointState(name=list(joints))
+        self.js.position = array('d', (0.0, 0.0))      # refilled in place each step
+        self.js.velocity = array('d', (0.0, 0.0))
+        self.cmd = Float64MultiArray(data=array('d', (0.0, 0.0)))
         self.hand_msg = PointStamped()
         self.hand_msg.header.frame_id = node.frame
         label = internals.labels(state_names, n_targets)
@@ -43,24 +49,38 @@ class ArmOutputs:
         self.int_msg.layout.dim = [MultiArrayDimension(label=','.join(label), size=len(label),
                                                        stride=len(label))]
 
-    def publish(self, stamp, k: int, angles, rates, hand, obs, state, params) -> None:
+    def wanted(self) -> tuple[bool, bool, bool]:
+        """Which of joint_states, hand and internals have a matched reader now (about 2 us
+        each): the controller computes and publishes only those."""
+        return (self.pub_js is not None and self.pub_js.get_subscription_count() > 0,
+                self.pub_hand.get_subscription_count() > 0,
+                self.pub_int.get_subscription_count() > 0)
+
+    def publish(self, stamp, k: int, angles, rates, hand, obs, state, params,
+                wanted=(True, True, True)) -> None:
         """Step ``k``: joint ``angles`` (alpha, beta) rad and squashed ``rates`` (rad/s) at its
-        start, ``hand`` (x, y) m, the Stepper's observation ``obs`` and pre-step ``state``."""
-        velocities = T.joint_velocities_from_rates(*rates)
-        if self.pub_js is not None:
+        start, ``hand`` (x, y) m, the Stepper's observation ``obs`` and pre-step ``state``;
+        ``wanted`` (from :meth:`wanted`) says which of joint_states, hand and internals to
+        publish (the values of the others may be None). Commands go out for every step."""
+        js, to_hand, to_int = wanted
+        velocities = T.joint_velocities_from_rates(*rates) if rates is not None else None
+        if js:
             self.js.header.stamp = stamp
-            self.js.position = T.joint_positions_from_angles(*angles)
-            self.js.velocity = velocities
+            self.js.position[0], self.js.position[1] = T.joint_positions_from_angles(*angles)
+            self.js.velocity[0], self.js.velocity[1] = velocities
             self.send(self.pub_js, self.js)
         if self.pub_cmd is not None:
-            self.send(self.pub_cmd, Float64MultiArray(data=array('d', velocities)))
-        self.hand_msg.header.stamp = stamp
-        self.hand_msg.point.x, self.hand_msg.point.y = hand
-        self.send(self.pub_hand, self.hand_msg)
-        self.int_msg.data = array('d', internals.encode(
-            stamp.sec + stamp.nanosec * 1e-9, k, obs.U, obs.f, obs.v_arm, params.E_t,
-            params.v_tar_max, obs.nearest, state, obs.distances, f_limit=obs.f_limit))
-        self.send(self.pub_int, self.int_msg)
+            self.cmd.data[0], self.cmd.data[1] = velocities
+            self.send(self.pub_cmd, self.cmd)
+        if to_hand:
+            self.hand_msg.header.stamp = stamp
+            self.hand_msg.point.x, self.hand_msg.point.y = hand
+            self.send(self.pub_hand, self.hand_msg)
+        if to_int:
+            self.int_msg.data = array('d', internals.encode(
+                stamp.sec + stamp.nanosec * 1e-9, k, obs.U, obs.f, obs.v_arm, params.E_t,
+                params.v_tar_max, obs.nearest, state, obs.distances, f_limit=obs.f_limit))
+            self.send(self.pub_int, self.int_msg)
 
     def command_zero(self) -> None:
         """Zero joint velocity to the external arm."""

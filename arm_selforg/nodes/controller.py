@@ -7,12 +7,16 @@ it (joint_states, hand, internals, or commands for an external arm). Also publis
 
 Time (:mod:`arm_selforg.graph.pacing`): ``lockstep`` takes step k as soon as the targets
 stamped k * dt are in (bit-identical runs); ``realtime`` paces the steps on the steady clock.
-External arm: the measured joint angles replace the integrated ones before each step; stale or
-malformed joint_states command zero velocity, with a throttled warning. In lockstep the step
+External arm: the measured joint angles replace the integrated ones before each step; in real
+time each joint_states message takes the next step at once (one step per message, paced to real
+time), so the command answers it without waiting for a timer; stale or malformed joint_states
+command zero velocity, with a throttled warning. In lockstep the step
 also waits for the joint_states stamped k * dt (from a driver that steps on each command:
 mujoco_arm_driver in lockstep), so runs through a physical arm are deterministic too.
 """
 from __future__ import annotations
+
+import time
 
 import numpy as np
 from rosgraph_msgs.msg import Clock
@@ -31,6 +35,9 @@ from .suite_node import SuiteNode
 
 CLOCK_EVERY = 10
 """Lockstep publishes /clock every this many steps and whenever it waits for targets."""
+EXTERNAL_WATCH_S = 0.05
+"""External arm in real time: how often (s) the controller checks for stale joint_states (at
+most half of joint_states_timeout); its steps come with the joint_states themselves."""
 TRIAL_STEPS = 1000
 """A live model change is tried first on a copy of the arm for this many steps (10 s at the
 paper's dt), the objects held where they are: refused if the numbers go non-finite."""
@@ -58,7 +65,11 @@ class Controller(SuiteNode):
         self.pub_clock = self.create_publisher(
             Clock, T.TOPIC_CLOCK, qos_stream(history_depth(steps_per_s))) \
             if cfg['publish_clock'] else None
+        self.clock_msg = Clock()
+        self.clock_step = -1            # the step of the last /clock published
         self.last_objects = None        # the objects of the last step (a change's trial)
+        self.zero_v = np.zeros(prm.n_targets)    # object velocity of an external arm (m/s)
+        self.resume = True              # external: the next measurement re-anchors the pacer
         self.started = self.finished = False
         self.progress_mark = -1
         if self.lockstep:
@@ -106,12 +117,17 @@ class Controller(SuiteNode):
 
     def publish_clock(self, step):
         if self.pub_clock is not None:
-            self.pub_clock.publish(Clock(clock=stamp_ns(step * self.dt_ns)))
+            self.clock_msg.clock = stamp_ns(step * self.dt_ns)
+            self.pub_clock.publish(self.clock_msg)
+            self.clock_step = step
 
     def do_step(self, tx, ty, vx, vy) -> bool:
         arm, k = self.arm, self.arm.step
-        angles, state = (float(arm.arm[0]), float(arm.arm[1])), arm.state.copy()
-        rates, hand = arm.joint_speeds(), arm.hand()
+        wanted = self.out.wanted()      # what has readers: only that is computed and sent
+        angles = (float(arm.arm[0]), float(arm.arm[1]))
+        state = arm.state.copy() if wanted[2] else None
+        rates = arm.joint_speeds() if wanted[0] or self.external else None
+        hand = arm.hand() if wanted[1] else None
         self.last_objects = (tx, ty, vx, vy)
         obs = arm.advance(tx, ty, vx, vy)
         if obs is None:
@@ -122,7 +138,9 @@ class Controller(SuiteNode):
             self.warn('runaway', f'step {k}: f = {obs.f:.4g} 1/s is below the stability limit '
                       f'{obs.f_limit:.4g} 1/s of the scheme: the arm jitters (runaway, '
                       'arm_selforg.core.stability)', 10.0)
-        self.out.publish(self._stamp(k), k, angles, rates, hand, obs, state, self.params)
+        if any(wanted) or self.external:
+            self.out.publish(self._stamp(k), k, angles, rates, hand, obs, state, self.params,
+                             wanted)
         return True
 
     def lockstep_watchdog(self):
@@ -137,30 +155,42 @@ class Controller(SuiteNode):
         self.progress_mark = self.arm.step
 
     def run_lockstep(self):
+        """Take every step whose inputs are in: those of the targets messages delivered so far
+        too (:meth:`ControllerInputs.take_pending`), then tell /clock where the arm waits."""
         if not (self.started and self.lockstep):
             return
-        while self.inputs.queue.ready(self.arm.step) and not self._limit_reached() and \
-                (not self.external or self.inputs.by_step.ready(self.arm.step)):
+        inputs = self.inputs
+        while not self._limit_reached():
+            k = self.arm.step
+            if not inputs.queue.ready(k):
+                inputs.take_pending(k)
+            if not (inputs.queue.ready(k) and (not self.external or inputs.by_step.ready(k))):
+                break
             if self.external:
-                self.arm.arm[0], self.arm.arm[1] = self.inputs.by_step.take(self.arm.step)
-            if not self.do_step(*self.inputs.queue.take(self.arm.step)):
+                self.arm.arm[0], self.arm.arm[1] = inputs.by_step.take(k)
+            if not self.do_step(*inputs.queue.take(k)):
                 return
             if self.arm.step % CLOCK_EVERY == 0:
                 self.publish_clock(self.arm.step)
-        self.publish_clock(self.arm.step)   # waiting for the next targets: say where we are
+        if self.clock_step != self.arm.step:
+            self.publish_clock(self.arm.step)   # waiting for the next inputs: say where we are
 
     def _start_timer(self):
         period = max(self.params.dt / self.cfg['real_time_factor'], 0.001)
         self.pacer = RealtimePacer(self.params.dt, self.cfg['real_time_factor'], period,
                                    max_burst=1 if self.external else 10)
-        self.timer = self.create_timer(period, self.on_timer, clock=self.steady)
+        # an external arm steps on its joint_states (on_measurement); the timer only watches
+        # for stale ones (and commands zero velocity then)
+        watch = max(period, min(EXTERNAL_WATCH_S, self.cfg['joint_states_timeout'] / 2))
+        self.timer = self.create_timer(watch if self.external else period, self.on_timer,
+                                       clock=self.steady)
 
     def on_timer(self):
-        now = self.steady.now().nanoseconds
+        now = time.monotonic_ns()       # the steady clock (CLOCK_MONOTONIC), without rclpy
         if self._limit_reached():
             return
         if self.external:
-            return self.external_tick(now)
+            return self.external_watch(now)
         objects = self.inputs.targets.get()
         if objects is None:
             self.warn('waiting', 'waiting for targets', 5.0)
@@ -175,18 +205,34 @@ class Controller(SuiteNode):
             self.warn('behind', f'cannot keep up with real time: resynced, '
                       f'{self.pacer.skipped} steps skipped so far', 5.0)
 
-    def external_tick(self, now):
+    def external_watch(self, now):
+        """External arm in real time: zero velocity while its joint_states are stale or
+        missing or no targets came yet."""
         why = self.inputs.measured.why_not(now, self.cfg['joint_states_timeout'])
-        objects = self.inputs.targets.get()
-        if why or objects is None:
+        if why or self.inputs.targets.get() is None:
             self.warn('zero velocity', f'{why or "no targets yet"}: commanding zero velocity')
             self.out.command_zero()
-            return self.pacer.reanchor(now, self.arm.step)
-        if self.pacer.due(now, self.arm.step) == 0:
+            self.resume = True
+
+    def on_measurement(self, now):
+        """External arm in real time: a good joint_states message came at steady ``now`` (ns).
+        The arm takes its next step at once with the measured angles and sends the command,
+        unless it is a whole step ahead of real time (:meth:`RealtimePacer.may_step`): the
+        measurements pace the arm, as a ros2_control controller is updated after each read
+        (one step per message at most; a driver slower than 1 / dt slows the model, counted
+        as skipped steps)."""
+        if self._limit_reached() or self.lockstep:
+            return
+        objects = self.inputs.targets.get()
+        if objects is None:
+            return                      # the watch commands zero velocity
+        if self.resume:                 # after zero velocity: real time from this message
+            self.pacer.reanchor(now, self.arm.step)
+            self.resume = False
+        if not self.pacer.may_step(now, self.arm.step):
             return
         self.arm.arm[0], self.arm.arm[1] = self.inputs.measured.angles[:2]
-        zero = np.zeros(self.params.n_targets)
-        if self.do_step(objects[0], objects[1], zero, zero):
+        if self.do_step(objects[0], objects[1], self.zero_v, self.zero_v):
             self.publish_clock(self.arm.step)
 
 

@@ -4,8 +4,11 @@ suite's base frame) and, for an external arm, its measured joint_states. Bad inp
 with a throttled warning naming the field."""
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from geometry_msgs.msg import PoseArray
+from rclpy.exceptions import InvalidHandle
 from sensor_msgs.msg import JointState
 
 from ..graph import topics as T
@@ -27,23 +30,48 @@ class ControllerInputs:
         self.targets = LatestTargets(node.params.n_targets)
         self.measured = MeasuredArm()
         self.by_step = LockstepArm()
-        node.create_subscription(PoseArray, T.TOPIC_TARGETS, self.on_targets, qos_latched(1000))
+        self.sub_targets = node.create_subscription(PoseArray, T.TOPIC_TARGETS, self.on_targets,
+                                                    qos_latched(1000))
         if node.external:
             node.create_subscription(JointState, T.TOPIC_JOINT_STATES, self.on_joint_states,
                                      qos_lossless() if node.lockstep else qos_stream(10))
 
     def on_targets(self, msg):
+        if self.put_targets(msg):
+            self.on_ready()
+
+    def take_pending(self, step: int) -> None:
+        """Lockstep: take the targets messages already delivered to us, without a round
+        through the executor, until those of ``step`` are in (or none is left). The
+        controller steps through them in one go and tells /clock only when it really waits
+        (a /clock per step cost a fifth of its time and woke the targets and metrics nodes
+        every step)."""
+        sub = self.sub_targets
+        try:
+            with sub.handle:
+                while not self.queue.ready(step):
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if got is None:
+                        return
+                    self.put_targets(got[0])
+        except InvalidHandle:       # shutting down
+            return
+
+    def put_targets(self, msg) -> bool:
+        """Check and keep one targets message; True when it is a lockstep step's (the
+        controller may step), False when ignored or in real time."""
         node = self.node
         if msg.header.frame_id != node.frame:
-            return node.warn('targets frame ' + msg.header.frame_id, f'targets in frame '
-                             f'{msg.header.frame_id!r} '
-                             f'(header.frame_id): ignored, allowed only {node.frame!r} (the '
-                             'arm has no TF lookup)')
+            node.warn('targets frame ' + msg.header.frame_id, f'targets in frame '
+                      f'{msg.header.frame_id!r} (header.frame_id): ignored, allowed only '
+                      f'{node.frame!r} (the arm has no TF lookup)')
+            return False
         try:
             tx, ty = target_positions([p.position.x for p in msg.poses],
                                       [p.position.y for p in msg.poses], node.params.n_targets)
         except InputError as exc:
-            return node.warn(exc.key, f'{exc}: ignored')
+            node.warn(exc.key, f'{exc}: ignored')
+            return False
         reach = node.params.r_area + node.params.L
         if (np.hypot(tx, ty) > reach).any():
             node.warn('targets far', f'targets out of the workspace (beyond r_area + L = '
@@ -52,19 +80,18 @@ class ControllerInputs:
         if node.lockstep:
             step, rest = divmod(ns, node.dt_ns)
             if rest:
-                return node.warn('targets stamp', f'targets stamped {ns} ns, not a multiple of '
-                                 'dt: ignored')
+                node.warn('targets stamp', f'targets stamped {ns} ns, not a multiple of dt: '
+                          'ignored')
+                return False
             verdict = self.queue.put(step, tx, ty, node.arm.step)
             if verdict == 'ahead':
-                return node.warn('targets ahead', f'targets header.stamp is step {step}, more '
-                                 f'than {MAX_AHEAD} steps ahead of the arm (step '
-                                 f'{node.arm.step}): ignored')
-            if verdict == 'ok':
-                self.on_ready()
-            return
+                node.warn('targets ahead', f'targets header.stamp is step {step}, more than '
+                          f'{MAX_AHEAD} steps ahead of the arm (step {node.arm.step}): ignored')
+            return verdict == 'ok'
         if not self.targets.put(tx, ty, ns):
             node.warn('targets back', 'targets header.stamp jumped back: taken, the object '
                       'velocity estimate restarts from it')
+        return False
 
     def on_joint_states(self, msg):
         node = self.node
@@ -82,8 +109,10 @@ class ControllerInputs:
                 if verdict == 'ok':
                     self.on_ready()
                 return
-            verdict = self.measured.put(a, b, ns_of(msg.header.stamp),
-                                        node.steady.now().nanoseconds)
+            now = time.monotonic_ns()       # the steady clock (CLOCK_MONOTONIC)
+            verdict = self.measured.put(a, b, ns_of(msg.header.stamp), now)
+            if verdict != 'held':
+                node.on_measurement(now)
             if verdict != 'ok':
                 node.warn('js jump', 'joint_states stamp jumped by more than 1 s: ' + (
                     'ignored unless the next one continues from it' if verdict == 'held'
