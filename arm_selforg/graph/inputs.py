@@ -6,6 +6,7 @@ topic's field and what was expected; the nodes log it (throttled) and keep runni
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 
@@ -58,3 +59,38 @@ def joint_command(data, joints) -> list[float]:
     if not all(math.isfinite(v) for v in values):
         raise InputError('command with NaN/inf ignored', 'command values')
     return values
+
+
+CDR_LE = b'\x00\x01'
+"""The encapsulation of little-endian plain CDR (XCDR1), what Fast DDS writes here."""
+
+
+def pose_array_from_cdr(raw: bytes) -> tuple[str, int, np.ndarray, np.ndarray]:
+    """(frame_id, stamp ns, x, y) of a serialized geometry_msgs/PoseArray in little-endian
+    CDR (the first two bytes :data:`CDR_LE`; ValueError for another encapsulation, which the
+    caller deserializes the slow way), without building a Python object per pose: the
+    positions are read straight from the bytes (m, the same doubles). Truncated or
+    inconsistent bytes raise :class:`InputError`."""
+    if raw[:2] != CDR_LE:
+        raise ValueError('not little-endian CDR')
+    body = memoryview(raw)[4:]          # offsets and alignment count from here
+    try:
+        sec, nanosec, length = _HEAD.unpack_from(body, 0)
+        end = 12 + length
+        if length < 1 or end > len(body) or body[end - 1] != 0:
+            raise InputError('targets with a malformed header.frame_id', 'cdr')
+        frame = bytes(body[12:end - 1]).decode('utf-8')
+        at = (end + 3) & ~3
+        (n,) = _COUNT.unpack_from(body, at)
+        at = (at + 4 + 7) & ~7
+        if n and at + 56 * n > len(body):
+            raise InputError(f'targets with {n} poses in {len(body)} bytes', 'cdr')
+        poses = np.frombuffer(body, dtype='<f8', count=7 * n, offset=at).reshape(n, 7) if n \
+            else np.zeros((0, 7))
+    except (struct.error, UnicodeDecodeError):
+        raise InputError('targets message is not a PoseArray (CDR)', 'cdr') from None
+    return frame, sec * 1_000_000_000 + nanosec, poses[:, 0], poses[:, 1]
+
+
+_HEAD = struct.Struct('<iII')       # stamp.sec, stamp.nanosec, frame_id length (with NUL)
+_COUNT = struct.Struct('<I')

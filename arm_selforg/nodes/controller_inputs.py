@@ -9,10 +9,11 @@ import time
 import numpy as np
 from geometry_msgs.msg import PoseArray
 from rclpy.exceptions import InvalidHandle
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from ..graph import topics as T
-from ..graph.inputs import InputError, joint_angles, target_positions
+from ..graph.inputs import InputError, joint_angles, pose_array_from_cdr, target_positions
 from ..graph.pacing import MAX_AHEAD, LatestTargets, LockstepArm, LockstepQueue, MeasuredArm
 from .clocks import ns_of
 from .qos import qos_latched, qos_lossless, qos_stream
@@ -30,8 +31,12 @@ class ControllerInputs:
         self.targets = LatestTargets(node.params.n_targets)
         self.measured = MeasuredArm()
         self.by_step = LockstepArm()
+        self.ahead_seen = 0
+        """Lockstep: the most steps a targets message was ahead of the last /clock we sent."""
+        # raw: the positions are read from the CDR bytes (pose_array_from_cdr), not from a
+        # Python object per pose (that conversion was a quarter of a lockstep step)
         self.sub_targets = node.create_subscription(PoseArray, T.TOPIC_TARGETS, self.on_targets,
-                                                    qos_latched(1000))
+                                                    qos_latched(1000), raw=True)
         if node.external:
             node.create_subscription(JointState, T.TOPIC_JOINT_STATES, self.on_joint_states,
                                      qos_lossless() if node.lockstep else qos_stream(10))
@@ -57,18 +62,29 @@ class ControllerInputs:
         except InvalidHandle:       # shutting down
             return
 
-    def put_targets(self, msg) -> bool:
-        """Check and keep one targets message; True when it is a lockstep step's (the
-        controller may step), False when ignored or in real time."""
+    def put_targets(self, raw: bytes) -> bool:
+        """Check and keep one targets message (serialized PoseArray); True when it is a
+        lockstep step's (the controller may step), False when ignored or in real time."""
         node = self.node
-        if msg.header.frame_id != node.frame:
-            node.warn('targets frame ' + msg.header.frame_id, f'targets in frame '
-                      f'{msg.header.frame_id!r} (header.frame_id): ignored, allowed only '
-                      f'{node.frame!r} (the arm has no TF lookup)')
-            return False
         try:
-            tx, ty = target_positions([p.position.x for p in msg.poses],
-                                      [p.position.y for p in msg.poses], node.params.n_targets)
+            try:
+                frame, ns, xs, ys = pose_array_from_cdr(raw)
+            except ValueError as exc:
+                if isinstance(exc, InputError):
+                    raise
+                try:                    # another encapsulation: the slow way
+                    msg = deserialize_message(raw, PoseArray)
+                except Exception:
+                    raise InputError('targets message is not a PoseArray (CDR)',
+                                     'cdr') from None
+                frame, ns = msg.header.frame_id, ns_of(msg.header.stamp)
+                xs, ys = [p.position.x for p in msg.poses], [p.position.y for p in msg.poses]
+            if frame != node.frame:
+                node.warn('targets frame ' + frame, f'targets in frame {frame!r} '
+                          f'(header.frame_id): ignored, allowed only {node.frame!r} (the arm '
+                          'has no TF lookup)')
+                return False
+            tx, ty = target_positions(xs, ys, node.params.n_targets)
         except InputError as exc:
             node.warn(exc.key, f'{exc}: ignored')
             return False
@@ -76,7 +92,6 @@ class ControllerInputs:
         if (np.hypot(tx, ty) > reach).any():
             node.warn('targets far', f'targets out of the workspace (beyond r_area + L = '
                       f'{reach:.3g} m): used, the arm cannot reach them', 5.0)
-        ns = ns_of(msg.header.stamp)
         if node.lockstep:
             step, rest = divmod(ns, node.dt_ns)
             if rest:
@@ -84,6 +99,8 @@ class ControllerInputs:
                           'ignored')
                 return False
             verdict = self.queue.put(step, tx, ty, node.arm.step)
+            if verdict == 'ok':     # how far ahead of our /clock the targets node publishes
+                self.ahead_seen = max(self.ahead_seen, step - node.clock_step)
             if verdict == 'ahead':
                 node.warn('targets ahead', f'targets header.stamp is step {step}, more than '
                           f'{MAX_AHEAD} steps ahead of the arm (step {node.arm.step}): ignored')
