@@ -172,8 +172,12 @@ class Controller(SuiteNode):
                 return
             if self.arm.step % CLOCK_EVERY == 0:
                 self.publish_clock(self.arm.step)
-        if self.clock_step != self.arm.step:
-            self.publish_clock(self.arm.step)   # waiting for the next inputs: say where we are
+        # waiting for the next inputs (or done): say where we are, unless the targets node was
+        # seen publishing farther ahead of our /clock than the clock of every CLOCK_EVERY
+        # steps needs (its lockstep_window): then this /clock would only wake it and metrics
+        if self.clock_step != self.arm.step and (
+                self.inputs.ahead_seen <= CLOCK_EVERY + 1 or self._limit_reached()):
+            self.publish_clock(self.arm.step)
 
     def _start_timer(self):
         period = max(self.params.dt / self.cfg['real_time_factor'], 0.001)
