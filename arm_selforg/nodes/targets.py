@@ -60,6 +60,7 @@ class Targets(SuiteNode):
         self.msg.poses = [Pose() for _ in range(prm.n_targets)]
         for pose in self.msg.poses:
             pose.orientation.w = 1.0
+        self.markers = None             # the MarkerArray, built on first use
         self._marker_every()
         self.clock_step = -1
         self.clock_guard = SequenceGuard(self.cfg['lockstep_window'] + CLOCK_SLACK, max_back=0)
@@ -133,18 +134,23 @@ class Targets(SuiteNode):
             self.publish_markers(stamp)
 
     def publish_markers(self, stamp):
-        arr = MarkerArray()
-        for i in range(self.params.n_targets):
-            m = Marker(ns='targets', id=i, type=Marker.SPHERE, action=Marker.ADD)
-            m.header.frame_id, m.header.stamp = self.frame, stamp
+        """One sphere per object; the message is built once and refilled (building the
+        markers was a quarter of a lockstep step's time here)."""
+        if self.markers is None:
+            self.markers = MarkerArray()
+            for i in range(self.params.n_targets):
+                m = Marker(ns='targets', id=i, type=Marker.SPHERE, action=Marker.ADD)
+                m.header.frame_id = self.frame
+                m.pose.orientation.w = 1.0
+                m.scale.x = m.scale.y = m.scale.z = 0.08
+                m.color.r, m.color.g, m.color.b = marker_colour(i)
+                m.color.a = 1.0
+                self.markers.markers.append(m)
+        for i, m in enumerate(self.markers.markers):
+            m.header.stamp = stamp
             m.pose.position.x = float(self.objects.tx[i])
             m.pose.position.y = float(self.objects.ty[i])
-            m.pose.orientation.w = 1.0
-            m.scale.x = m.scale.y = m.scale.z = 0.08
-            m.color.r, m.color.g, m.color.b = marker_colour(i)
-            m.color.a = 1.0
-            arr.markers.append(m)
-        self.pub_markers.publish(arr)
+        self.pub_markers.publish(self.markers)
 
 
 def main(args=None) -> int:
