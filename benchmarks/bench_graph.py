@@ -7,9 +7,13 @@
 2. the controller at 100 Hz real time, in this process (targets and metrics as processes):
    its CPU time per wall second (% of one core) and the loop jitter |t_k+1 - t_k - dt| of
    its timer ticks (median, p99, max);
+   and the steps its pacer skipped (a stall: "cannot keep up with real time");
 for the EventsExecutor (the nodes' default) and the SingleThreadedExecutor, and the
 EventsExecutor with the controller's ``sched_priority: 50`` (SCHED_FIFO).
-Targets (issue 3): lockstep >= 2000 steps/s; 100 Hz with p99 jitter < 2 ms; < 15 % of a core.
+Goals (issue 24): lockstep > 3000 steps/s, no skipped steps; the controller at 100 Hz under
+5 % of a core with p99 jitter < 1 ms (EventsExecutor). ``BEFORE`` holds the figures of the
+branch point (91a718a) measured side by side with this code (README, "Tests and
+benchmarks"). External mode at 500 Hz / 1 kHz: benchmarks/bench_external.py.
 """
 from __future__ import annotations
 
@@ -23,6 +27,17 @@ import tempfile
 import time
 
 import numpy as np
+
+BEFORE = {
+    'lockstep events': '337 steps/s (runs 186, 458, 337); CPU us per step: metrics 392, '
+                       'targets 624, controller 1036',
+    'events': 'controller 18.7 % of a core (runs 10.3, 18.7, 21.6), jitter p99 9.4 ms; '
+              '159-469 steps skipped from the start',
+}
+"""Figures at the branch point (commit 91a718a), by run label: medians of 3 runs alternating
+with this code's on the same shared machine (load average 7-9, 2026-12-21; this code there:
+lockstep 1045 steps/s, controller 15.0 % at 100 Hz, no step skipped); README, "Tests and
+benchmarks"."""
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(REPO, 'config', 'ed.yaml')
@@ -54,26 +69,38 @@ def ros_time(line: str) -> float:
     return float(re.search(r'\[(\d+\.\d+)\]', line).group(1))
 
 
-def lockstep(env, steps: int) -> float:
+def lockstep(env, steps: int) -> tuple[float, dict]:
+    """Steps/s (ROS log stamps of "lockstep starts" and "max_steps reached") and each
+    process's CPU time per step (us; psutil, user + system, between the two lines as seen by
+    polling the log every 50 ms)."""
+    import psutil
     with tempfile.TemporaryDirectory() as d:
         common = ['time_mode:=lockstep', f'max_steps:={steps}']
         procs = [spawn('metrics', env, d, 'use_sim_time:=true'),
                  spawn('targets', env, d, 'use_sim_time:=true', *common),
                  spawn('controller', env, d, *common)]
+        names = ('metrics', 'targets', 'controller')
+        ps = [psutil.Process(p.pid) for p in procs]
         log = os.path.join(d, 'controller.log')
+        cpu0 = cpu1 = None
         try:
             end = time.monotonic() + 300
             while time.monotonic() < end:
                 text = open(log).read()
+                if cpu0 is None and 'lockstep starts' in text:
+                    cpu0 = [sum(p.cpu_times()[:2]) for p in ps]
                 if 'max_steps' in text and 'reached' in text:
+                    cpu1 = [sum(p.cpu_times()[:2]) for p in ps]
                     break
-                time.sleep(0.2)
+                time.sleep(0.05)
             lines = open(log).read().splitlines()
         finally:
             stop(*procs)
         t0 = ros_time(next(s for s in lines if 'lockstep starts' in s))
         t1 = ros_time(next(s for s in lines if 'reached' in s))
-        return steps / (t1 - t0)
+        cpu = {n: 1e6 * (b - a) / steps for n, a, b in zip(names, cpu0, cpu1)} \
+            if cpu0 and cpu1 else {}
+        return steps / (t1 - t0), cpu
 
 
 def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
@@ -81,8 +108,14 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     import rclpy
 
-    from arm_selforg.nodes.executor import ros_executor
+    from arm_selforg.nodes import executor as exe
     from arm_selforg.nodes.controller import Controller
+
+    def spin(ex, timeout):          # the nodes' own loop (spin_once before it existed)
+        if hasattr(exe, 'spin_for'):
+            return exe.spin_for(ex, timeout)
+        ex.spin_once(timeout_sec=timeout)
+    ros_executor = exe.ros_executor
     with tempfile.TemporaryDirectory() as d:
         procs = [spawn('metrics', env, d, 'use_sim_time:=true'),
                  spawn('targets', env, d, 'use_sim_time:=true')]
@@ -103,17 +136,18 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
         try:
             end = time.monotonic() + 60
             while node.inputs.targets.latest is None and time.monotonic() < end:   # targets in
-                ex.spin_once(timeout_sec=0.1)
+                spin(ex, 0.1)
             warm = time.monotonic() + 2.0
             while time.monotonic() < warm:
-                ex.spin_once(timeout_sec=0.1)
+                spin(ex, 0.1)
             ticks.clear()
             steps0 = node.arm.step
             cpu0, wall0 = time.process_time(), time.monotonic()
             while time.monotonic() < wall0 + seconds:
-                ex.spin_once(timeout_sec=0.1)
+                spin(ex, 0.1)
             cpu, wall = time.process_time() - cpu0, time.monotonic() - wall0
             steps = node.arm.step - steps0
+            skipped = node.pacer.skipped        # since the start, warm-up included
         finally:
             ex.shutdown()
             node.destroy_node()
@@ -125,7 +159,7 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
     return {'cpu_pct': 100.0 * cpu / wall, 'steps_per_s': steps / wall,
             'jitter_median_ms': 1e3 * float(np.median(dev)),
             'jitter_p99_ms': 1e3 * float(np.percentile(dev, 99)),
-            'jitter_max_ms': 1e3 * float(dev.max()), 'ticks': len(ticks)}
+            'jitter_max_ms': 1e3 * float(dev.max()), 'ticks': len(ticks), 'skipped': skipped}
 
 
 def main() -> int:
@@ -144,17 +178,23 @@ def main() -> int:
           f'(other jobs share it); ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}')
     for executor in ('events', 'single'):
         env['ARM_SELFORG_EXECUTOR'] = executor
-        rate = lockstep(env, args.steps)
+        rate, cpu = lockstep(env, args.steps)
+        per = ', '.join(f'{n} {v:.0f}' for n, v in cpu.items())
         print(f'[{executor:6s}] lockstep through 3 processes: {rate:7.0f} steps/s '
-              f'({args.steps} steps; target >= 2000)', flush=True)
+              f'({args.steps} steps; goal > 3000); CPU us per step: {per}', flush=True)
+        if f'lockstep {executor}' in BEFORE:
+            print(f'    before (91a718a): {BEFORE[f"lockstep {executor}"]}')
     for executor, priority in (('events', 0), ('single', 0), ('events', 50)):
         env['ARM_SELFORG_EXECUTOR'] = executor
         r = realtime(env, args.seconds, executor, priority)
         tag = executor + (f' + SCHED_FIFO {priority}' if priority else '')
         print(f'[{tag}] 100 Hz real time: controller {r["cpu_pct"]:.1f} % of a core '
-              f'(target < 15), {r["steps_per_s"]:.1f} steps/s, jitter median '
-              f'{r["jitter_median_ms"]:.3f} ms, p99 {r["jitter_p99_ms"]:.3f} ms (target < 2), '
-              f'max {r["jitter_max_ms"]:.2f} ms over {r["ticks"]} ticks', flush=True)
+              f'(goal < 5), {r["steps_per_s"]:.1f} steps/s, jitter median '
+              f'{r["jitter_median_ms"]:.3f} ms, p99 {r["jitter_p99_ms"]:.3f} ms (goal < 1), '
+              f'max {r["jitter_max_ms"]:.2f} ms over {r["ticks"]} ticks; {r["skipped"]} steps '
+              'skipped from the start', flush=True)
+        if tag in BEFORE:
+            print(f'    before (91a718a): {BEFORE[tag]}')
     print(f'load average at the end {os.getloadavg()[0]:.2f}')
     return 0
 

@@ -1,0 +1,180 @@
+"""Benchmark of the controller with an external arm at a real arm's rates (figures, no test).
+
+    source scripts/env.sh && ROS_DOMAIN_ID=21 python benchmarks/bench_external.py [--quick]
+
+For each rate R (500 Hz: a UR arm's driver; 1 kHz: Franka), as separate processes: the mock
+arm driver publishing ``joint_states`` at R, the targets node (real time, 100 Hz) and the
+controller in external mode with dt = 1 / R (``publish_clock`` false: every stamp is wall
+time). A probe node in this process subscribes to ``joint_states`` and
+``forward_velocity_controller/commands`` and prints:
+
+* the controller's CPU time per wall second (% of one core; psutil, user + system, over the
+  measured window);
+* the latency from a joint_states message to the command it caused: the command's receipt
+  here minus the publication of the newest joint_states published before the command was
+  (the middleware's source and reception timestamps, wall clock: independent of when this
+  process runs its callbacks); the controller answers each joint_states at once, so the
+  newest one before its command is the one it used unless it was more than a period late
+  (then "unanswered" counts it); median, p99 and max;
+* unanswered: joint_states after which no command was published before the next
+  joint_states (dropped or late answers); the rates of both streams received here.
+
+The machine is 2 shared cores (other jobs run): the load average is printed with the figures.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import psutil
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONFIG = os.path.join(REPO, 'config', 'ed.yaml')
+
+BEFORE = {
+    500: 'controller 35.9 % of a core, latency median 4.41 ms, p99 20.4 ms, 56 % of the '
+         'joint_states unanswered',
+    1000: 'controller 35.7 % of a core, latency median 4.28 ms, p99 98 ms, 66 % unanswered',
+}
+"""The same benchmark at the branch point (commit 91a718a: the controller stepped on its own
+timer at 1 / dt and answered the newest joint_states at its next tick): medians of 3 runs
+alternating with this code's, 10 s each, load average 7-9 (2026-12-21; the driver reached only
+330-470 joint_states a second there). This code in the same runs: 500 Hz 29.0 %, median
+3.3 ms, p99 18.6 ms, 34 % unanswered; 1 kHz 28.9 %, median 3.6 ms, p99 284 ms, 55 %."""
+
+
+def spawn(name, env, log_dir, *params):
+    cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args', '--params-file',
+           CONFIG]
+    for p in params:
+        cmd += ['-p', p]
+    log = open(os.path.join(log_dir, f'{name}.log'), 'w')
+    return subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+
+
+def stop(*procs):
+    for p in procs:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGINT)
+    for p in procs:
+        try:
+            p.wait(15)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+
+
+def latencies(js, cmd):
+    """Latency (s) of each command: its receipt here minus the publication of the newest
+    joint_states published before the command was (both the middleware's timestamps, wall
+    clock, ns); and how many joint_states had no command published before the next one."""
+    js_pub = np.sort(np.array([s for s, _ in js], dtype=np.int64))
+    cmd_pub = np.array([s for s, _ in cmd], dtype=np.int64)
+    cmd_recv = np.array([r for _, r in cmd], dtype=np.int64)
+    idx = np.searchsorted(js_pub, cmd_pub, side='right') - 1
+    ok = idx >= 0
+    lat = (cmd_recv[ok] - js_pub[idx[ok]]) * 1e-9
+    answered = np.zeros(len(js_pub), dtype=bool)
+    answered[idx[ok]] = True
+    return lat, int((~answered[:-1]).sum())
+
+
+def run_rate(env, rate: float, seconds: float) -> dict:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from arm_selforg.graph import topics as T
+    from arm_selforg.nodes.qos import qos_stream
+    dt = 1.0 / rate
+    with tempfile.TemporaryDirectory() as d:
+        procs = [spawn('targets', env, d, 'use_sim_time:=false'),
+                 spawn('mock_arm_driver', env, d, f'rate:={rate}', 'command_timeout:=0.5',
+                       'use_sim_time:=false'),
+                 spawn('controller', env, d, 'arm_interface:=external', f'dt:={dt}',
+                       'publish_clock:=false')]
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx, args=['probe'])
+        node = rclpy.create_node('external_probe', context=ctx)
+        js, cmd = [], []            # (source, received) timestamps, ns (the middleware's)
+
+        def on_js(msg, info):
+            js.append((info['source_timestamp'], info['received_timestamp']))
+
+        def on_cmd(msg, info):
+            cmd.append((info['source_timestamp'], info['received_timestamp']))
+        node.create_subscription(JointState, T.TOPIC_JOINT_STATES, on_js, qos_stream(10_000))
+        node.create_subscription(Float64MultiArray, T.TOPIC_COMMANDS, on_cmd,
+                                 qos_stream(10_000))
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        ctrl = psutil.Process(procs[2].pid)
+        try:
+            end = time.monotonic() + 90
+            while len(cmd) < 200 and time.monotonic() < end:   # warmed up, answering
+                ex.spin_once(timeout_sec=0.05)
+            warm = time.monotonic() + 1.0
+            while time.monotonic() < warm:
+                ex.spin_once(timeout_sec=0.05)
+            js.clear()
+            cmd.clear()
+            c0, w0 = sum(ctrl.cpu_times()[:2]), time.monotonic()
+            while time.monotonic() < w0 + seconds:
+                ex.spin_once(timeout_sec=0.05)
+            cpu, wall = sum(ctrl.cpu_times()[:2]) - c0, time.monotonic() - w0
+            n_js, n_cmd = len(js), len(cmd)
+            lat, unanswered = latencies(js, cmd)
+        finally:
+            ex.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+            stop(*procs)
+    if len(lat) == 0:
+        return {'cpu_pct': 100.0 * cpu / wall, 'js': n_js, 'cmd': n_cmd}
+    return {'cpu_pct': 100.0 * cpu / wall, 'median_ms': 1e3 * float(np.median(lat)),
+            'p99_ms': 1e3 * float(np.percentile(lat, 99)), 'max_ms': 1e3 * float(lat.max()),
+            'unanswered': unanswered, 'js': n_js, 'cmd': n_cmd}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--quick', action='store_true', help='shorter runs (8 s a rate)')
+    ap.add_argument('--seconds', type=float, default=20.0, help='measured window per rate (s)')
+    ap.add_argument('--rates', type=float, nargs='+', default=[500.0, 1000.0])
+    args = ap.parse_args()
+    if args.quick:
+        args.seconds = 8.0
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    env.setdefault('ROS_DOMAIN_ID', '21')
+    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    print(f'machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} '
+          f'(other jobs share it); ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}')
+    for rate in args.rates:
+        r = run_rate(env, rate, args.seconds)
+        head = f'[external {rate:g} Hz] controller {r["cpu_pct"]:.1f} % of a core'
+        if 'median_ms' not in r:
+            print(f'{head}; no command matched ({r["js"]} joint_states, {r["cmd"]} commands)')
+            continue
+        print(f'{head} (goal < 15 at 500 Hz); joint_states -> command latency median '
+              f'{r["median_ms"]:.3f} ms, p99 {r["p99_ms"]:.3f} ms (goal < 1), max '
+              f'{r["max_ms"]:.2f} ms; {r["unanswered"]} of {r["js"]} joint_states unanswered, '
+              f'{r["cmd"]} commands in {args.seconds:g} s (joint_states at '
+              f'{r["js"] / args.seconds:.0f} Hz)', flush=True)
+        if int(rate) in BEFORE:
+            print(f'    before (91a718a): {BEFORE[int(rate)]}')
+    print(f'load average at the end {os.getloadavg()[0]:.2f}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
