@@ -11,7 +11,7 @@ medians of ``--repeats`` after a warm-up (compiling included in the warm-up only
   lanes innermost; core/kernels.py), the 3 + 3N outputs stored the same way: the
   kinematics of n arm-steps (checked against numpy to 1e-12 first);
 * numpy: ``fk_jacobian`` on the same n configurations (one batch);
-* for the planar arm also ``equations.hand`` in the same loop (the engine's kinematics today).
+* for the planar arm also ``planar.hand`` in the same loop (the engine's kinematics today).
 
 "SIMD" says whether LLVM turned the compiled loop into packed arithmetic on 256/512-bit
 registers (ymm/zmm in its assembly). The machine is shared: compare rows of one run (ratios).
@@ -29,7 +29,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from arm_selforg.core import equations  # noqa: E402
+from arm_selforg.core.arms import planar  # noqa: E402
 from arm_selforg.core.chain_kinematics import compiled_kinematics, fk_jacobian  # noqa: E402
 from arm_selforg.core.jit import Family  # noqa: E402
 from arm_selforg.core.paths import robot_urdf, urdf_file  # noqa: E402
@@ -112,11 +112,11 @@ def main() -> None:
             AB = np.stack([Qb[:, 0], math.pi - Qb[:, 1], np.ones(len(Qb)), np.ones(len(Qb))],
                           axis=1)
             B2 = blocks(AB, 6)
-            hand_loop = loop_over(equations.hand, 4, 6, fam, 'hand_loop', packed=False)
+            hand_loop = loop_over(planar.hand, 4, 6, fam, 'hand_loop', packed=False)
             hand_loop(B2)
             rate = median_rate(lambda: hand_loop(B2), len(Qb), args.repeats)
-            rows.append(('planar (equations.hand)', 2, rate, float('nan'), simd(hand_loop)))
-    planar = next(r[2] for r in rows if r[0] == 'planar (equations.hand)')
+            rows.append(('planar (planar.hand)', 2, rate, float('nan'), simd(hand_loop)))
+    planar = next(r[2] for r in rows if r[0] == 'planar (planar.hand)')
     print(f'kinematics (r and J) of {args.n} configurations, medians of {args.repeats}; '
           'rates in configurations/s')
     print(f'{"arm":26s} {"N":>2s} {"compiled":>10s} {"numpy":>10s} {"x numpy":>8s} '

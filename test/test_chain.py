@@ -1,6 +1,6 @@
 """Serial chains from a URDF (core/urdf.py, core/chain_kinematics.py): forward kinematics and
 Jacobian of UR5, Panda, xArm7 and SO-101 against MuJoCo's own URDF compiler, numpy against the
-compiled kin(q), the paper's planar arm through the chain path against equations.hand, bad
+compiled kin(q), the paper's planar arm through the chain path against arms.planar.hand, bad
 input, ros2_control joint_limits, reach and reachability."""
 import math
 import os
@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from arm_selforg.core import equations
+from arm_selforg.core.arms.planar import hand
 from arm_selforg.core.chain_kinematics import (compiled_kinematics, fk_jacobian,
                                                kinematics_source, reach, reachable)
 from arm_selforg.core.jit import Family
@@ -183,14 +183,14 @@ def test_jacobian_is_the_derivative_of_fk(name):
 
 
 # --- the paper's planar arm -------------------------------------------------------------
-def test_planar_arm_through_the_chain_is_equations_hand():
+def test_planar_arm_through_the_chain_is_the_planar_hand():
     """urdf/arm.urdf: shoulder_joint = alpha, elbow_joint = pi - beta, so r = (r1, r2, 0),
     dr/dalpha = J[:, 0] and dr/dbeta = -J[:, 1] (dq2/dbeta = -1)."""
     c = chain_of('planar')
     rng = np.random.default_rng(2)
     AB = rng.uniform(-2 * math.pi, 2 * math.pi, (500, 2))
     Q = np.stack([AB[:, 0], math.pi - AB[:, 1]], axis=1)
-    want = np.array([equations.hand(a, b, 1.0, 1.0) for a, b in AB])
+    want = np.array([hand(a, b, 1.0, 1.0) for a, b in AB])
     for r, J in (fk_jacobian(c, Q), compiled_batch(c, Q)):
         got = np.stack([r[:, 0], r[:, 1], J[:, 0, 0], J[:, 1, 0], -J[:, 0, 1], -J[:, 1, 1]],
                        axis=1)

@@ -285,8 +285,8 @@ out = []
 for v, integ, sigma in (('ED', 'euler', 0.0), ('TP', 'rk4', 0.0), ('DT', 'euler', 0.0),
                         ('AT', 'rk4', 0.2)):
     for kernel in ('reference', 'fast'):
-        r = run(preset(v, seed=4, integrator=integ, sigma_v=sigma, sigma_x=sigma / 10), 150,
-                trace_every=1, trace_rows=150, kernel=kernel)
+        r = run(preset(v, seed=4, integrator=integ, sigma_v=sigma, sigma_x=sigma / 10), 60,
+                trace_every=1, trace_rows=60, kernel=kernel)
         out.append(r.trace)
 sys.stdout.buffer.write(pickle.dumps(out))
 '''
@@ -294,8 +294,10 @@ sys.stdout.buffer.write(pickle.dumps(out))
 
 def test_plain_python_gives_the_same_bits():
     """NUMBA_DISABLE_JIT=1 (every compiled function as Python, the fma and bit casts of
-    mathfn too) against the compiled loops: 150 steps of four variants (one with noise: the
-    counter hash's int64 arithmetic wraps in Python as compiled), traces bit for bit."""
+    mathfn too) against the compiled loops: 60 steps of four variants (one with noise: the
+    counter hash's int64 arithmetic wraps in Python as compiled), traces bit for bit. (60, not
+    150: both loops run the block code, whose plain-Python lanes are slow; every step of
+    Euler and RK4 with and without noise is still compared.)"""
     def traces(disable):
         env = dict(os.environ, NUMBA_DISABLE_JIT='1' if disable else '0')
         out = subprocess.run([sys.executable, '-c', SCRIPT], env=env, cwd=ROOT,
@@ -304,4 +306,4 @@ def test_plain_python_gives_the_same_bits():
     jit, python = traces(False), traces(True)
     assert len(jit) == len(python) == 8
     for a, b in zip(jit, python):
-        assert a.shape == (150, a.shape[1]) and np.array_equal(a, b)
+        assert a.shape == (60, a.shape[1]) and np.array_equal(a, b)

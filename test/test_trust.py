@@ -126,7 +126,8 @@ def test_a_stalled_arm_steps_again_once_the_parameters_are_sane():
     tx, ty, zero = np.array([0.5, -0.5, 1.0]), np.array([0.5, 0.3, -1.0]), np.zeros(3)
     for _ in range(100):
         arm.advance(tx, ty, zero, zero)
-    stall = Params({**sane.public(), 's_R': 5e-324}, sane.variant_module, sane.given)
+    stall = Params({**sane.public(), 's_R': 5e-324}, sane.variant_module, sane.given,
+                   sane.arm_module)
     before = arm.arm.copy()
     assert arm.trial(stall, 10, tx, ty, zero, zero) == 0 and (arm.arm == before).all()
     assert arm.trial(sane, 1000, tx, ty, zero, zero) is None and arm.step == 100

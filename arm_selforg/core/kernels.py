@@ -580,31 +580,45 @@ def build(variant, arm=None) -> Kernels:
     load_one, store_one, step_one = ONE['load_block'], ONE['store_block'], ONE['step_block']
     bias_one, distances_one, rates_one = ONE['bias_step'], ONE['distances'], ONE['rates_block']
     O_OBS, O_K1, O_CT = one.OBS, one.K1, one.CT
-    ONE_SIZE, O_X, O_TX, O_TY, O_DU = one.size, one.X, one.TX, one.TY, one.DU
+    ONE_SIZE, O_X, O_TX, O_TY, O_DU, O_BIAS = one.size, one.X, one.TX, one.TY, one.DU, one.BIAS
     KU1, KF1, KV1, KN1 = one.KU, one.KF, one.KV, one.KN
 
     @one_fam.entry
-    def step(P1, method, arm_, S1, tx, ty, vx, vy, left, bias, weights, stats, B, obs, R, k):
-        """Step k of one arm (the nodes' stepper; rows of one arm in 2D arrays of one row,
-        ``B`` a block buffer of :attr:`Kernels.step_size`): obs <- (U, f, |v_arm|, nearest,
-        following, limit contact) and R <- the distances R_i (m), at the start of the
-        step."""
+    def step(P1, method, arm_, S1, tx, ty, vx, vy, bias, weights, B, obs, R, k):
+        """Step k of one arm (the nodes' stepper; 1-D arrays of one arm, ``B`` a block buffer
+        of :attr:`Kernels.step_size`): obs <- (U, f, |v_arm|, nearest, following, limit
+        contact) and R <- the distances R_i (m), at the start of the step. Returns False, and
+        leaves arm_, S1 and bias as they were, when the step would give non-finite numbers."""
         csr = flush_subnormals_on()
-        n = tx.shape[1]
+        n = tx.shape[0]
+        one_row = (1, n)
+        P2, a2, s2 = P1.reshape((1, P1.shape[0])), arm_.reshape((1, arm_.shape[0])), \
+            S1.reshape((1, S1.shape[0]))
+        tx2, ty2, vx2, vy2 = tx.reshape(one_row), ty.reshape(one_row), vx.reshape(one_row), \
+            vy.reshape(one_row)
+        b2, w2, left = bias.reshape(one_row), weights.reshape(one_row), np.zeros(one_row)
+        stats = np.zeros((1, fl.N_STATS), np.int64)
         motion = np.full(1, FIXED, np.int64)    # the objects are the caller's: they rest
-        noisy_x, noisy_v = load_one(B, 0, 1, n, method, motion, P1, arm_, S1, tx, ty, vx, vy,
-                                    left, bias, stats)
-        p = load_p(P1[0], 0, 1)
+        noisy_x, noisy_v = load_one(B, 0, 1, n, method, motion, P2, a2, s2, tx2, ty2, vx2, vy2,
+                                    left, b2, stats)
+        p = load_p(P1, 0, 1)
         distances_one(B, n, 0, p, R, 0, 1)
         step_one(B, n, method, k, noisy_x, noisy_v)
         U, f, speed, nearest = B[O_OBS], B[O_OBS + 1], B[O_OBS + 2], int(B[O_OBS + 3])
         follow = is_following(U, f, speed, p.E_t, p.v_tar_max)
         if HAS_BIAS:
-            bias_one(B, 0, p, weights, 0, n, nearest, follow)
-        store_one(B, 0, 1, n, arm_, S1, tx, ty, vx, vy, left, bias, stats)
+            bias_one(B, 0, p, w2, 0, n, nearest, follow)
+        ok = np.isfinite(U) and np.isfinite(f) and np.isfinite(speed)
+        for r in range(NX):
+            ok = ok and np.isfinite(B[O_X + r])
+        for i in range(n):
+            ok = ok and np.isfinite(B[O_BIAS + i])
+        if ok:
+            store_one(B, 0, 1, n, a2, s2, tx2, ty2, vx2, vy2, left, b2, stats)
         obs[0], obs[1], obs[2], obs[3], obs[4] = U, f, speed, nearest, follow
         obs[5] = B[O_CT]
         restore(csr)
+        return ok
 
     @one_fam.entry
     def rhs(P1, arm_, S1, tx, ty, bias, out, ds):

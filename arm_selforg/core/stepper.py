@@ -6,13 +6,11 @@ graph gives the engine's numbers bit for bit.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import arms
-from . import following as fl
 from .kernels import INTEGRATOR_CODE, build
 from .params import Params, kernel_vector
 from .stability import limit_of
@@ -44,14 +42,10 @@ class Stepper:
         variant = params.variant_module
         self.kind = arms.of(params)
         q0, v0 = self.kind.initial(params)
-        self._arm = np.array([list(q0) + list(v0)], dtype=float)
-        self._state = np.array([variant.initial_state(params)], dtype=float).reshape(1, -1)
-        self._bias = np.zeros((1, n))
-        self.arm, self.state, self.bias = self._arm[0], self._state[0], self._bias[0]
-        """The joint positions then velocities (rad, rad/s), the variant's state, the biases
-        b_i (m): views of the kernel's rows, changed in place."""
-        self._objects = np.zeros((5, 1, n))      # tx, ty, vx, vy, left of the step's call
-        self._stats = np.zeros((1, fl.N_STATS), np.int64)
+        self.arm = np.array(list(q0) + list(v0), dtype=float)
+        """The joint positions then velocities (rad, rad/s)."""
+        self.state = np.array(variant.initial_state(params), dtype=float)
+        self.bias = np.zeros(n)
         self._obs = np.zeros(6)
         self.limit_steps = 0
         """Steps that started in a limit's zone (core/arms: the kind's contact)."""
@@ -63,9 +57,9 @@ class Stepper:
         """Take changed parameters from the next step on (variant and n_targets fixed)."""
         self.params = params
         self._kernels = build(params.variant_module, self.kind)
-        self._p = np.array([kernel_vector(params)])
+        self._p = np.array(kernel_vector(params))
         self._method = INTEGRATOR_CODE[params.integrator]
-        self._weights = np.array([params.variant_module.weights(params)], dtype=float)
+        self._weights = np.array(params.variant_module.weights(params), dtype=float)
         self._block = np.zeros(self._kernels.step_size)
         self.f_limit = limit_of(params)
 
@@ -112,25 +106,24 @@ class Stepper:
         return tuple(float(v) for v in r[:kind.DIM])
 
     def _tuple(self):
-        return self._kernels.parameters(*self._p[0])
+        return self._kernels.parameters(*self._p)
 
     def advance(self, tx, ty, vx, vy) -> Observables | None:
         """One step with the objects at (tx, ty) moving with (vx, vy) (m, m/s; RK4 uses the
         velocity). Returns the observables at its start, or None when the step would leave
-        non-finite numbers (the state is then kept)."""
-        saved = self.arm.copy(), self.state.copy(), self.bias.copy()
-        obj = self._objects
-        obj[0, 0], obj[1, 0], obj[2, 0], obj[3, 0] = tx, ty, vx, vy
-        self._kernels.step(self._p, self._method, self._arm, self._state, obj[0], obj[1],
-                           obj[2], obj[3], obj[4], self._bias, self._weights, self._stats,
-                           self._block, self._obs, self._R, self.step)
-        U, f, v_arm, nearest, follow, contact = self._obs
-        if not (np.isfinite(self.arm).all() and np.isfinite(self.state).all() and
-                np.isfinite(self.bias).all() and math.isfinite(U) and math.isfinite(f) and
-                math.isfinite(v_arm)):
-            self.arm[:], self.state[:], self.bias[:] = saved
+        non-finite numbers (the state is then kept: the compiled step checks and keeps it)."""
+        ok = self._kernels.step(self._p, self._method, self.arm, self.state, _floats(tx),
+                                _floats(ty), _floats(vx), _floats(vy), self.bias, self._weights,
+                                self._block, self._obs, self._R, self.step)
+        if not ok:
             return None
         self.step += 1
+        U, f, v_arm, nearest, follow, contact = self._obs.tolist()
         self.limit_steps += int(contact)
-        return Observables(float(U), float(f), float(v_arm), int(nearest), bool(follow),
-                           tuple(float(r) for r in self._R), self.f_limit)
+        return Observables(U, f, v_arm, int(nearest), bool(follow), tuple(self._R.tolist()),
+                           self.f_limit)
+
+
+def _floats(x) -> np.ndarray:
+    """``x`` as a contiguous float64 array (itself when it is one)."""
+    return np.ascontiguousarray(x, dtype=np.float64)
