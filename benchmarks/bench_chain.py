@@ -29,7 +29,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from arm_selforg.core.arms import planar  # noqa: E402
+from arm_selforg.core.arms import planar as planar_arm  # noqa: E402
 from arm_selforg.core.chain_kinematics import compiled_kinematics, fk_jacobian  # noqa: E402
 from arm_selforg.core.jit import Family  # noqa: E402
 from arm_selforg.core.paths import robot_urdf, urdf_file  # noqa: E402
@@ -112,7 +112,7 @@ def main() -> None:
             AB = np.stack([Qb[:, 0], math.pi - Qb[:, 1], np.ones(len(Qb)), np.ones(len(Qb))],
                           axis=1)
             B2 = blocks(AB, 6)
-            hand_loop = loop_over(planar.hand, 4, 6, fam, 'hand_loop', packed=False)
+            hand_loop = loop_over(planar_arm.hand, 4, 6, fam, 'hand_loop', packed=False)
             hand_loop(B2)
             rate = median_rate(lambda: hand_loop(B2), len(Qb), args.repeats)
             rows.append(('planar (planar.hand)', 2, rate, float('nan'), simd(hand_loop)))
