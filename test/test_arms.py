@@ -64,7 +64,7 @@ def test_no_joint_moves_faster_than_its_velocity_limit(run):
 
 
 def test_the_hand_stays_above_the_floor(run):
-    """The floor gate scales the hand's downward speed J_z dq/dt linearly: one Euler step can
+    """The floor gate scales the joint speeds by the height left, linearly: one Euler step can
     undershoot by the curvature of FK, O(dt^2 |dq|^2 reach), < 1e-3 m here (stated bound)."""
     name, plist, _, results = run
     chain = chain_of(plist[0])

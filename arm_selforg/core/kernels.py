@@ -156,7 +156,7 @@ def build(variant, arm=None) -> Kernels:
     load_p = loader(NP, P, fam)
     load_s, store_s = loader(NS, None, fam), storer(NS, fam)
     load_q, load_kin = loader(NQ, None, fam), loader(NK, None, fam)
-    store_rates, store_kin = storer(2 * NQ, fam), storer(NK, fam)
+    store_rates, store_kin, store_point = storer(2 * NQ, fam), storer(NK, fam), storer(DIM, fam)
     columns = trace_columns(variant, 1, arm)   # where trace_after writes
     C_U, C_OBJ = columns.index('U'), columns.index('x_0')
     OC = len(object_columns(arm))
@@ -216,12 +216,12 @@ def build(variant, arm=None) -> Kernels:
                 for j in range(W):
                     q = i * W + j
                     p = load_p(B, PB + j, W)
-                    m = object_point(B[OX + q], B[OY + q], p)
-                    d = B[KIN + j] - m[0]
+                    store_point(B, D + q, NW, object_point(B[OX + q], B[OY + q], p))
+                    d = B[KIN + j] - B[D + q]          # r - m_i, axis by axis
                     B[D + q] = d
                     d2 = d * d
                     for c in range(1, DIM):
-                        d = B[KIN + c * W + j] - m[c]
+                        d = B[KIN + c * W + j] - B[D + c * NW + q]
                         B[D + c * NW + q] = d
                         d2 = d2 + d * d
                     B[BEST + j], B[K + KN * W + j] = closer(d2, B[BEST + j], fi,

@@ -17,8 +17,9 @@ picture of the paper is untouched (docs/CHOICES.md, "Joint limits"):
   more margin of either end the speed towards it is scaled by the distance left over the
   margin (1 at the zone's edge, 0 at the bound), so a step of dt never crosses the bound while
   joint_margin >= dt kappa_v (checked);
-* floor: below floor_z + floor_margin the hand's downward speed is scaled likewise, by
-  taking that share of J_z dq/dt off along J_z^T (the least change of dq/dt that does it).
+* floor: while the hand moves down within floor_margin of floor_z, all joint speeds are
+  scaled by its height above floor_z over the margin (0 on the floor): a uniform scaling keeps
+  the speed bounds and the position gates, and the hand's downward speed falls to 0 there.
 
 Steps spent in any such zone are counted (the stats' LIMIT_STEPS): a reported figure, not a
 silent clamp.
@@ -170,22 +171,18 @@ def check_workspace(chain, disc_x, disc_y, disc_z, r_area, margin) -> None:
 
 def _rates_source(chain, vmax) -> str:
     """Source of ``rates(q, v, f, dU, kin, p)`` for this chain (module docstring): the joint
-    speeds bounded by ``vmax``, the floor's share taken off, the position gates."""
+    speeds bounded by ``vmax``, the position gates, then the floor's gate on all of them."""
     N = chain.n
     lines = ['def rates(q, v, f, dU, kin, p):',
              '    m = p.joint_margin']
-    for k in range(N):
-        lines.append(f'    t{k} = squash(v[{k}], min(p.kappa_v, {vmax[k]!r}), p.s_v)')
-    jz = [f'kin[{3 + 3 * k + 2}]' for k in range(N)]
-    lines.append('    vz = ' + ' + '.join(f'{jz[k]} * t{k}' for k in range(N)))
-    lines.append('    jz2 = ' + ' + '.join(f'{jz[k]} * {jz[k]}' for k in range(N)))
-    lines.append('    c = floor_share(kin[2], vz, jz2, p.floor_z, p.floor_margin)')
     for k, j in enumerate(chain.joints):
-        lines.append(f'    d{k} = t{k} - c * {jz[k]}')
-        if j.lower is not None:
-            lines.append(f'    d{k} = d{k} * joint_gate(q[{k}], d{k}, {j.lower!r}, '
-                         f'{j.upper!r}, m)')
-    out = [f'd{k}' for k in range(N)] + [f'f * t{k} - dU[{k}]' for k in range(N)]
+        lines.append(f'    t{k} = squash(v[{k}], min(p.kappa_v, {vmax[k]!r}), p.s_v)')
+        gate = (f' * joint_gate(q[{k}], t{k}, {j.lower!r}, {j.upper!r}, m)'
+                if j.lower is not None else '')
+        lines.append(f'    d{k} = t{k}{gate}')
+    lines.append('    vz = ' + ' + '.join(f'kin[{3 + 3 * k + 2}] * d{k}' for k in range(N)))
+    lines.append('    g = floor_gate(kin[2], vz, p.floor_z, p.floor_margin)')
+    out = [f'g * d{k}' for k in range(N)] + [f'f * t{k} - dU[{k}]' for k in range(N)]
     lines.append(f'    return ({", ".join(out)})')
     return '\n'.join(lines) + '\n'
 
@@ -211,14 +208,13 @@ def joint_gate(q, dq, lower, upper, margin):
 
 
 @equation
-def floor_share(z, vz, jz2, floor_z, margin):
-    """The factor c of J_z^T taken off dq/dt so that the hand's downward speed vz = J_z dq/dt
-    is scaled by the floor's gate (module docstring); 0 when it moves up or is far above."""
-    if vz >= 0.0 or jz2 <= 1e-300:
-        return 0.0
-    g = (z - floor_z - margin) / margin + 1.0          # 1 at floor_z + margin, 0 at floor_z
-    g = 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
-    return (1.0 - g) * vz / jz2
+def floor_gate(z, vz, floor_z, margin):
+    """The share (0..1) of the joint speeds kept when the hand at height z moves down at
+    vz = J_z dq/dt < 0: its height above floor_z over the margin, clipped; 1 moving up."""
+    if vz >= 0.0:
+        return 1.0
+    g = (z - floor_z) / margin
+    return 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
 
 
 class _Source:
@@ -231,7 +227,7 @@ class _Source:
         self.SPEEDS = tuple(f'v_{n}' for n in chain.names)
         kin = compiled_kinematics(chain, fam)
         vmax = [j.velocity if j.velocity is not None else math.inf for j in chain.joints]
-        scope = {'squash': squash, 'joint_gate': joint_gate, 'floor_share': floor_share,
+        scope = {'squash': squash, 'joint_gate': joint_gate, 'floor_gate': floor_gate,
                  'inf': math.inf, '__name__': __name__}
         exec(_rates_source(chain, vmax), scope)        # noqa: S102 -- the chain's numbers
         exec(_contact_source(chain), scope)            # noqa: S102
