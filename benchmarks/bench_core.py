@@ -181,6 +181,23 @@ def ensemble_rate(R: int, steps: int, repeats: int, kernel: str) -> float:
     return statistics.median(rates), statistics.median(cpu)
 
 
+def stepper_rate(steps: int, repeats: int) -> float:
+    """Median steps per CPU-second of ``Stepper.advance`` (the nodes' path: one arm stepped from
+    Python, objects given each step), after a warm-up."""
+    from arm_selforg.core.stepper import Stepper
+    arm = Stepper(preset('ED'))
+    z, t = np.zeros(3), np.array([0.3, -0.2, 0.5])
+    for _ in range(100):
+        arm.advance(z, t, z, z)
+    rates = []
+    for _ in range(repeats):
+        c0 = time.process_time()
+        for _ in range(steps):
+            arm.advance(z, t, z, z)
+        rates.append(steps / max(time.process_time() - c0, 1e-9))
+    return statistics.median(rates)
+
+
 def reproduction(steps: int, seeds: int = 8):
     plist = [preset(v, seed=s) for v in ('ED', 'TP', 'AT') for s in range(seeds)]
     t0 = time.perf_counter()
@@ -235,6 +252,9 @@ def main(argv=None) -> int:
                                     for _ in range(reps))
             print(f'{name + " ensemble  1,000 arms":<{w}}{c:>14.3g}{"":>14}{"":>10}{cc:>14.3g}'
                   f'   numpy {npy:.3g}: fast/np {c / npy:.1f}, /planar {c / planar:.2f}')
+    sr = stepper_rate(5_000 if q else 20_000, reps)
+    print(f'{"single arm from Python (Stepper)":<{w}}{"":>14}{"":>14}{"":>10}{sr:>14.3g}'
+          f'   ({1e6 / sr:.1f} us per step)')
     print(f'  engine default (kernel="auto"): the reference loop for a single arm '
           f'({rows[0][2]:.3g} steps/s), the fast one for more')
     print('  (arm-steps/s of wall time; /CPU-s: per second of CPU time summed over threads,\n'
