@@ -184,7 +184,7 @@ COMMON: dict[str, Spec] = {s.name: s for s in [
     _f('s_v', 'rad/s', 'scale of the velocity squashing T(v)', 'Table 1', 1e-6, 1e3,
        why='v / s_v in T(v) = kappa_v tanh(v / s_v) (Eq. (4)): ' + DIVIDES),
     # --- noise (the paper has none; core/noise.py) ------------------------------------------
-    _f('sigma_v', 'rad/s/sqrt(s)', 'Langevin noise on v_alpha, v_beta of Eq. (5): sigma_v '
+    _f('sigma_v', 'rad/s/sqrt(s)', 'Langevin noise on each joint velocity of Eq. (5): sigma_v '
        'sqrt(dt) N(0, 1) per step (Euler-Maruyama)', 'docs/CHOICES.md (Noise)', 0.0, 1e3),
     _f('sigma_x', 'm', 'noise on the sensed object positions: sigma_x N(0, 1) per coordinate '
        'and step', 'docs/CHOICES.md (Noise)', 0.0, 100.0),
