@@ -134,11 +134,15 @@ class Layout:
         self.size = pos
 
 
-@lru_cache(maxsize=None)
 def build(variant, arm=None) -> Kernels:
     """Compile (or load from the cache) the kernels of ``variant`` on ``arm`` (an arm kind,
-    :mod:`.arms`; default the paper's planar arm)."""
-    arm = arm or arms.planar()
+    :mod:`.arms`; default the paper's planar arm): one :class:`Kernels` per pair in a
+    process, however the arm is given."""
+    return _build(variant, arm or arms.planar())
+
+
+@lru_cache(maxsize=None)
+def _build(variant, arm) -> Kernels:
     fields = kernel_fields(variant, arm.module)
     fam = family(variant, arm)     # every closure below is named into it (.jit)
     P = namedtuple(f'Parameters{fam.suffix}', fields)
