@@ -50,7 +50,10 @@ def _orders(cache: str, orders) -> list[dict]:
 
 
 def _folder(cache: str) -> str:
-    (sub,) = [os.path.join(cache, d) for d in os.listdir(cache)]
+    """The one folder of the cache that holds files: the core's (numba makes a folder per
+    source folder with an entry, also for core/arms, where the probe compiles nothing)."""
+    (sub,) = [os.path.join(cache, d) for d in os.listdir(cache)
+              if os.listdir(os.path.join(cache, d))]
     return sub
 
 
