@@ -41,6 +41,20 @@ from arm_selforg.experiments.paper import PAPER_RESULTS  # noqa: E402
 
 
 # --- BASELINE: the same Euler step as plain vectorised numpy (arrays over arms) -------------
+def wells(d2, s_r: float, k_r: float, um: float):
+    """Eq. (3) in numpy for squared hand-object distances d2 (R, n): the gradient weights w
+    (dU/dr = U_m sum_i w_i (r - m_i)) and U (J), with the prefix and suffix products."""
+    R = d2.shape[0]
+    x = np.sqrt(d2) / s_r
+    th = np.tanh(x)
+    t2 = (k_r * th) ** 2
+    pre = np.cumprod(np.concatenate([np.ones((R, 1)), t2[:, :-1]], axis=1), axis=1)
+    suf = np.cumprod(np.concatenate([np.ones((R, 1)), t2[:, :0:-1]], axis=1), axis=1)[:, ::-1]
+    tc = np.where(x < 1e-4, 1 - x * x / 3, th / np.maximum(x, 1e-300))
+    w = 2 * k_r * k_r * (1 - th * th) * tc / (s_r * s_r) * pre * suf
+    return w, um * pre[:, -1] * t2[:, -1]
+
+
 def numpy_baseline(params, steps: int, seed: int = 0) -> float:
     """Plain numpy version of one ED Euler step of Eqs. (1)-(6) plus M-PV objects and the
     Eq. (9) test, vectorised over the arms (not the model's reference; only for the speed
@@ -64,16 +78,8 @@ def numpy_baseline(params, steps: int, seed: int = 0) -> float:
         sa, ca, sba, cba = np.sin(a), np.cos(a), np.sin(b - a), np.cos(b - a)
         rx, ry = l1 * ca - l2 * cba, l1 * sa + l2 * sba
         dx, dy = rx[:, None] - tx, ry[:, None] - ty
-        x = np.sqrt(dx * dx + dy * dy) / s_r
-        th = np.tanh(x)
-        t2 = (k_r * th) ** 2
-        pre = np.cumprod(np.concatenate([np.ones((R, 1)), t2[:, :-1]], axis=1), axis=1)
-        suf = np.cumprod(np.concatenate([np.ones((R, 1)), t2[:, :0:-1]], axis=1),
-                         axis=1)[:, ::-1]
-        tc = np.where(x < 1e-4, 1 - x * x / 3, th / np.maximum(x, 1e-300))
-        w = 2 * k_r * k_r * (1 - th * th) * tc / (s_r * s_r) * pre * suf
+        w, u = wells(dx * dx + dy * dy, s_r, k_r, um)
         gx, gy = (w * dx).sum(1), (w * dy).sum(1)
-        u = um * pre[:, -1] * t2[:, -1]
         j0, j1, j2, j3 = -l1 * sa - l2 * sba, l1 * ca - l2 * cba, l2 * sba, l2 * cba
         f = f0 * np.exp(-mu * u)
         ta, tb = kv * np.tanh(va / sv), kv * np.tanh(vb / sv)
@@ -124,16 +130,8 @@ def numpy_chain(params, steps: int) -> float:
     for _ in range(steps):
         r, J = fk_jacobian(chain, q)                    # (R, 3), (R, 3, N)
         d = r[:, None, :] - m[None]                     # (R, n, 3)
-        x = np.sqrt((d * d).sum(-1)) / s_r
-        th = np.tanh(x)
-        t2 = (k_r * th) ** 2
-        pre = np.cumprod(np.concatenate([np.ones((R, 1)), t2[:, :-1]], axis=1), axis=1)
-        suf = np.cumprod(np.concatenate([np.ones((R, 1)), t2[:, :0:-1]], axis=1),
-                         axis=1)[:, ::-1]
-        tc = np.where(x < 1e-4, 1 - x * x / 3, th / np.maximum(x, 1e-300))
-        w = 2 * k_r * k_r * (1 - th * th) * tc / (s_r * s_r) * pre * suf
+        w, u = wells((d * d).sum(-1), s_r, k_r, um)
         grad = (w[:, :, None] * d).sum(1)               # dU/dr / U_m
-        u = um * pre[:, -1] * t2[:, -1]
         dU = um * np.einsum('rc,rck->rk', grad, J)
         f = f0 * np.exp(-mu * u)
         t = kap * np.tanh(v / p.s_v)
