@@ -124,15 +124,16 @@ class Ensemble:
             raise ValueError('an ensemble needs at least one parameter set')
         first = params_list[0]
         n, method, variant = first.n_targets, first.integrator, first.variant_module
+        kind = arms.of(first)
         for prm in params_list:
-            if (prm.n_targets, prm.integrator, prm.variant_module) != (n, method, variant):
-                raise ValueError('all arms of an ensemble need the same variant, n_targets and '
-                                 'integrator (run_many groups them)')
+            if (prm.n_targets, prm.integrator, prm.variant_module, arms.of(prm)) != \
+                    (n, method, variant, kind):
+                raise ValueError('all arms of an ensemble need the same variant, n_targets, '
+                                 'integrator and arm (run_many groups them)')
         if kernel not in KERNELS:
             raise ValueError(f'kernel {kernel!r}: allowed one of {", ".join(KERNELS)}')
         if n > N_MAX:
             raise ValueError(f'n_targets {n} > {N_MAX}')
-        kind = arms.of(first)
         self.kernels = build(variant, kind)
         self.kernel = kernel
         R = len(params_list)
@@ -241,7 +242,7 @@ def run(params: Params, steps: int, **options) -> RunResult:
 
 def run_many(params_list: list[Params], steps: int, *, chunk: int = 100_000, progress=None,
              batches: int = 0, **options) -> list[RunResult]:
-    """Many arms, grouped into ensembles by (variant, n_targets, integrator); results in
+    """Many arms, grouped into ensembles by (variant, n_targets, integrator, arm); results in
     input order. Ensembles whose kernel runs on one thread (at most one block of arms) run side
     by side in threads, one per core; larger ones one after another on all cores.
     ``progress``: an object with ``update(arm_steps)`` (e.g. tqdm). ``batches`` > 0: each
@@ -253,7 +254,8 @@ def run_many(params_list: list[Params], steps: int, *, chunk: int = 100_000, pro
     import numba
     groups: dict[tuple, list[int]] = {}
     for i, prm in enumerate(params_list):
-        groups.setdefault((prm.variant, prm.n_targets, prm.integrator), []).append(i)
+        groups.setdefault((prm.variant, prm.n_targets, prm.integrator, arms.of(prm)),
+                          []).append(i)
     results: list[RunResult | None] = [None] * len(params_list)
     lock = threading.Lock()
 

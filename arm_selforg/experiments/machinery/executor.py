@@ -10,7 +10,8 @@ numbers do not depend on its neighbours, so packing changes only the speed.
 Cache key: SHA-256 of the task (complete parameter dict, steps, seeds, options), of the *code
 version* -- the hash of the sources of ``arm_selforg/core`` (:data:`arm_selforg.core.jit.
 CORE_KEY`) and of ``tasks.py`` -- and of the variant's module (a variant outside the package
-has its own source), so that a change of the model or of the engine invalidates old numbers.
+has its own source) and of the arm kind (its key: for a chain, the URDF's content), so that a
+change of the model, the engine or the robot invalidates old numbers.
 """
 from __future__ import annotations
 
@@ -60,16 +61,18 @@ def plant_version() -> str:
 
 
 def expected_code(task: dict) -> str:
-    """The name of the compiled code that must run ``task`` (its variant's, kernels.code_name)."""
+    """The name of the compiled code that must run ``task`` (its variant's on its arm,
+    kernels.code_name)."""
     from ...core.kernels import code_name
     from ...core.variants import load
-    return code_name(load(task['params']['variant']))
+    return code_name(load(task['params']['variant']), task_module.task_arm(task))
 
 
 def task_key(task: dict) -> str:
-    """Cache key of a task (includes the code version)."""
+    """Cache key of a task (includes the code version and the arm's key)."""
     from ...core.variants import load
-    key = {'task': task, 'code': code_version(), 'variant': load(task['params']['variant']).key}
+    key = {'task': task, 'code': code_version(), 'variant': load(task['params']['variant']).key,
+           'arm': task_module.task_arm(task).key}
     if task.get('options', {}).get('plant'):
         key['plant'] = plant_version()
     blob = json.dumps(key, sort_keys=True, default=float)

@@ -46,6 +46,7 @@ import time
 import numpy as np
 
 from ...core.config import resolve_values
+from ...core import arms
 from ...core.engine import run_many
 from ...core.kernels import build
 from ...core.following import FollowingTracker
@@ -112,14 +113,23 @@ def geometric_score(trace: np.ndarray, col: dict, params, every: int) -> dict:
     return out
 
 
+def task_arm(task: dict):
+    """The arm kind of ``task`` (:mod:`...core.arms`): its key covers the arm's code and, for a
+    chain, the URDF's content (a robot name or a path in the parameters does not). Read from
+    the arm's own parameters alone: the full check is the task's, when it runs."""
+    p = task['params']
+    return arms.module(p['arm']).kind(p)
+
+
 def pack_key(task: dict) -> str:
     """Tasks with equal keys can run in one ensemble: the same steps and options, variant,
-    number of objects and integrator (what core.engine.Ensemble requires), and dt (a pack's
+    number of objects, integrator and arm (what core.engine.Ensemble requires), and dt (a pack's
     Lyapunov renormalisation interval in steps is taken from its first task's dt)."""
     import json
     p = task['params']
     return json.dumps([task['steps'], task.get('options', {}), p.get('variant'),
-                       p.get('n_targets'), p.get('integrator'), p.get('dt')], sort_keys=True,
+                       p.get('n_targets'), p.get('integrator'), p.get('dt'),
+                       task_arm(task).key], sort_keys=True,
                       default=float)
 
 
@@ -147,6 +157,11 @@ def poincare(trace: np.ndarray, col: dict, column: str, level: float, from_t: fl
             'names': list(SECTION_STATE) + list(state_names)}
 
 
+def ran_code(params) -> str:
+    """The name of the compiled code that runs ``params`` (its variant on its arm)."""
+    return build(params.variant_module, arms.of(params)).code
+
+
 def compute(task: dict) -> dict:
     """Run one task (see the module docstring) and return its JSON/pickle-able result."""
     return compute_pack([task])[0]
@@ -166,7 +181,7 @@ def compute_plant(task: dict) -> dict:
                                        'runaway', 'runaway_t', 'runaway_share',
                                        'plant_failure', 'steps_per_s')})
     return {'runs': runs, 'arm_steps': int(task['steps']) * len(runs), 'wall_s': wall,
-            'code': [build(base.variant_module).code]}
+            'code': [ran_code(base)]}
 
 
 def compute_lyapunov(tasks: list[dict]) -> list[dict]:
@@ -187,7 +202,7 @@ def compute_lyapunov(tasks: list[dict]) -> list[dict]:
     for pl in plists:
         out.append({'runs': runs[k:k + len(pl)], 'arm_steps': 3 * (steps + transient) * len(pl),
                     'wall_s': wall * len(pl) / len(plist),
-                    'code': [build(plist[0].variant_module).code]})
+                    'code': [ran_code(plist[0])]})
         k += len(pl)
     return out
 
@@ -234,7 +249,7 @@ def compute_pack(tasks: list[dict]) -> list[dict]:
                'episodes': res.n_episodes, 'truncated': res.episodes_truncated,
                'final_arm': res.final_arm.tolist(), 'final_state': res.final_state.tolist(),
                'runaway': res.runaway, 'runaway_t': res.runaway_t,
-               'runaway_share': res.runaway_share}
+               'runaway_share': res.runaway_share, 'limit_share': res.limit_share}
         if res.batch_stats is not None:
             row['batch_stats'] = res.batch_stats
         st = episode_stats(eps, n, prm.dt, steps * prm.dt)
