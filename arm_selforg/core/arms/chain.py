@@ -17,9 +17,12 @@ picture of the paper is untouched (docs/CHOICES.md, "Joint limits"):
   more margin of either end the speed towards it is scaled by the distance left over the
   margin (1 at the zone's edge, 0 at the bound), so a step of dt never crosses the bound while
   joint_margin >= dt kappa_v (checked);
-* floor: while the hand moves down within floor_margin of floor_z, all joint speeds are
-  scaled by its height above floor_z over the margin (0 on the floor): a uniform scaling keeps
-  the speed bounds and the position gates, and the hand's downward speed falls to 0 there.
+* floor: within floor_margin of floor_z, each joint speed that lowers the hand (its share
+  J_zk dq_k/dt of the hand's vertical speed is < 0) is scaled by the hand's height above
+  floor_z over the margin (0 on the floor), the others are kept: the scaling (<= 1) keeps the
+  speed bounds and the position gates, on the floor the hand's vertical speed is a sum of
+  non-negative shares, and the joints that move the hand up or along the table stay free (a
+  gate on all joints at once froze the arm on the table for good: docs/CHOICES.md).
 
 Steps spent in any such zone are counted (the stats' LIMIT_STEPS): a reported figure, not a
 silent clamp.
@@ -171,7 +174,7 @@ def check_workspace(chain, disc_x, disc_y, disc_z, r_area, margin) -> None:
 
 def _rates_source(chain, vmax) -> str:
     """Source of ``rates(q, v, f, dU, kin, p)`` for this chain (module docstring): the joint
-    speeds bounded by ``vmax``, the position gates, then the floor's gate on all of them."""
+    speeds bounded by ``vmax``, the position gates, then the floor's gate on those that lower the hand."""
     N = chain.n
     lines = ['def rates(q, v, f, dU, kin, p):',
              '    m = p.joint_margin']
@@ -180,9 +183,9 @@ def _rates_source(chain, vmax) -> str:
         gate = (f' * joint_gate(q[{k}], t{k}, {j.lower!r}, {j.upper!r}, m)'
                 if j.lower is not None else '')
         lines.append(f'    d{k} = t{k}{gate}')
-    lines.append('    vz = ' + ' + '.join(f'kin[{3 + 3 * k + 2}] * d{k}' for k in range(N)))
-    lines.append('    g = floor_gate(kin[2], vz, p.floor_z, p.floor_margin)')
-    out = [f'g * d{k}' for k in range(N)] + [f'f * t{k} - dU[{k}]' for k in range(N)]
+    lines.append('    g = floor_gate(kin[2], p.floor_z, p.floor_margin)')
+    out = [f'd{k} * g if kin[{3 + 3 * k + 2}] * d{k} < 0.0 else d{k}' for k in range(N)] + \
+        [f'f * t{k} - dU[{k}]' for k in range(N)]
     lines.append(f'    return ({", ".join(out)})')
     return '\n'.join(lines) + '\n'
 
@@ -208,11 +211,9 @@ def joint_gate(q, dq, lower, upper, margin):
 
 
 @equation
-def floor_gate(z, vz, floor_z, margin):
-    """The share (0..1) of the joint speeds kept when the hand at height z moves down at
-    vz = J_z dq/dt < 0: its height above floor_z over the margin, clipped; 1 moving up."""
-    if vz >= 0.0:
-        return 1.0
+def floor_gate(z, floor_z, margin):
+    """The share (0..1) kept of a joint speed that lowers the hand (J_zk dq_k/dt < 0) at
+    height z: its height above floor_z over the margin, clipped (module docstring)."""
     g = (z - floor_z) / margin
     return 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
 
