@@ -2,7 +2,7 @@
 # Its URDF is the package's urdf/robots/so101.urdf (licence there). The workspace and the scales
 # come from scripts/robot_presets.py (the rule: docs/CHOICES.md, "Workspace"): the robot stands
 # on a table (z = 0), the objects move in a disc 0.1 rho above it, 0.55 rho in front, radius
-# 0.3 rho; s_R and v_max follow r_area as the paper's follow its disc. Compose with a variant:
+# 0.3 rho; s_R follows the reach as the paper's (L / 2), v_max the disc. Compose with a variant:
 #   arm_selforg simulate --config config/so101.yaml --variant TP
 /**:
   ros__parameters:
@@ -20,5 +20,5 @@
     disc_y: 0.0
     disc_z: 0.0472
     r_area: 0.1417
-    s_R: 0.0709              # m: sqrt(3/n) r_area / 2 at n = 3
+    s_R: 0.2362              # m: sqrt(3/n) rho / 2 at n = 3 (the planar arm's L / 2)
     v_max: 0.0071            # m/s: 0.1 m/s x r_area / 2

@@ -12,13 +12,16 @@ uniformly within the limits (seed 0):
 * the objects' disc lies 0.1 rho above the table (disc_z), centred 0.55 rho in front of the
   base (+x), radius r_area = 0.3 rho; every point of it must be reachable within the joint
   limits less joint_margin (checked by inverse kinematics, core/arms/chain.py);
-* the paper's scales follow the disc as the planar arm's follow its disc (r_area = L = 2 m):
-  s_R = sqrt(3/n) r_area / 2 (n = 3: r_area / 2), v_max = 0.1 m/s x r_area / 2;
+* the paper's scales follow the planar arm's (L = r_area = 2 m): the wells' range follows the
+  reach, s_R = sqrt(3/n) rho / 2 (n = 3: rho / 2, the planar arm's L / 2), so that from any
+  hand position the wells pull as far as on the paper's arm; the objects' speed follows their
+  disc, v_max = 0.1 m/s x r_area / 2;
 * q0: the hand 0.2 rho above the disc's centre, by damped least squares from mid-range.
 Prints the values; the presets hold them rounded to 4 digits.
 """
 from __future__ import annotations
 
+import math
 import os
 import sys
 
@@ -32,6 +35,8 @@ from arm_selforg.core.chain_kinematics import fk_jacobian  # noqa: E402
 ROBOTS = {'ur5': {'tip_link': 'tool0'}, 'panda': {'tip_link': 'panda_hand_tcp'},
           'xarm7': {}, 'so101': {'tip_link': 'gripper_frame_link'}}
 MARGIN = 0.05
+N_TARGETS = 3
+"""The presets' number of objects (model.yaml: n_targets; s_R is written for it)."""
 
 
 def limits(chain):
@@ -64,7 +69,7 @@ def derive(name, extra):
                joint_margin=MARGIN)
     out['floor_z'] = 0.0
     out['floor_margin'] = 0.05 * rho
-    out['s_R'] = out['r_area'] / 2
+    out['s_R'] = math.sqrt(3 / N_TARGETS) * rho / 2
     out['v_max'] = 0.1 * out['r_area'] / 2
     q = ik(chain, np.array([out['disc_x'], 0.0, out['disc_z'] + 0.2 * rho]), (lo + hi) / 2,
            lo, hi)

@@ -81,16 +81,52 @@ def test_limit_contacts_are_counted(run):
 
 
 def test_the_arm_follows(run):
-    """Eq. (9) holds at some steps and the arm has several following episodes. Known: the UR5
-    preset under ED, with the floor kept, followed in none of 4 seeds x 200 s (measured
-    2026-12-21; before the floor was kept, when the hand went below the table, it did):
-    the workspace and scales of config/ur5.yaml are a first guess, issue 21's arms experiment
-    is where they are to be studied: marked xfail for the UR5 until then."""
+    """Eq. (9) holds in every seed and each has several following episodes. Before the
+    reflection off the limits and s_R from the reach (docs/CHOICES.md), the UR5 and then the
+    Panda sat at a limit or on the table with no episode in most seeds."""
     name, _, _, results = run
-    if name == 'ur5':
-        pytest.xfail('the UR5 preset does not follow yet (see the docstring)')
-    assert max(r.p_close for r in results) > 0.0, name
-    assert sum(r.n_episodes for r in results) > 4, name
+    assert all(r.p_close > 0.0 for r in results), (name, [r.p_close for r in results])
+    assert all(r.n_episodes >= 3 for r in results), (name, [r.n_episodes for r in results])
+
+
+def test_no_joint_is_held_at_a_limit(run):
+    """The velocities reflect off the limits: no seed spends more than a quarter of its steps
+    in a limit's zone (with the gates alone a Panda seed spent 99 % there, its v growing to
+    1e3)."""
+    name, _, _, results = run
+    assert max(r.limit_share for r in results) < 0.25, (name, [r.limit_share for r in results])
+
+
+def test_reflection_turns_round_the_velocities_towards_a_limit():
+    """The chain's ``reflect`` (core/arms/chain.py): towards a joint limit within 2
+    joint_margin, v_k turns round; near the floor, each v_k that lowers the hand turns round;
+    every other v_k, and |v| always, is kept."""
+    from arm_selforg.core import arms
+    from arm_selforg.core.kernels import build
+    from arm_selforg.core.params import kernel_vector
+    prm = robot('ur5')
+    kind, chain = arms.of(prm), chain_of(prm)
+    p = build(prm.variant_module, kind).parameters(*kernel_vector(prm))
+    q = np.array(prm.q0, float)
+    v = np.linspace(-1.0, 1.0, chain.n) + 0.05
+    kin = kind.kinematics(tuple(q), p)
+    assert kin[2] > prm.floor_z + prm.floor_margin          # q0: the hand above the floor zone
+    assert np.array_equal(kind.reflect(tuple(q), tuple(v), kin, p), v)
+    j = chain.joints[2]
+    q2 = q.copy()
+    q2[2] = j.upper - 1.5 * prm.joint_margin
+    for sign in (1.0, -1.0):
+        v2 = v.copy()
+        v2[2] = sign * 0.7
+        out = np.array(kind.reflect(tuple(q2), tuple(v2), kind.kinematics(tuple(q2), p), p))
+        assert out[2] == -0.7 and np.array_equal(np.delete(out, 2), np.delete(v2, 2)) \
+            if sign > 0 else np.array_equal(out, v2)
+    low = list(kin)
+    low[2] = prm.floor_z + 0.5 * prm.floor_margin           # the hand in the floor's zone
+    out = np.array(kind.reflect(tuple(q), tuple(v), tuple(low), p))
+    jz = np.array(low[5::3])
+    assert (jz * out >= 0.0).all() and np.array_equal(np.abs(out), np.abs(v))
+    assert np.array_equal(out, np.where(jz * v < 0.0, -v, v))
 
 
 def test_both_loops_give_the_same_bits_on_a_chain():
@@ -177,3 +213,26 @@ def test_the_chains_gradient_matches_central_differences():
             e[k] = h
             fd = (U(q + e) - U(q - e)) / (2 * h)
             assert abs(res[name] - fd) < 1e-6 * max(1.0, abs(fd)), (k, res[name], fd)
+
+
+def test_arms_of_different_kinds_never_share_an_ensemble():
+    """An ensemble runs one arm's compiled code: a planar and a UR5 parameter set together are
+    refused; run_many groups them apart, each with the bits it has alone; the experiments'
+    task keys and expected code name the arm."""
+    from arm_selforg.core.engine import run, run_many
+    from arm_selforg.experiments.machinery import executor, tasks
+    from arm_selforg.experiments.machinery.context import point_tasks
+    planar, ur5 = config.preset('ED', seed=1), robot('ur5', seed=1)
+    with pytest.raises(ValueError, match='arm'):
+        Ensemble([planar, ur5])
+    together = run_many([planar, ur5], 500)
+    for prm, res in zip((planar, ur5), together):
+        alone = run(prm, 500)
+        assert np.array_equal(res.stats, alone.stats) and \
+            np.array_equal(res.final_arm, alone.final_arm)
+    assert together[0].final_arm.shape != together[1].final_arm.shape
+    tp, tu = point_tasks(planar, 500, [1])[0], point_tasks(ur5, 500, [1])[0]
+    assert executor.task_key(tp) != executor.task_key(tu)
+    assert tasks.pack_key(tp) != tasks.pack_key(tu)
+    assert executor.expected_code(tu).startswith('ED_chain6_')
+    assert tasks.compute(tu)['code'] == [executor.expected_code(tu)]

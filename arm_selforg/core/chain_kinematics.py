@@ -198,14 +198,15 @@ def kinematics_source(chain: Chain, name: str = 'kin') -> str:
 
 
 def compiled_kinematics(chain: Chain, family):
-    """``kin(q)`` of :func:`kinematics_source` compiled as an equation of ``family`` (a
-    :class:`.jit.Family` whose key covers ``chain.key``; inlined into its compiled callers,
-    callable from Python too)."""
+    """``kin(q)`` of :func:`kinematics_source` compiled as a helper of ``family`` (a
+    :class:`.jit.Family` whose key covers ``chain.key``; callable from Python too). A helper,
+    not an equation: inlining its straight-line code at numba's IR level into every caller
+    (the right-hand side, the trace, the distances) took most of a chain's compile time."""
     from .mathfn import sincos
     src = kinematics_source(chain)
     scope = {'sincos': sincos, '__name__': __name__}
     exec(src, scope)     # noqa: S102 -- generated from the chain's numbers only
-    return family.equation(scope['kin'])
+    return family.helper(scope['kin'])
 
 
 # --- reach and reachability ---------------------------------------------------------------

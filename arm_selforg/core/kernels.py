@@ -20,7 +20,8 @@ is its own), so every width gives the same bits (``test/test_core_kernels.py``) 
 numbers do not depend on the arms beside it.
 
 Order within a step (docs/CHOICES.md): the objects as the arm senses them (:mod:`.noise`,
-exactly the objects without sensing noise); the observables of Eq. (9) (U, f, |v_arm|, the
+exactly the objects without sensing noise); the arm kind's reflection of the joint velocities
+off its limits (none on the paper's arm); the observables of Eq. (9) (U, f, |v_arm|, the
 object nearest to the hand) at the start of the step; the arm and the dissipation state
 advanced with the sensed objects (RK4's stages see them moved along their current velocity),
 then the velocity noise's Euler-Maruyama increment; the tracker (the metrics' criterion,
@@ -153,13 +154,13 @@ def _build(variant, arm) -> Kernels:
         fields.index(f) for f in ('sigma_v', 'sigma_x', 'noise_key', 'dt', 'E_t', 'v_tar_max',
                                   'r_area', 'v_max', 't_max'))
     dissipation, rates = variant.dissipation, variant.rates
-    kinematics, object_point, arm_rates, span, contact = arm.kinematics, arm.object_point, \
-        arm.rates, arm.span, arm.contact
+    kinematics, object_point, arm_rates, span, contact, arm_reflect = arm.kinematics, \
+        arm.object_point, arm.rates, arm.span, arm.contact, arm.reflect
     HAS_BIAS = variant.bias_rate is not None
     bias_rate = variant.bias_rate if HAS_BIAS else _no_bias
     load_p = loader(NP, P, fam)
     load_s, store_s = loader(NS, None, fam), storer(NS, fam)
-    load_q, load_kin = loader(NQ, None, fam), loader(NK, None, fam)
+    load_q, load_kin, store_q = loader(NQ, None, fam), loader(NK, None, fam), storer(NQ, fam)
     store_rates, store_kin, store_point = storer(2 * NQ, fam), storer(NK, fam), storer(DIM, fam)
     columns = trace_columns(variant, 1, arm)   # where trace_after writes
     C_U, C_OBJ = columns.index('U'), columns.index('x_0')
@@ -206,13 +207,20 @@ def _build(variant, arm) -> Kernels:
         L_SIZE = L.size
 
         @sub.helper
-        def rates_block(B, n, XB, OX, OY, K):
-            """The right-hand side of every lane at state rows XB, objects at rows OX, OY,
-            into the stage rows K: the arm's kinematics, Eq. (3)'s U and dU/dq = J^T dU/dr,
-            the variant's f and state rates, the arm's Eq. (5), v_arm = J dq/dt."""
+        def kinematics_block(B, XB):
+            """The arm's kinematics of every lane at state rows XB into the KIN rows."""
             for j in range(W):
-                p = load_p(B, PB + j, W)
-                store_kin(B, KIN + j, W, kinematics(load_q(B, XB + j, W), p))
+                store_kin(B, KIN + j, W, kinematics(load_q(B, XB + j, W), load_p(B, PB + j, W)))
+
+        @sub.helper
+        def rates_block(B, n, XB, OX, OY, K, fresh):
+            """The right-hand side of every lane at state rows XB, objects at rows OX, OY,
+            into the stage rows K: the arm's kinematics (``fresh``; else the KIN rows hold
+            XB's already), Eq. (3)'s U and dU/dq = J^T dU/dr, the variant's f and state rates,
+            the arm's Eq. (5), v_arm = J dq/dt."""
+            if fresh:
+                kinematics_block(B, XB)
+            for j in range(W):
                 B[BEST + j], B[ACC + j] = 1e300, 1.0
                 B[K + KN * W + j] = 0.0
             for i in range(n):
@@ -321,9 +329,15 @@ def _build(variant, arm) -> Kernels:
         def step_block(B, n, method, step, noisy_x, noisy_v):
             """Step ``step`` of every lane: the sensed objects, Euler or RK4 of the rates,
             the noise kick; Eq. (9)'s observables at the step's start to the OBS rows, the
-            arm kind's limit contact to the CT row."""
+            arm kind's limit contact to the CT row. The step starts with the arm kind's
+            reflection of the velocities off its limits (at the step's kinematics)."""
             sense_block(B, n, step, noisy_x)
-            rates_block(B, n, X, MX, MY, K1)
+            kinematics_block(B, X)
+            for j in range(W):
+                store_q(B, X + NQ * W + j, W, arm_reflect(
+                    load_q(B, X + j, W), load_q(B, X + NQ * W + j, W), load_kin(B, KIN + j, W),
+                    load_p(B, PB + j, W)))
+            rates_block(B, n, X, MX, MY, K1, False)
             for j in range(W):
                 B[CT + j] = contact(load_q(B, X + j, W), load_kin(B, KIN + j, W),
                                     load_p(B, PB + j, W))
@@ -343,11 +357,11 @@ def _build(variant, arm) -> Kernels:
                 kick_block(B, step, noisy_v)
                 return
             stage(B, n, 0.5, K1)
-            rates_block(B, n, XS, SX, SY, K2)
+            rates_block(B, n, XS, SX, SY, K2, True)
             stage(B, n, 0.5, K2)
-            rates_block(B, n, XS, SX, SY, K3)
+            rates_block(B, n, XS, SX, SY, K3, True)
             stage(B, n, 1.0, K3)
-            rates_block(B, n, XS, SX, SY, K4)
+            rates_block(B, n, XS, SX, SY, K4, True)
             for r in range(NX):
                 for j in range(W):
                     q = r * W + j
@@ -633,7 +647,7 @@ def _build(variant, arm) -> Kernels:
         z = np.zeros((1, n))
         load_one(B, 0, 1, n, 0, np.full(1, FIXED, np.int64), P1, arm_, S1, tx, ty, z, z, z, bias,
                  np.zeros((1, fl.N_STATS), np.int64))
-        rates_one(B, n, O_X, O_TX, O_TY, O_K1)
+        rates_one(B, n, O_X, O_TX, O_TY, O_K1, True)
         for r in range(2 * NQ):
             out[r] = B[O_K1 + r]
         out[2 * NQ], out[2 * NQ + 1] = B[O_K1 + KU1], B[O_K1 + KF1]

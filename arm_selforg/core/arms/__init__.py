@@ -15,6 +15,8 @@ module defines, like a variant's (:mod:`..variants`):
 * ``rates(q, v, f, dU, kin, p)`` -- Eq. (5) joint by joint, (dq/dt ..., dv/dt ...), with
   dU = dU/dq (NQ) and ``kin`` as above; a kind with limits keeps them here;
 * ``contact(q, kin, p)`` -- 1 when the state touches a limit (counted per run), else 0;
+* ``reflect(q, v, kin, p)`` -- the velocities (NQ) at the start of a step: a kind with limits
+  reflects the joints' velocities off them here, as the objects reflect off their disc's edge;
 * ``span(p)`` -- the range (m) of the histogram of the hand-object distances;
 * ``initial(params)`` -- the joint positions and velocities at t = 0.
 """

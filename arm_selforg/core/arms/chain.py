@@ -24,6 +24,12 @@ picture of the paper is untouched (docs/CHOICES.md, "Joint limits"):
   non-negative shares, and the joints that move the hand up or along the table stay free (a
   gate on all joints at once froze the arm on the table for good: docs/CHOICES.md).
 
+* reflection: the gates alone would hold a joint at its limit for good (there dq_k/dt = 0
+  while v_k keeps integrating -dU/dq_k); so at the start of each step the velocities reflect
+  off the limits, as the paper's objects off their disc's edge: near the floor each v_k that
+  lowers the hand turns round, then near a joint limit (within 2 joint_margin) a v_k towards
+  it turns round. |v_k| is kept: the variant's f alone gives or takes energy.
+
 Steps spent in any such zone are counted (the stats' LIMIT_STEPS): a reported figure, not a
 silent clamp.
 """
@@ -174,7 +180,8 @@ def check_workspace(chain, disc_x, disc_y, disc_z, r_area, margin) -> None:
 
 def _rates_source(chain, vmax) -> str:
     """Source of ``rates(q, v, f, dU, kin, p)`` for this chain (module docstring): the joint
-    speeds bounded by ``vmax``, the position gates, then the floor's gate on those that lower the hand."""
+    speeds bounded by ``vmax``, the position gates, then the floor's gate on those that
+    lower the hand."""
     N = chain.n
     lines = ['def rates(q, v, f, dU, kin, p):',
              '    m = p.joint_margin']
@@ -187,6 +194,24 @@ def _rates_source(chain, vmax) -> str:
     out = [f'd{k} * g if kin[{3 + 3 * k + 2}] * d{k} < 0.0 else d{k}' for k in range(N)] + \
         [f'f * t{k} - dU[{k}]' for k in range(N)]
     lines.append(f'    return ({", ".join(out)})')
+    return '\n'.join(lines) + '\n'
+
+
+def _reflect_source(chain) -> str:
+    """Source of ``reflect(q, v, kin, p)``: within floor_margin of the floor each velocity
+    that lowers the hand (J_zk v_k < 0) turns round, then within 2 joint_margin of a joint
+    limit a velocity towards it turns round (the limits win: the floor's gate still holds)."""
+    N = chain.n
+    lines = ['def reflect(q, v, kin, p):',
+             '    low = kin[2] < p.floor_z + p.floor_margin',
+             '    m2 = 2.0 * p.joint_margin']
+    for k, j in enumerate(chain.joints):
+        lines.append(f'    w{k} = -v[{k}] if low and kin[{3 + 3 * k + 2}] * v[{k}] < 0.0 '
+                     f'else v[{k}]')
+        if j.lower is not None:
+            lines.append(f'    w{k} = -w{k} if (w{k} > 0.0 and q[{k}] > {j.upper!r} - m2) or '
+                         f'(w{k} < 0.0 and q[{k}] < {j.lower!r} + m2) else w{k}')
+    lines.append(f'    return ({", ".join(f"w{k}" for k in range(N))},)')
     return '\n'.join(lines) + '\n'
 
 
@@ -228,12 +253,16 @@ class _Source:
         self.SPEEDS = tuple(f'v_{n}' for n in chain.names)
         kin = compiled_kinematics(chain, fam)
         vmax = [j.velocity if j.velocity is not None else math.inf for j in chain.joints]
-        scope = {'squash': squash, 'joint_gate': joint_gate, 'floor_gate': floor_gate,
-                 'inf': math.inf, '__name__': __name__}
+        # squash as a helper: inlined at numba's IR level once per joint, its tanh's copies
+        # were most of the rest (UR5 ED: 88 s to compile, 32 s so; runs within noise)
+        scope = {'squash': fam.helper(squash.py_func), 'joint_gate': joint_gate,
+                 'floor_gate': floor_gate, 'inf': math.inf, '__name__': __name__}
         exec(_rates_source(chain, vmax), scope)        # noqa: S102 -- the chain's numbers
         exec(_contact_source(chain), scope)            # noqa: S102
+        exec(_reflect_source(chain), scope)            # noqa: S102
         self.rates = fam.equation(scope['rates'])
         self.contact = fam.equation(scope['contact'])
+        self.reflect = fam.equation(scope['reflect'])
         REACH = bound(chain)
 
         @fam.equation

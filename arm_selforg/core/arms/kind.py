@@ -10,7 +10,7 @@ class Arm:
     ``source`` (a module or any object that has them)."""
 
     ATTRIBUTES = ('NQ', 'DIM', 'COORDINATES', 'SPEEDS', 'kinematics', 'object_point', 'rates',
-                  'contact', 'span', 'initial')
+                  'contact', 'reflect', 'span', 'initial')
 
     def __init__(self, name: str, key: str, source, module=None):
         self.name, self.key = name, key

@@ -108,6 +108,13 @@ def contact(q, kin, p):
 
 
 @equation
+def reflect(q, v, kin, p):
+    """The velocities at the start of a step: unchanged, the paper's arm has no limits (its
+    angles turn round freely)."""
+    return v
+
+
+@equation
 def span(p):
     """The largest hand-object distance the histogram of R_i covers (m): r_area + L."""
     return p.r_area + p.l1 + p.l2
