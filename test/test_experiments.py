@@ -44,8 +44,8 @@ OUTPUTS = {
 @pytest.fixture(scope='module')
 def full_quick(tmp_path_factory):
     out = str(tmp_path_factory.mktemp('exp'))
-    summary = run_experiments(out, quick=True, scale=SCALE, workers=2, progress=False,
-                              log=lambda s: None)
+    summary = run_experiments(out, [n for n in EXPERIMENTS if n != 'arms'], quick=True,
+                              scale=SCALE, workers=2, progress=False, log=lambda s: None)
     return out, summary
 
 
@@ -56,7 +56,7 @@ def read_csv(path):
 
 def test_every_experiment_writes_its_files_and_section(full_quick):
     out, summary = full_quick
-    assert set(summary['experiments']) == set(EXPERIMENTS)
+    assert set(summary['experiments']) == set(EXPERIMENTS) - {'arms'}   # test_experiment_arms
     for name, files in OUTPUTS.items():
         for f in files:
             path = os.path.join(out, f)

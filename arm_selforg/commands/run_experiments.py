@@ -33,22 +33,35 @@ def add_arguments(p) -> None:
     p.add_argument('--dt', type=finite, metavar='S',
                    help='the time step (s) of the sweeps (default 0.01); the same physical '
                         'time is run')
+    p.add_argument('--config', action='append', default=[], metavar='FILE',
+                   help='a parameter file of one more arm for the arms experiment, e.g. '
+                        'your robot\'s preset (arm: chain; config/ur5.yaml shows the '
+                        'fields); repeatable; its table gets a row per variant')
     p.add_argument('--scale', type=finite, default=1.0, help=argparse.SUPPRESS)
 
 
 def run(args) -> int:
     from ..cli import UserError, check_output
+    from ..core.config import command_line
+    from ..core.params import COMMON, ParameterError
     from ..experiments import run_experiments
     if args.workers is not None and args.workers < 1:
         raise UserError(f'--workers {args.workers}: allowed 1 or more')
     if not 0 < args.scale <= 10:
         raise UserError(f'--scale {args.scale}: allowed (0, 10]')
     if args.dt is not None:
-        from ..core.params import COMMON, ParameterError
         try:
             COMMON['dt'].check(float(args.dt))       # the one range of dt
         except ParameterError as exc:
             raise UserError(f'--dt {args.dt}: {exc}') from None
+    if args.config and args.only and 'arms' not in args.only:
+        raise UserError('--config adds arms to the arms experiment: allowed only with it '
+                        '(--only ... arms, or no --only)')
+    for path in args.config:
+        try:
+            command_line([path])
+        except (ParameterError, OSError) as exc:
+            raise UserError(f'--config {path}: {exc}') from None
     for opt, folder in (('--out', args.out), ('--cache', args.cache)):
         if folder:
             check_output(folder, opt, folder=True)
@@ -58,7 +71,8 @@ def run(args) -> int:
                                   scheduler=args.scheduler, workers=args.workers,
                                   scale=args.scale, progress=not args.no_progress,
                                   cache_dir=args.cache, log=lambda s: print(s, flush=True),
-                                  integrator=args.integrator, dt=args.dt)
+                                  integrator=args.integrator, dt=args.dt,
+                                  configs=args.config)
     except ExecutorError as exc:
         raise UserError(str(exc)) from None
     except OSError as exc:      # the folder was checked; a full disk, a folder removed mid-run

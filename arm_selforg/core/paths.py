@@ -45,3 +45,11 @@ def robot_urdf(name: str) -> str:
             if os.path.isdir(folder) else []
         raise FileNotFoundError(f'robot {name!r}: no {path} (robots: {", ".join(known)})')
     return path
+
+
+def robot_preset(name: str) -> str:
+    """``config/<name>.yaml``: a robot's preset (ur5, panda, xarm7, so101; arm: chain)."""
+    path = os.path.join(config_dir(), name + '.yaml')
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f'robot {name!r}: no preset {path}')
+    return path

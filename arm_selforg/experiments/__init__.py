@@ -27,6 +27,7 @@ EXPERIMENTS = {
     'noise': 'noise',
     'lyapunov': 'lyapunov',
     'order': 'order',
+    'arms': 'arms',
 }
 """Experiment name -> module in this package, in report order."""
 
@@ -38,9 +39,11 @@ def load(name: str):
 def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = False,
                     scheduler: str | None = None, workers: int | None = None,
                     scale: float = 1.0, progress: bool = True, cache_dir: str | None = None,
-                    log=print, integrator: str | None = None, dt: float | None = None) -> dict:
+                    log=print, integrator: str | None = None, dt: float | None = None,
+                    configs=()) -> dict:
     """Run the experiments ``names`` (default: all), write their files and DIR/REPORT.md;
-    ``integrator``, ``dt``: the scheme of the sweeps (Figs. 4-5), default the paper's.
+    ``integrator``, ``dt``: the scheme of the sweeps (Figs. 4-5), default the paper's;
+    ``configs``: parameter files of more arms for the ``arms`` experiment (a robot preset).
 
     Returns a summary: per experiment wall time, tasks computed/cached, arm-steps, and totals.
     """
@@ -52,6 +55,7 @@ def run_experiments(out: str, names: list[str] | None = None, *, quick: bool = F
     cache = Cache(cache_dir or os.path.join(out, 'cache'))
     runner = Runner(make_executor(scheduler, workers), cache, progress=progress)
     ctx = Context(out=out, runner=runner, quick=quick, scale=scale, integrator=integrator,
+                  configs=tuple(configs),
                   dt=dt)
     summary = {'experiments': {}, 'mode': 'quick' if quick else 'full', 'scale': scale,
                'sweep_scheme': list(ctx.scheme),

@@ -37,6 +37,8 @@ class Context:
     notes: dict = field(default_factory=dict)
     integrator: str | None = None
     dt: float | None = None
+    configs: tuple = ()
+    """Parameter files of more arms for the ``arms`` experiment (``experiments --config``)."""
 
     @property
     def scheme(self) -> tuple[str, float]:
