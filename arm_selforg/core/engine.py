@@ -13,7 +13,8 @@ import numpy as np
 
 from . import arms
 from . import following as fl
-from .kernels import BLOCK, INTEGRATOR_CODE, N_MAX, build, trace_columns
+from .integrators import INTEGRATOR_CODE
+from .kernels import BLOCK, N_MAX, build, trace_columns
 from .names import MOTIONS
 from .objects import initial_objects
 from .params import Params, kernel_vector

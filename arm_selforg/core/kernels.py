@@ -1,9 +1,11 @@
 """The compiled loops of one variant on one arm kind: layout and loops only.
 
-The physics is elsewhere, each piece once: the arm's kinematics and its Eq. (5) in the arm
-kind (:mod:`.arms`), the potential, its wells and the criterion in :mod:`.equations`, the
-dissipation in the variant's module (:mod:`.variants`), the objects' motion in
-:mod:`.equations` / :mod:`.objects`. :func:`build` returns, for a
+The physics is elsewhere, each piece once and importable on its own: the arm's kinematics,
+its Eq. (5) and its limits in the arm kind (:mod:`.arms`); Eq. (3)'s U and its gradient
+dU/dq = J^T dU/dr over a block (:mod:`.potential`, from the wells of :mod:`.equations`); the
+dissipation in the variant's module (:mod:`.variants`); Euler and RK4 over a block
+(:mod:`.integrators`); the criterion and the objects' motion in :mod:`.equations` /
+:mod:`.objects`; the rows of a block (:mod:`.layout`). :func:`build` returns, for a
 :class:`~arm_selforg.core.variants.Variant` and an arm kind, the entry points that run them:
 
 * ``fast`` / ``fast_serial`` -- the SIMD loop: blocks of ``BLOCK`` arms advanced in lock-step,
@@ -39,23 +41,21 @@ from numba import prange
 
 from . import arms
 from . import following as fl
-from .equations import (closer, criterion_holds, draw_segment, gradient_weight, is_following,
-                        M_CV, M_PV, move_object, potential, reflect, well)
+from .equations import criterion_holds, draw_segment, is_following, M_CV, M_PV, move_object, \
+    reflect
 from .jit import Family, equation
-from .layout import loader, storer
+from .integrators import integrator_block
+from .layout import N_MAX, Layout, loader, storer
 from .mathfn import flush_subnormals_on, restore, sqrt
 from .names import FIXED, INTEGRATORS
 from .noise import langevin_increment, normal_pair
 from .objects import DRAWS_PER_SEGMENT
 from .params import kernel_fields, kernel_vector
+from .potential import gradient_block
 from .stability import STABILITY_INTERVAL, f_limit, runaway_step
 
 BLOCK = 8
 """Arms per block: two AVX2 vectors of float64 (one AVX-512 vector)."""
-N_MAX = 64
-"""Most objects per arm (params: n_targets <= 64)."""
-INTEGRATOR_CODE = {name: code for code, name in enumerate(INTEGRATORS)}
-EULER, RK4 = INTEGRATOR_CODE['euler'], INTEGRATOR_CODE['rk4']
 INTERVAL = tuple(STABILITY_INTERVAL[name] for name in INTEGRATORS)
 """The stability interval of each integrator, by its code (.stability)."""
 AXES = 'xyz'
@@ -108,31 +108,6 @@ class Kernels:
 
     def __init__(self, **kw):
         self.__dict__.update(kw)
-
-
-class Layout:
-    """Offsets of the rows of a block's flat buffer, for ``W`` lanes: row r of lane j at
-    ``OFFSET + r * W + j``, object i of lane j at ``OFFSET + i * W + j`` (N_MAX rows per
-    quantity). One array instead of thirty: no reference count per call, and constant
-    distances between accesses, so LLVM vectorises the lane loops."""
-
-    def __init__(self, W: int, NP: int, NX: int, NQ: int, DIM: int):
-        self.W = W
-        self.KR = NX + 3 + DIM      # stage rows: NX rates, then U, f, nearest, v_arm (DIM)
-        self.KU, self.KF, self.KN, self.KV = NX, NX + 1, NX + 2, NX + 3
-        pos = 0
-        for name, rows in (('PB', NP), ('MOV', 1), ('FOL', 1), ('X', NX),
-                           ('XS', NX), ('KIN', DIM + DIM * NQ), ('BEST', 1), ('ACC', 1),
-                           ('SUF', 1), ('GR', DIM), ('DU', NQ), ('K1', self.KR),
-                           ('K2', self.KR), ('K3', self.KR), ('K4', self.KR), ('OBS', 4),
-                           ('FL', 1), ('RA', 1), ('RB', 1), ('CT', 1),
-                           *((name, N_MAX) for name in ('TX', 'TY', 'VX', 'VY', 'BIAS', 'LEFT',
-                                                        'SX', 'SY', 'MX', 'MY', 'T2', 'G',
-                                                        'PRE', 'RR')),
-                           ('D', DIM * N_MAX)):
-            setattr(self, name, pos)
-            pos += rows * W
-        self.size = pos
 
 
 def build(variant, arm=None) -> Kernels:
@@ -195,16 +170,14 @@ def _build(variant, arm) -> Kernels:
         closures are other code than another width's)."""
         sub = Family(f'{variant.name}_{arm.name}_w{W}', fam.key)
         L = Layout(W, NP, NX, NQ, DIM)
-        PB, MOV, FOL, X, XS, KIN, BEST, ACC, SUF, GR, DU = (
-            L.PB, L.MOV, L.FOL, L.X, L.XS, L.KIN, L.BEST, L.ACC, L.SUF, L.GR, L.DU)
-        K1, K2, K3, K4, OBS, FL, RA, RB, CT = L.K1, L.K2, L.K3, L.K4, L.OBS, L.FL, L.RA, \
-            L.RB, L.CT
-        TX, TY, VX, VY, BIAS, LEFT, SX, SY, MX, MY, T2, G, PRE, RR, D = (
-            L.TX, L.TY, L.VX, L.VY, L.BIAS, L.LEFT, L.SX, L.SY, L.MX, L.MY, L.T2, L.G, L.PRE,
-            L.RR, L.D)
+        PB, MOV, FOL, X, KIN, DU, K1, OBS, FL, RA, RB, CT = (
+            L.PB, L.MOV, L.FOL, L.X, L.KIN, L.DU, L.K1, L.OBS, L.FL, L.RA, L.RB, L.CT)
+        TX, TY, VX, VY, BIAS, LEFT, MX, MY, RR = (
+            L.TX, L.TY, L.VX, L.VY, L.BIAS, L.LEFT, L.MX, L.MY, L.RR)
         KU, KF, KN, KV = L.KU, L.KF, L.KN, L.KV
-        NW = N_MAX * W              # from one axis of D to the next
         L_SIZE = L.size
+
+        gradient = gradient_block(sub, L, NQ, DIM, load_p, object_point, store_point)
 
         @sub.helper
         def kinematics_block(B, XB):
@@ -220,48 +193,10 @@ def _build(variant, arm) -> Kernels:
             the arm's Eq. (5), v_arm = J dq/dt."""
             if fresh:
                 kinematics_block(B, XB)
-            for j in range(W):
-                B[BEST + j], B[ACC + j] = 1e300, 1.0
-                B[K + KN * W + j] = 0.0
-            for i in range(n):
-                fi = float(i)
-                for j in range(W):
-                    q = i * W + j
-                    p = load_p(B, PB + j, W)
-                    store_point(B, D + q, NW, object_point(B[OX + q], B[OY + q], p))
-                    d = B[KIN + j] - B[D + q]          # r - m_i, axis by axis
-                    B[D + q] = d
-                    d2 = d * d
-                    for c in range(1, DIM):
-                        d = B[KIN + c * W + j] - B[D + c * NW + q]
-                        B[D + c * NW + q] = d
-                        d2 = d2 + d * d
-                    B[BEST + j], B[K + KN * W + j] = closer(d2, B[BEST + j], fi,
-                                                            B[K + KN * W + j])
-                    t2, g = well(d2, B[BIAS + q], p.s_R, p.kappa_R)
-                    acc = B[ACC + j]
-                    B[T2 + q], B[G + q], B[PRE + q] = t2, g, acc
-                    B[ACC + j] = acc * t2
-            for j in range(W):
-                for c in range(DIM):
-                    B[GR + c * W + j] = 0.0
-                B[SUF + j] = 1.0
-            for i in range(n - 1, -1, -1):
-                for j in range(W):
-                    q = i * W + j
-                    w = gradient_weight(B[G + q], B[PRE + q], B[SUF + j])
-                    for c in range(DIM):
-                        B[GR + c * W + j] = B[GR + c * W + j] + w * B[D + c * NW + q]
-                    B[SUF + j] = B[SUF + j] * B[T2 + q]
+            gradient(B, n, OX, OY, K)
             for j in range(W):
                 p = load_p(B, PB + j, W)
-                U = potential(p.U_m, B[ACC + j])
-                for k in range(NQ):        # dU/dq_k = U_m sum_c (dU/dr)_c / U_m J[c, k]
-                    col = KIN + (DIM + k * DIM) * W + j
-                    s = B[GR + j] * B[col]
-                    for c in range(1, DIM):
-                        s = s + B[GR + c * W + j] * B[col + c * W]
-                    B[DU + k * W + j] = p.U_m * s
+                U = B[K + KU * W + j]
                 sv = load_s(B, XB + 2 * NQ * W + j, W)
                 f = dissipation(sv, U, p)
                 store_s(B, K + 2 * NQ * W + j, W, rates(sv, U, p))
@@ -273,7 +208,7 @@ def _build(variant, arm) -> Kernels:
                     for k in range(1, NQ):
                         v = v + B[KIN + (DIM + k * DIM + c) * W + j] * B[K + k * W + j]
                     B[K + (KV + c) * W + j] = v
-                B[K + KU * W + j], B[K + KF * W + j] = U, f
+                B[K + KF * W + j] = f
 
         @sub.helper
         def sense_block(B, n, step, noisy):
@@ -312,18 +247,7 @@ def _build(variant, arm) -> Kernels:
                             vb = B[r + W]
                             B[r + W] = vb + langevin_increment(sv, h, zb) if sv > 0.0 else vb
 
-        @sub.helper
-        def stage(B, n, c, K):
-            """XS = X + c dt K and the sensed objects moved by c dt (RK4 stages)."""
-            for r in range(NX):
-                for j in range(W):
-                    B[XS + r * W + j] = B[X + r * W + j] + c * B[PB + IDT * W + j] * \
-                        B[K + r * W + j]
-            for i in range(n):
-                for j in range(W):
-                    q = i * W + j
-                    B[SX + q] = B[MX + q] + c * B[PB + IDT * W + j] * B[VX + q]
-                    B[SY + q] = B[MY + q] + c * B[PB + IDT * W + j] * B[VY + q]
+        integrate = integrator_block(sub, L, NX, IDT, rates_block)
 
         @sub.helper
         def step_block(B, n, method, step, noisy_x, noisy_v):
@@ -349,25 +273,7 @@ def _build(variant, arm) -> Kernels:
                     s = s + v * v
                 B[OBS + 2 * W + j] = sqrt(s)
                 B[OBS + 3 * W + j] = B[K1 + KN * W + j]
-            if method == EULER:
-                for r in range(NX):
-                    for j in range(W):
-                        B[X + r * W + j] = B[X + r * W + j] + B[PB + IDT * W + j] * \
-                            B[K1 + r * W + j]
-                kick_block(B, step, noisy_v)
-                return
-            stage(B, n, 0.5, K1)
-            rates_block(B, n, XS, SX, SY, K2, True)
-            stage(B, n, 0.5, K2)
-            rates_block(B, n, XS, SX, SY, K3, True)
-            stage(B, n, 1.0, K3)
-            rates_block(B, n, XS, SX, SY, K4, True)
-            for r in range(NX):
-                for j in range(W):
-                    q = r * W + j
-                    w = B[PB + IDT * W + j] / 6.0
-                    B[X + q] = B[X + q] + w * (B[K1 + q] + 2.0 * B[K2 + q] + 2.0 * B[K3 + q] +
-                                               B[K4 + q])
+            integrate(B, n, method)
             kick_block(B, step, noisy_v)
 
         @sub.helper

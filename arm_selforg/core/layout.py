@@ -1,4 +1,5 @@
-"""Loading a tuple from, and storing one into, evenly spaced elements of a flat array.
+"""A block's flat buffer: where its rows lie (:class:`Layout`), and loading a tuple from, and
+storing one into, evenly spaced elements of it.
 
 The kernels keep each quantity of a block as a row with the arm index innermost (element
 ``offset + r * stride``), and hand the equations a parameter tuple (``p.tau_f``) and a state
@@ -9,6 +10,9 @@ and the storer are written out for the tuple's length, once per tuple type, like
 ``collections.namedtuple`` writes its own methods.
 """
 from __future__ import annotations
+
+N_MAX = 64
+"""Most objects per arm (params: n_targets <= 64)."""
 
 
 def loader(n: int, make, family):
@@ -32,3 +36,28 @@ def storer(n: int, family):
     scope: dict = {'__name__': __name__}
     exec(src, scope)     # noqa: S102 -- a fixed template, the only input is the length n
     return family.helper(scope[f'store_{n}'])
+
+
+class Layout:
+    """Offsets of the rows of a block's flat buffer, for ``W`` lanes: row r of lane j at
+    ``OFFSET + r * W + j``, object i of lane j at ``OFFSET + i * W + j`` (N_MAX rows per
+    quantity). One array instead of thirty: no reference count per call, and constant
+    distances between accesses, so LLVM vectorises the lane loops."""
+
+    def __init__(self, W: int, NP: int, NX: int, NQ: int, DIM: int):
+        self.W = W
+        self.KR = NX + 3 + DIM      # stage rows: NX rates, then U, f, nearest, v_arm (DIM)
+        self.KU, self.KF, self.KN, self.KV = NX, NX + 1, NX + 2, NX + 3
+        pos = 0
+        for name, rows in (('PB', NP), ('MOV', 1), ('FOL', 1), ('X', NX),
+                           ('XS', NX), ('KIN', DIM + DIM * NQ), ('BEST', 1), ('ACC', 1),
+                           ('SUF', 1), ('GR', DIM), ('DU', NQ), ('K1', self.KR),
+                           ('K2', self.KR), ('K3', self.KR), ('K4', self.KR), ('OBS', 4),
+                           ('FL', 1), ('RA', 1), ('RB', 1), ('CT', 1),
+                           *((name, N_MAX) for name in ('TX', 'TY', 'VX', 'VY', 'BIAS', 'LEFT',
+                                                        'SX', 'SY', 'MX', 'MY', 'T2', 'G',
+                                                        'PRE', 'RR')),
+                           ('D', DIM * N_MAX)):
+            setattr(self, name, pos)
+            pos += rows * W
+        self.size = pos

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import arms
-from .kernels import INTEGRATOR_CODE, build
+from .integrators import INTEGRATOR_CODE
+from .kernels import build
 from .params import Params, kernel_vector
 from .stability import limit_of
 
