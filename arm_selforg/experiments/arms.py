@@ -123,9 +123,9 @@ def gap(a: tuple, b: tuple) -> float:
     return abs(a[0] - b[0]) / s if s > 0 else (0.0 if a[0] == b[0] else math.inf)
 
 
-def hand_path(arm: str, params, trace: np.ndarray, col: dict) -> np.ndarray:
+def hand_path(params, trace: np.ndarray, col: dict) -> np.ndarray:
     """The hand (rows, 3) in the base frame (m) along a trace."""
-    if arm == PLANAR:
+    if params.arm == 'planar':
         _, _, hx, hy = arm_points(trace[:, col['alpha']], trace[:, col['beta']], params.l1,
                                   params.l2)
         return np.column_stack([hx, hy, np.zeros_like(hx)])
@@ -181,7 +181,7 @@ def run(ctx) -> str:
         r = rr[0]
         col = columns(r)
         tr = r['trace']
-        traced[a] = (hand_path(a, prm, tr, col), object_paths(tr, col, prm.n_targets),
+        traced[a] = (hand_path(prm, tr, col), object_paths(tr, col, prm.n_targets),
                      tr[:, col['following']] > 0.5, label(a))
     draw(list(traced), traced, ctx.path('arms.png'))
 
