@@ -216,9 +216,11 @@ def report(stats: dict, seeds, quick: bool) -> list[str]:
                      and stats[(arm, v)][0]['p_close'][0] > Z * stats[(arm, v)][0]['p_close'][1]]
         claims.append(f"{label(arm)}: follows and switches (P_close and P_new both more than "
                       f"{Z:g} standard errors above 0) under {', '.join(switching) or 'none'}"
-                      f" of {', '.join(VARIANTS)}; limit zones "
+                      f" (of {', '.join(VARIANTS)}); limit zones "
                       + ', '.join(f"{v} {100 * stats[(arm, v)][0]['limit'][0]:.1f} %"
                                   for v in VARIANTS) + ' of the steps.')
+    runaway = [f"{label(a)} {v} {s['runaway']} of {s['seeds']}"
+               for (a, v), (s, _) in stats.items() if s['runaway']]
     same = []
     for v in VARIANTS:
         a, b = stats[(PLANAR, v)][0], stats[(PLANAR_URDF, v)][0]
@@ -249,7 +251,10 @@ def report(stats: dict, seeds, quick: bool) -> list[str]:
           '- The paper\'s arm through the chain path against the planar path: ' +
           '; '.join(same) + '.',
           f'- P_close or P_new moves by more than {Z:g} standard errors from dt to dt / 2 in: '
-          + (', '.join(moved) if moved else 'none') + '.']
+          + (', '.join(moved) if moved else 'none') + '.',
+          '- Runaway runs at the preset\'s dt (f below the scheme\'s stability limit at some '
+          'step, `core/stability.py`; their numbers after it are the integrator\'s, not the '
+          'model\'s): ' + ('; '.join(runaway) if runaway else 'none') + '.']
     if quick:
         md += ['', '*--quick: two seeds of 200 s; the claims above are about these runs only.*']
     return md
