@@ -26,6 +26,7 @@ COMMANDS = {
     'experiments': 'arm_selforg.commands.run_experiments',
     'animate': 'arm_selforg.commands.animate',
     'cache': 'arm_selforg.commands.cache',
+    'ros2-control': 'arm_selforg.commands.ros2_control_files',
 }
 
 
