@@ -111,8 +111,9 @@ def numpy_baseline(params, steps: int, seed: int = 0) -> float:
 def numpy_chain(params, steps: int) -> float:
     """Plain numpy version of one ED Euler step of the chain model (core/arms/chain.py: Eq. (3)
     over 3D distances, dU/dq = J^T dU/dr, Eq. (5) per joint with the speed bounds and the
-    position and floor gates), objects fixed in place (their motion is the planar baseline's),
-    vectorised over the arms; only for the speed ratio. Returns arm-steps/s."""
+    position and floor gates, the reflection off the limits at the step's start), objects
+    fixed in place (their motion is the planar baseline's), vectorised over the arms; only for
+    the speed ratio. Returns arm-steps/s."""
     from arm_selforg.core.arms.chain import chain_of, disc_points
     from arm_selforg.core.chain_kinematics import fk_jacobian
     R, p = len(params), params[0]
@@ -129,19 +130,20 @@ def numpy_chain(params, steps: int) -> float:
     t0 = time.perf_counter()
     for _ in range(steps):
         r, J = fk_jacobian(chain, q)                    # (R, 3), (R, 3, N)
+        low = (r[:, 2] < p.floor_z + p.floor_margin)[:, None]
+        v = np.where(low & (J[:, 2] * v < 0), -v, v)   # reflect: the floor, then the joints
+        v = np.where(((v > 0) & (q > hi - p.joint_margin)) |
+                     ((v < 0) & (q < lo + p.joint_margin)), -v, v)
         d = r[:, None, :] - m[None]                     # (R, n, 3)
         w, u = wells((d * d).sum(-1), s_r, k_r, um)
         grad = (w[:, :, None] * d).sum(1)               # dU/dr / U_m
         dU = um * np.einsum('rc,rck->rk', grad, J)
         f = f0 * np.exp(-mu * u)
         t = kap * np.tanh(v / p.s_v)
-        vz = (J[:, 2] * t).sum(1)
-        jz2 = (J[:, 2] ** 2).sum(1)
-        g = np.clip((r[:, 2] - p.floor_z) / p.floor_margin, 0, 1)
-        c = np.where((vz < 0) & (jz2 > 1e-300), (1 - g) * vz / np.maximum(jz2, 1e-300), 0.0)
-        dq = t - c[:, None] * J[:, 2]
-        left = np.where(dq > 0, hi - q, q - lo) / p.joint_margin
-        dq = dq * np.clip(left, 0, 1)
+        left = np.where(t > 0, hi - q, q - lo) / p.joint_margin
+        dq = t * np.clip(left, 0, 1)
+        g = np.clip((r[:, 2] - p.floor_z) / p.floor_margin, 0, 1)[:, None]
+        dq = np.where(J[:, 2] * dq < 0, g * dq, dq)
         speed = np.sqrt((np.einsum('rck,rk->rc', J, dq) ** 2).sum(1))
         close += (u < p.E_t) & (f < 0) & (speed < p.v_tar_max)
         q, v = q + h * dq, v + h * (f[:, None] * t - dU)
