@@ -3,6 +3,8 @@
     python cache_probe.py fill ENTRY VARIANT [--unnamed]   one variant, counters forced
     python cache_probe.py run ENTRY VARIANT [VARIANT ...]   several, in this order
 
+VARIANT is a variant on the planar arm (``ED``) or on a robot preset (``ED@ur5``).
+
 ENTRY ``rhs`` evaluates the right-hand side at one state (``kernels.evaluate``, a cheap
 compile); ``fast`` runs two seeds through the block loop (``fast_serial``). ``fill`` makes
 numba's per-process function counter give one value to every function it compiles, so that the
@@ -27,16 +29,29 @@ def bits(a) -> str:
     return np.ascontiguousarray(a, dtype=float).tobytes().hex()
 
 
+def parameters(name: str):
+    """``VARIANT`` on the planar arm, or ``VARIANT@ROBOT``: the variant on a robot preset."""
+    from arm_selforg.core import config
+    from arm_selforg.core.paths import robot_preset
+    if '@' not in name:
+        return config.preset(name)
+    variant, robot = name.split('@')
+    return config.command_line([robot_preset(robot)], variant=variant).params
+
+
 def compute(entry: str, name: str):
-    from arm_selforg.core.config import preset
+    from arm_selforg.core import arms
     from arm_selforg.core.engine import run_many
     from arm_selforg.core.kernels import build, evaluate
-    params = preset(name)
-    kernels = build(params.variant_module)
+    params = parameters(name)
+    kernels = build(params.variant_module, arms.of(params))
     if entry == 'rhs':
         n_state = len(params.variant_module.state)
-        res = evaluate(params, [0.4, -0.9, 0.3, -0.2], [0.05] * n_state, [0.6, 1.1, -0.4],
-                       [0.8, -0.3, 0.5], bias=[0.0, 0.1, 0.0])
+        q0, _ = arms.of(params).initial(params)
+        arm = [0.4, -0.9, 0.3, -0.2] if params.arm == 'planar' else \
+            [q + 0.1 for q in q0] + [0.3 - 0.1 * k for k in range(len(q0))]
+        res = evaluate(params, arm, [0.05] * n_state, [0.06, 0.11, -0.04],
+                       [0.08, -0.03, 0.05], bias=[0.0, 0.01, 0.0])
         out = [v.hex() if isinstance(v, float) else str(v) for k, v in sorted(res.items())
                if k != 'state_rates'] + [v.hex() for v in res['state_rates']]
         disp = kernels.rhs

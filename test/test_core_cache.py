@@ -93,6 +93,25 @@ def test_the_helpers_named_as_before_the_fix_fail_both_checks(tmp_path):
     assert (('ED', 'TP'), 'TP') in wrong and (('TP', 'ED'), 'ED') in wrong, wrong
 
 
+def test_robots_and_variants_from_one_cache_keep_their_own_code(tmp_path):
+    """Issue 21 item 9: a chain's kernels are named by its content (core/arms/chain.py), so
+    UR5 ED, UR5 TP and Panda ED, compiled in three processes whose counters coincide, share no
+    symbol, and one process that loads all three from the cache, in either order, gives each
+    the bits it had alone (the right-hand side at one state: a cheap compile)."""
+    cache = str(tmp_path / 'numba_cache')
+    names = ('ED@ur5', 'TP@ur5', 'ED@panda')
+    with ThreadPoolExecutor(2) as pool:
+        outs = list(pool.map(lambda v: _probe(cache, 'fill', 'rhs', v), names))
+    alone = {k: v for o in outs for k, v in o['results'].items()}
+    assert len(set(map(tuple, alone.values()))) == 3
+    for folder in (os.path.join(cache, d) for d in os.listdir(cache)):
+        assert jitcache.conflicts(folder) == {}, folder
+    for order in (names, names[::-1]):
+        out = _probe(cache, 'run', 'rhs', *order)
+        assert out['cache_misses'] == 0 and out['cache_hits'] == len(names), order
+        assert {v: out['results'][v] for v in order} == {v: alone[v] for v in order}, order
+
+
 def test_a_compiled_closure_without_a_family_is_refused():
     from arm_selforg.core import jit
 
