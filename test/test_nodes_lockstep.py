@@ -41,7 +41,11 @@ def lockstep_run(env, folder, tag, config='ed.yaml', probe_topics=(), until=None
                         params={'use_sim_time': 'true'}),
              start_node('controller', env, folder, config=config, extra_files=[extra])]
     try:
-        done = wait_for(lambda: len(probe.messages(TOPIC_INTERNALS)) >= STEPS, timeout=90)
+        # both streams: the probe's executor takes their queues in its own order, so on a
+        # busy machine one can be complete while the other is still behind (seen: 1340 of
+        # 1500 joint_states once the internals were all in, load 3)
+        done = wait_for(lambda: len(probe.messages(TOPIC_INTERNALS)) >= STEPS and
+                        len(probe.messages(TOPIC_JOINT_STATES)) >= STEPS, timeout=90)
         assert done, [log_text(p)[-1500:] for p in procs]
         # metrics has its own queue: wait until its summary shows every step
         assert wait_for(lambda: summary.exists() and
