@@ -1,10 +1,19 @@
 """Shared test fixtures: a private ROS 2 environment per test (own domain, loopback only)."""
 import itertools
 import os
+import signal
 import socket
 import time
 
 import pytest
+
+# A session started with SIGINT ignored (a background job of a shell without job control, e.g.
+# `(bash scripts/test.sh &)`) hands that to every node it starts, which then rightly ignores
+# Ctrl-C, and the tests of Ctrl-C fail (4 of them, seen 2026-12-21). A terminal's Ctrl-C is
+# what they test: the session takes Python's default handler, and so its children (exec resets
+# a handled signal to its default) start as from a terminal.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 _next = itertools.count(0)
 _held: dict[int, socket.socket] = {}
