@@ -139,23 +139,13 @@ def test_both_loops_give_the_same_bits_on_a_chain():
             assert np.array_equal(getattr(x, field), getattr(y, field)), field
 
 
-def _planar_as_chain(**changes):
-    """The paper's arm (urdf/arm.urdf) as a chain, with the planar preset's values: objects
-    in the plane z = 0 around the base, no floor in reach, the same disc and scales."""
-    base = config.preset('ED', **changes)
-    values = {'arm': 'chain', 'robot_description': os.path.join(ROOT, 'urdf', 'arm.urdf'),
-              'base_link': '', 'tip_link': '', 'tool_offset': [], 'joint_limits': '',
-              'q0': [base.alpha0, math.pi - base.beta0], 'joint_margin': 0.05,
-              'floor_z': -10.0, 'floor_margin': 0.1, 'disc_x': 0.0, 'disc_y': 0.0,
-              'disc_z': 0.0, 'r_area': base.r_area, 's_R': base.s_R, **changes}
-    return base, config.resolve([config.Layer('planar as chain', values)]).params
-
-
 @pytest.mark.parametrize('integrator', ['euler', 'rk4'])
 def test_the_papers_arm_through_the_chain_path_reproduces_the_planar_path(integrator):
     """Item 8: shoulder_joint = alpha, elbow_joint = pi - beta (urdf/arm.urdf), hence
     v_elbow = -v_beta (T is odd); the same trajectory to 1e-9 over 10^3 steps."""
-    base, chain = _planar_as_chain(integrator=integrator, seed=3)
+    from arm_selforg.experiments.arms import papers_arm_as_chain
+    base = config.preset('ED', integrator=integrator, seed=3)
+    chain = papers_arm_as_chain('ED', integrator=integrator, seed=3)
     a = Ensemble([base], trace_every=1, trace_rows=1000)
     b = Ensemble([chain], trace_every=1, trace_rows=1000)
     a.advance(1000)
