@@ -72,7 +72,8 @@ def main(argv=None) -> int:
             pubs[T.TOPIC_HAND].publish(PointStamped(point=Point(x=math.cos(t), y=math.sin(t))))
             msg = Float64MultiArray(data=internals.encode(t, k, 1.0, -0.1, 0.01, 0.85, 0.1, 0,
                                                           (0.0,), [0.5] * a.targets,
-                                                          f_limit=-71.4))
+                                                          f_limit=-71.4,
+                                                          hand=(0.0, 0.0, 0.0)))
             msg.layout.dim = [MultiArrayDimension(label=','.join(labels), size=len(labels),
                                                   stride=len(labels))]
             pubs[T.TOPIC_INTERNALS].publish(msg)

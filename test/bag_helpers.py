@@ -57,7 +57,7 @@ def synthetic_internals(n_steps: int = 3000, seed: int = 1, dt: float = 0.01):
             R[target] = 0.1 if following else R[target]
             nearest = int(np.argmin(R))
             rows.append(internals.encode(t, k, U, f, v, 0.85, 0.1, nearest, (0.0,), R,
-                                         f_limit=-71.4))
+                                         f_limit=-71.4, hand=(0.0, 0.0, 0.0)))
             k += 1
         following = not following
         i += 1

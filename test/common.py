@@ -26,10 +26,11 @@ def internals_stream(params, steps):
     zero = np.zeros(params.n_targets)
     for k in range(steps):
         state = arm.state.copy()
+        hand = arm.hand() + (0.0,) * (3 - arm.kind.DIM)
         obs = arm.advance(objs.tx, objs.ty, zero, zero)
         out.append((internals.encode(k * params.dt, k, obs.U, obs.f, obs.v_arm, params.E_t,
                                      params.v_tar_max, obs.nearest, state, obs.distances,
-                                     f_limit=obs.f_limit),
+                                     f_limit=obs.f_limit, hand=hand),
                     label))
         objs.advance()
     return out

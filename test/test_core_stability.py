@@ -71,11 +71,11 @@ def test_the_monitor_flags_rows_below_their_limit_and_reads_old_rows():
     mon = FollowingMonitor()
     for k, f in enumerate([-1.0, -5.0, -1.0, -6.0]):
         mon.update(internals.encode(k * 0.01, k, 0.1, f, 0.0, 0.85, 0.1, 0, (f,), (0.1,),
-                                    f_limit=-4.0), lab)
+                                    f_limit=-4.0, hand=(0.0, 0.0, 0.0)), lab)
     s = mon.summary()
     assert s['runaway'] and s['runaway_step'] == 1 and s['runaway_t'] == pytest.approx(0.01)
     assert s['runaway_rows'] == 2
-    old = ','.join(internals.LEGACY_FIXED + ('f0', 'R_0'))
+    old = ','.join(internals.EARLIER[1] + ('f0', 'R_0'))
     row = internals.Decoder().decode([0.0, 0, 0.1, -9e9, 0.0, 0.85, 0.1, 0, -9e9, 0.1], old)
     assert math.isnan(row.f_limit) and row.f == -9e9 and row.distances == (0.1,)
     mon = FollowingMonitor()

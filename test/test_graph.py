@@ -13,7 +13,7 @@ from arm_selforg.core.params import COMMON
 from arm_selforg.core.stability import limit_of
 from arm_selforg.core.variants import all_parameters
 from arm_selforg.graph import internals
-from arm_selforg.graph.inputs import InputError, joint_angles, target_positions
+from arm_selforg.graph.inputs import InputError, joint_positions, target_positions
 from arm_selforg.graph.monitor import FollowingMonitor, format_summary
 from arm_selforg.graph.pacing import MAX_AHEAD, LockstepArm, LockstepQueue, RealtimePacer
 from arm_selforg.graph.parameters import SETTINGS, check_suite, model_names
@@ -25,12 +25,29 @@ def test_the_row_reads_back_what_was_written():
     params = preset('TP')
     data, label = internals_stream(params, 3)[2]
     assert label.split(',') == ['t', 'step', 'U', 'f', 'v_arm', 'E_t', 'v_tar_max', 'nearest',
-                                'f_limit', 'f_TP', 'U_T', 'R_0', 'R_1', 'R_2']
+                                'f_limit', 'hand_x', 'hand_y', 'hand_z', 'f_TP', 'U_T', 'R_0',
+                                'R_1', 'R_2']
     row = internals.Decoder().decode(data, label)
     assert row.step == 2 and row.t == pytest.approx(0.02)
+    assert row.hand[2] == 0.0 and math.hypot(*row.hand[:2]) <= params.L
     assert (row.E_t, row.v_tar_max) == (params.E_t, params.v_tar_max)
     assert row.f_limit == limit_of(params) == -2 * params.s_v / (params.kappa_v * params.dt)
     assert len(row.state) == 2 and len(row.distances) == 3
+
+
+def test_rows_recorded_before_the_hand_and_f_limit_keep_their_fields():
+    """A row of an older bag (no hand; no f_limit either) decodes with NaN for what it lacks,
+    the rest at its place."""
+    params = preset('TP')
+    data, label = internals_stream(params, 3)[2]
+    new = internals.Decoder().decode(data, label)
+    names = label.split(',')
+    for cut in (9, 8):
+        old = names[:cut] + names[12:]
+        row = internals.Decoder().decode(list(data[:cut]) + list(data[12:]), ','.join(old))
+        assert row.state == new.state and row.distances == new.distances
+        assert all(math.isnan(h) for h in row.hand)
+        assert math.isnan(row.f_limit) == (cut == 8)
 
 
 def test_monitor_gives_the_engine_numbers_exactly():
@@ -117,9 +134,9 @@ def test_lockstep_queue_hands_out_steps_with_the_object_velocity():
     tx, ty, vx, vy = q.take(2)               # (positions of step 2 - step 1) / dt
     assert (vx[0], vy[0]) == (2.0, 2.0) and not q.ready(2)
     arm = LockstepArm()
-    assert arm.put(10**12, 0.1, 0.2, current=5) == 'ahead' and not arm.buf
-    assert arm.put(4, 0.1, 0.2, current=5) == 'late'
-    assert arm.put(5, 0.1, 0.2, current=5) == 'ok' and arm.take(5) == (0.1, 0.2)
+    assert arm.put(10**12, (0.1, 0.2), current=5) == 'ahead' and not arm.buf
+    assert arm.put(4, (0.1, 0.2), current=5) == 'late'
+    assert arm.put(5, (0.1, 0.2, 0.3), current=5) == 'ok' and arm.take(5) == (0.1, 0.2, 0.3)
 
 
 def test_inputs_are_checked_with_a_reason_naming_the_field():
@@ -127,12 +144,16 @@ def test_inputs_are_checked_with_a_reason_naming_the_field():
         target_positions([0.0, 1.0], [0.0, 1.0], 3)
     with pytest.raises(InputError, match='NaN'):
         target_positions([0.0, math.nan, 1.0], [0.0, 1.0, 2.0], 3)
-    assert joint_angles(['elbow_joint', 'shoulder_joint'], [0.5, 0.25],
-                        ['shoulder_joint', 'elbow_joint']) == (0.25, math.pi - 0.5)
-    with pytest.raises(InputError, match='without joints'):
-        joint_angles(['a'], [0.0], ['shoulder_joint', 'elbow_joint'])
+    # by name: any order, a gripper's joint ignored
+    assert joint_positions(['elbow_joint', 'gripper', 'shoulder_joint'], [0.5, 9.0, 0.25],
+                           ['shoulder_joint', 'elbow_joint']) == [0.25, 0.5]
+    with pytest.raises(InputError, match='without joint elbow_joint of the arm'):
+        joint_positions(['shoulder_joint'], [0.0], ['shoulder_joint', 'elbow_joint'])
+    with pytest.raises(InputError, match='without joints shoulder_joint, elbow_joint'):
+        joint_positions(['a'], [0.0], ['shoulder_joint', 'elbow_joint'])
     with pytest.raises(InputError, match='2 names but 1 positions'):
-        joint_angles(['shoulder_joint', 'elbow_joint'], [0.0], ['shoulder_joint', 'elbow_joint'])
+        joint_positions(['shoulder_joint', 'elbow_joint'], [0.0],
+                        ['shoulder_joint', 'elbow_joint'])
 
 
 def test_suite_rules_are_checked_before_start():
@@ -147,8 +168,14 @@ def test_suite_rules_are_checked_before_start():
         check_suite(params, {'arm_driver': 'mujoco'})
     with pytest.raises(ValueError, match="'publish_clock' = true"):
         check_suite(params, {'time_mode': 'lockstep', 'publish_clock': False})
-    with pytest.raises(ValueError, match='exactly two names'):
+    with pytest.raises(ValueError, match="'joints' = .*missing shoulder_joint, elbow_joint; "
+                       "not joints of the arm: a, b, c"):
         check_suite(params, {'joints': ['a', 'b', 'c']})
+    with pytest.raises(ValueError, match='missing shoulder_joint; given twice: elbow_joint'):
+        check_suite(params, {'joints': ['elbow_joint', 'elbow_joint']})
+    check_suite(params, {'joints': ['elbow_joint', 'shoulder_joint']})      # command order
+    with pytest.raises(ValueError, match='allowed exactly one per joint'):
+        check_suite(params, {'initial_positions': [0.0, 0.1, 0.2]})
     check_suite(params, {'time_mode': 'lockstep'})
 
 

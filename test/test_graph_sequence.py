@@ -38,7 +38,8 @@ def rows(params, steps, start=0):
         following = (k // 50) % 2 == 0
         out.append((internals.encode(k * params.dt, k, 0.1 if following else 5.0, -1.0,
                                      0.0, params.E_t, params.v_tar_max, k // 100 % 3, (-1.0,),
-                                     (0.1, 1.0, 1.0), f_limit=-70.0), lab))
+                                     (0.1, 1.0, 1.0), f_limit=-70.0,
+                                     hand=(0.0, 0.0, 0.0)), lab))
     return out
 
 

@@ -6,8 +6,11 @@ import xml.etree.ElementTree as ET
 
 import yaml
 
+from arm_selforg.core.config import command_line
 from arm_selforg.graph import launching
-from arm_selforg.graph.parameters import CONTROLLER_SETTINGS, MUJOCO_DRIVER_SETTINGS
+from arm_selforg.graph.joints import joints_of
+from arm_selforg.graph.parameters import (CONTROLLER_SETTINGS, MUJOCO_DRIVER_SETTINGS,
+                                          derive_settings)
 from arm_selforg.graph.topics import TOPIC_COMMANDS
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -44,8 +47,11 @@ def test_the_controllers_drive_those_interfaces_in_the_controllers_order():
         'forward_command_controller/ForwardCommandController'
     fwd = c['/**/forward_velocity_controller']['ros__parameters']
     assert fwd['interface_name'] == 'velocity'
-    assert fwd['joints'] == CONTROLLER_SETTINGS['joints'].default          # command order
-    assert fwd['joints'] == MUJOCO_DRIVER_SETTINGS['joints'].default
+    # command order: the controller's and the drivers' (empty: the arm's own order)
+    params = command_line([os.path.join(REPO, 'config', 'model.yaml')]).params
+    for table in (CONTROLLER_SETTINGS, MUJOCO_DRIVER_SETTINGS):
+        cfg = derive_settings(params, {'joints': table['joints'].default})
+        assert fwd['joints'] == cfg['joints'] == list(joints_of(params).names)
     # the controller publishes where a forward_command_controller named so subscribes
     assert TOPIC_COMMANDS == 'forward_velocity_controller/commands'
     assert manager['update_rate'] > 0

@@ -61,8 +61,8 @@ def test_a_ur5_in_its_urdfs_order_or_the_drivers(tmp_path, capsys):
 
 @pytest.mark.parametrize('joints,match', [
     (['shoulder_pan_joint'], 'missing shoulder_lift_joint'),
-    (None, 'not in the chain gripper'),
-    (None, 'given twice elbow_joint'),
+    (None, 'not joints of the arm: gripper'),
+    (None, 'given twice: elbow_joint'),
 ])
 def test_joints_that_do_not_match_the_chain_are_refused_in_one_line(joints, match):
     ur5 = chain('ur5', 'tool0')

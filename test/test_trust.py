@@ -164,7 +164,7 @@ def test_an_output_that_cannot_be_written_is_one_line_before_any_work(args, word
 def _rows(steps, t0=0.0):
     from arm_selforg.graph.internals import encode
     return [encode(t0 + 0.01 * k, k, 1.0, -1.0, 0.0, 0.85, 0.1, 0, (0.0,), (0.5, 1.0, 1.5),
-                   f_limit=-200.0) for k in steps]
+                   f_limit=-200.0, hand=(0.0, 0.0, 0.0)) for k in steps]
 
 
 def test_repeated_rows_are_not_a_controller_restart():

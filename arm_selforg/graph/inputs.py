@@ -10,8 +10,6 @@ import struct
 
 import numpy as np
 
-from .topics import angles_from_joint_positions
-
 
 class InputError(ValueError):
     """A message that cannot be used: the reason names the field; ``key`` is its kind (for
@@ -32,21 +30,22 @@ def target_positions(xs, ys, n: int) -> tuple[np.ndarray, np.ndarray]:
     return tx, ty
 
 
-def joint_angles(names, positions, joints) -> tuple[float, float]:
-    """The paper's (alpha, beta) (rad) from a JointState's name and position arrays."""
+def joint_positions(names, positions, joints) -> list[float]:
+    """The positions (rad) of ``joints``, in that order, from a JointState's name and position
+    arrays, read by name: any order, other joints (a gripper's) ignored."""
     names = list(names)
-    try:
-        idx = [names.index(j) for j in joints]
-    except ValueError:
-        raise InputError(f'joint_states without joints {list(joints)} (name: {names})',
-                         'joint names') from None
+    missing = [j for j in joints if j not in names]
+    if missing:
+        raise InputError(f'joint_states without joint{"s" if len(missing) > 1 else ""} '
+                         f'{", ".join(missing)} of the arm (name: {names})', 'joint names')
+    idx = [names.index(j) for j in joints]
     if len(positions) != len(names):
         raise InputError(f'joint_states with {len(names)} names but {len(positions)} '
                          'positions', 'joint positions')
     q = [float(positions[i]) for i in idx]
     if not all(math.isfinite(v) for v in q):
         raise InputError('joint_states with NaN/inf positions', 'joint values')
-    return angles_from_joint_positions(q[0], q[1])
+    return q
 
 
 def joint_command(data, joints) -> list[float]:
@@ -65,8 +64,8 @@ CDR_LE = b'\x00\x01'
 """The encapsulation of little-endian plain CDR (XCDR1), what Fast DDS writes here."""
 
 
-def pose_array_from_cdr(raw: bytes) -> tuple[str, int, np.ndarray, np.ndarray]:
-    """(frame_id, stamp ns, x, y) of a serialized geometry_msgs/PoseArray in little-endian
+def pose_array_from_cdr(raw: bytes) -> tuple[str, int, np.ndarray, np.ndarray, np.ndarray]:
+    """(frame_id, stamp ns, x, y, z) of a serialized geometry_msgs/PoseArray in little-endian
     CDR (the first two bytes :data:`CDR_LE`; ValueError for another encapsulation, which the
     caller deserializes the slow way), without building a Python object per pose: the
     positions are read straight from the bytes (m, the same doubles). Truncated or
@@ -89,7 +88,7 @@ def pose_array_from_cdr(raw: bytes) -> tuple[str, int, np.ndarray, np.ndarray]:
             else np.zeros((0, 7))
     except (struct.error, UnicodeDecodeError):
         raise InputError('targets message is not a PoseArray (CDR)', 'cdr') from None
-    return frame, sec * 1_000_000_000 + nanosec, poses[:, 0], poses[:, 1]
+    return frame, sec * 1_000_000_000 + nanosec, poses[:, 0], poses[:, 1], poses[:, 2]
 
 
 _HEAD = struct.Struct('<iII')       # stamp.sec, stamp.nanosec, frame_id length (with NUL)

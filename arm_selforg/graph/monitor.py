@@ -210,7 +210,8 @@ def warm_up() -> None:
     """Compile (or load) the monitor's numba code now: a node must not spend its first
     message's time compiling while the rows queue up."""
     mon = FollowingMonitor(capacity=1)
-    mon.update(encode(0.0, 0, 1.0, -1.0, 0.0, 2.0, 1.0, 0, (), (0.0,), f_limit=-2.0),
+    mon.update(encode(0.0, 0, 1.0, -1.0, 0.0, 2.0, 1.0, 0, (), (0.0,), f_limit=-2.0,
+                      hand=(0.0, 0.0, 0.0)),
                ','.join(labels((), 1)))
     mon.finish()
 

@@ -76,17 +76,17 @@ def lockstep_verdict(step: int, current: int) -> str:
 
 
 class StepBuffer:
-    """Lockstep inputs by step: a pair of values per step, from messages stamped step * dt,
-    held until the controller takes that step."""
+    """Lockstep inputs by step: one value per step, from messages stamped step * dt, held
+    until the controller takes that step."""
 
     def __init__(self):
         self.buf: dict[int, tuple] = {}
 
-    def put(self, step: int, a, b, current: int) -> str:
-        """Keep (a, b) for ``step`` unless taken already or too far ahead (the verdict)."""
+    def put(self, step: int, value, current: int) -> str:
+        """Keep ``value`` for ``step`` unless taken already or too far ahead (the verdict)."""
         verdict = lockstep_verdict(step, current)
         if verdict == 'ok':
-            self.buf[step] = (a, b)
+            self.buf[step] = value
         return verdict
 
     def ready(self, step: int) -> bool:
@@ -105,6 +105,10 @@ class LockstepQueue(StepBuffer):
         self.dt = dt
         self.prev = None          # (step, tx, ty) of the last step taken
 
+    def put(self, step: int, tx, ty, current: int) -> str:
+        """Keep the objects' disc positions (tx, ty) (m) for ``step`` (the verdict)."""
+        return super().put(step, (tx, ty), current)
+
     def take(self, step: int):
         """(tx, ty, vx, vy) for ``step``."""
         tx, ty = super().take(step)
@@ -117,8 +121,9 @@ class LockstepQueue(StepBuffer):
 
 
 class LockstepArm(StepBuffer):
-    """External arm in lockstep: the measured joint angles (alpha, beta) (rad) by step, from
-    joint_states stamped step * dt (a lockstep driver publishes them after each command)."""
+    """External arm in lockstep: the model's coordinates of the measured joints (a tuple, rad)
+    by step, from joint_states stamped step * dt (a lockstep driver publishes them after each
+    command)."""
 
 
 class LatestTargets:
@@ -148,30 +153,32 @@ class LatestTargets:
 
 
 class MeasuredArm:
-    """External arm: the last good joint angles (rad) from the driver and when they came
-    (steady ns); stale after ``timeout`` s, forgotten on a malformed message. A stamp that goes
-    back or jumps more than ``max_jump_s`` ahead is held (:mod:`.sequence`): ignored as a stray
-    unless the next one continues from it (a driver with a new time base)."""
+    """External arm: the model's coordinates of the last good joint positions (rad) from the
+    driver (``q``) and when they came (steady ns, ``at``); stale after ``timeout`` s,
+    forgotten on a malformed message. A stamp that goes back or jumps more than
+    ``max_jump_s`` ahead is held (:mod:`.sequence`): ignored as a stray unless the next one
+    continues from it (a driver with a new time base)."""
 
     def __init__(self, max_jump_s: float = 1.0):
-        self.angles = None          # (alpha, beta, steady ns)
+        self.q = None               # the model's coordinates (rad)
+        self.at = 0                 # steady ns of q
         self.guard = SequenceGuard(int(max_jump_s * 1e9), max_back=0)
 
-    def put(self, alpha: float, beta: float, stamp_ns: int, now_ns: int) -> str:
+    def put(self, q, stamp_ns: int, now_ns: int) -> str:
         """Take a measurement; returns the guard's verdict ('ok', 'held', 'segment')."""
         verdict = self.guard.check(stamp_ns)
         if verdict == HELD:
             return verdict
-        self.angles = (alpha, beta, now_ns)
+        self.q, self.at = tuple(q), now_ns
         return verdict
 
     def forget(self) -> None:
-        self.angles = None
+        self.q = None
 
     def why_not(self, now_ns: int, timeout: float) -> str:
         """'' when fresh, else why the arm must stand still."""
-        if self.angles is None:
+        if self.q is None:
             return 'no valid joint_states'
-        if now_ns - self.angles[2] > timeout * 1e9:
+        if now_ns - self.at > timeout * 1e9:
             return f'joint_states stale (> {timeout} s)'
         return ''

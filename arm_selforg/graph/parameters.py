@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from ..core import arms
 from ..core.params import COMMON, CRITERION_PARAMETERS, ParameterError, Spec
-from .topics import JOINT_NAMES, joint_positions_from_angles
+from .joints import joints_of
 
 TIME_MODES = ('realtime', 'lockstep')
 ARM_INTERFACES = ('simulated', 'external')
@@ -39,12 +39,14 @@ CONTROLLER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
        'forward_velocity_controller/commands', 'str', 'simulated', choices=ARM_INTERFACES),
     _s('publish_clock', '', 'publish /clock with the simulated time (step * dt); off for a real '
        'arm on wall time', 'bool', True),
-    _s('joints', '', "names of the (shoulder, elbow) joints in the driver's joint_states, and "
-       'the order of the velocity commands', 'names', list(JOINT_NAMES)),
+    _s('joints', '', "the arm's joints in the order of the velocity commands (each once; the "
+       "driver's joint_states may hold them in any order, and others); empty: the arm's own "
+       "order (the URDF chain's; the paper's arm: shoulder_joint, elbow_joint)", 'names', []),
     _s('joint_states_timeout', 's', 'external: joint_states older than this are stale (zero '
        'velocity is commanded)', 'float', 0.2, lo=0.0, hi=60.0, lo_open=True),
     _s('wait_for_subscribers', '', 'lockstep: start once controller/internals has this many '
-       'subscriptions (metrics, recorder), so that no step is lost', 'int', 1, lo=0, hi=100),
+       'subscriptions (metrics, recorder) and every subscription the graph shows on our '
+       'topics is matched, so that no step is lost', 'int', 1, lo=0, hi=100),
     _s('max_steps', '', 'stop stepping after this many steps (0: never)', 'int', 0, lo=0,
        hi=2**62),
     _s('sched_priority', '', 'realtime: run the process SCHED_FIFO at this priority (1-99; 0: the '
@@ -70,13 +72,15 @@ METRICS_SETTINGS: dict[str, Spec] = {s.name: s for s in [
 
 DRIVER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
     _s('joints', '', 'joint names, also the order of the command array (forward_command_'
-       'controller "joints")', 'names', list(JOINT_NAMES), source=DRIVER_SOURCE),
+       'controller "joints"); empty: the arm\'s own joints in its order', 'names', [],
+       source=DRIVER_SOURCE),
     _s('rate', 'Hz', 'joint_states publishing and integration rate', 'float', 100.0, lo=0.0,
        hi=10_000.0, lo_open=True, source=DRIVER_SOURCE),
     _s('max_velocity', 'rad/s', 'joint velocity limit: commands are clamped to it', 'float', 5.0,
        lo=0.0, hi=1e3, lo_open=True, source=DRIVER_SOURCE),
-    _s('initial_positions', 'rad', "joint positions at start (empty: the resolved model's "
-       'alpha0, beta0 as joints)', 'floats', []),
+    _s('initial_positions', 'rad', "joint positions at start, in the order of 'joints' "
+       "(empty: the resolved model's initial state: alpha0, beta0 as joints, a chain's q0)",
+       'floats', []),
     _s('command_timeout', 's', 'zero the velocity when no command came for this long (0: hold '
        'the last command, as forward_command_controller does)', 'float', 0.0, lo=0.0,
        hi=60.0, source=DRIVER_SOURCE),
@@ -84,11 +88,17 @@ DRIVER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
 
 
 def derive_settings(params, cfg: dict) -> dict:
-    """A node's settings with the ones derived from the model filled in: an empty
-    ``initial_positions`` becomes the model's (alpha0, beta0) as joint positions."""
+    """A node's settings with the ones derived from the model filled in: an empty ``joints``
+    becomes the arm's own joint names in its order, an empty ``initial_positions`` the model's
+    initial state as joint positions in the order of ``joints``."""
+    if 'joints' not in cfg:
+        return cfg
+    arm = joints_of(params)
+    order = arm.order(cfg['joints'])
+    cfg = dict(cfg, joints=[arm.names[i] for i in order])
     if 'initial_positions' in cfg and not cfg['initial_positions']:
-        cfg = dict(cfg, initial_positions=list(joint_positions_from_angles(params.alpha0,
-                                                                           params.beta0)))
+        q = arm.positions(arms.of(params).initial(params)[0])
+        cfg['initial_positions'] = [q[i] for i in order]
     return cfg
 
 
@@ -247,10 +257,6 @@ def check_suite(params, settings: dict) -> None:
     """Rules across nodes (ParameterError): run by ``up`` and the launch file before start
     (with the ``use_sim_time`` the files give, if any), by each node (which only warns about
     its use_sim_time: :func:`time_base_problem`)."""
-    if params.arm != 'planar':
-        raise ParameterError(f"parameter 'arm' = {params.arm!r}: the nodes run the paper's "
-                             "planar arm only so far (a chain's joints through the graph are "
-                             "issue 22's); 'arm_selforg simulate' runs it")
     if settings.get('use_sim_time') is not None:
         problem = time_base_problem('targets', settings, settings['use_sim_time'])
         if problem:
@@ -269,11 +275,14 @@ def check_suite(params, settings: dict) -> None:
     if settings.get('arm_driver', 'none') != 'none' and interface != 'external':
         raise ParameterError(f"parameter 'arm_driver' = {settings['arm_driver']!r} needs "
                              "'arm_interface' = 'external' (the controller must listen to it)")
-    joints = settings.get('joints', list(JOINT_NAMES))
-    if len(joints) != 2:
-        raise ParameterError(f"parameter 'joints' = {joints!r}: allowed exactly two names "
-                             '(shoulder, elbow)')
+    arm = joints_of(params)
+    arm.order(settings.get('joints') or [])
     q0 = settings.get('initial_positions') or []
-    if q0 and len(q0) != len(joints):
+    if q0 and len(q0) != arm.n:
         raise ParameterError(f"parameter 'initial_positions' has {len(q0)} numbers: allowed "
-                             f'exactly one per joint ({len(joints)})')
+                             f'exactly one per joint ({arm.n}: {", ".join(arm.names)})')
+    if params.arm != 'planar' and settings.get('arm_driver', 'none') == 'mujoco':
+        raise ParameterError("parameter 'arm_driver' = 'mujoco' with 'arm' = "
+                             f"{params.arm!r}: the MuJoCo plant runs the paper's planar arm "
+                             "only so far (a chain's plant from its URDF is still to come); "
+                             "'arm_driver' = 'mock' runs a chain")

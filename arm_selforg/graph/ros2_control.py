@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from xml.sax.saxutils import quoteattr
 
+from .joints import command_order
 from .launching import CONTROLLERS
 
 MOCK_PLUGIN = 'mock_components/GenericSystem'
@@ -27,19 +28,11 @@ def joint_order(chain, joints=None) -> tuple[str, ...]:
     """The command order: ``joints`` (every joint of the chain once, in any order), or the
     chain's own order from the base; ControlError naming what is missing or extra."""
     names = tuple(j.name for j in chain.joints)
-    if not joints:
-        return names
-    joints = tuple(joints)
-    missing = [n for n in names if n not in joints]
-    extra = [n for n in joints if n not in names]
-    twice = sorted({n for n in joints if joints.count(n) > 1})
-    if missing or extra or twice:
-        parts = ([f'missing {", ".join(missing)}'] if missing else []) + \
-            ([f'not in the chain {", ".join(extra)}'] if extra else []) + \
-            ([f'given twice {", ".join(twice)}'] if twice else [])
-        raise ControlError(f'--joints: {"; ".join(parts)} (the chain {chain.base_link} -> '
-                           f'{chain.tip_link} has {", ".join(names)})')
-    return joints
+    try:
+        return tuple(names[i] for i in command_order(names, joints))
+    except ValueError as exc:
+        raise ControlError(f'--joints: {exc} (the chain {chain.base_link} -> {chain.tip_link} '
+                           f'has {", ".join(names)})') from None
 
 
 def controllers_yaml(chain, joints=None, update_rate: int = 100) -> str:

@@ -1,10 +1,13 @@
 """What the controller publishes for one step of the arm (topics: :mod:`arm_selforg.graph.topics`).
 
-``joint_states`` (simulated arm only; position (alpha, pi - beta) rad, velocity
-(T(v_alpha), -T(v_beta)) rad/s at the start of the step), ``hand`` (m, base frame),
-``controller/internals`` (:mod:`arm_selforg.graph.internals`) and, for an external arm,
-``forward_velocity_controller/commands`` (joint velocities in ``joints`` order, rad/s, for a
-ros2_control velocity controller). Messages are built once and refilled each step, in place.
+``joint_states`` (simulated arm only; the arm's joints by their URDF names in the model's
+order, positions and Eq. (5)'s joint velocities at the start of the step: for the paper's arm
+(alpha, pi - beta) rad and (T(v_alpha), -T(v_beta)) rad/s, :mod:`arm_selforg.graph.joints`),
+``hand`` (m, base frame, 3D), ``controller/internals`` (:mod:`arm_selforg.graph.internals`)
+and, for an external arm, ``forward_velocity_controller/commands`` (joint velocities in the
+order of ``joints``, rad/s, for a ros2_control velocity controller), each clamped last to the
+URDF's limits (:meth:`~arm_selforg.graph.joints.Joints.clamp`, counted and warned about).
+Messages are built once and refilled each step, in place.
 A topic without a matched reader is not published (all of them are volatile: a reader that
 matches later would not get the message either), so the cost of a step is that of the topics
 someone reads (:meth:`ArmOutputs.wanted`).
@@ -26,10 +29,15 @@ from .suite_node import SuiteNode
 class ArmOutputs:
     """The publishers of one arm. ``lossless``: keep-all streams and publishing that waits for
     every reader (lockstep); else keep-last :data:`~.qos.STALL_S` seconds at ``rate_hz`` (steps
-    per wall second), which never waits. ``external``: commands instead of joint_states."""
+    per wall second), which never waits. ``external``: commands instead of joint_states.
+    ``arm``: the :class:`~arm_selforg.graph.joints.Joints`; ``order``: the index in it of
+    each command's joint (:meth:`~arm_selforg.graph.joints.Joints.order`)."""
 
-    def __init__(self, node: SuiteNode, *, lossless: bool, external: bool,
-                 joints: list[str], state_names: list[str], n_targets: int, rate_hz: float):
+    def __init__(self, node: SuiteNode, *, lossless: bool, external: bool, arm, order,
+                 state_names: list[str], n_targets: int, rate_hz: float):
+        self.node = node
+        self.clamps = 0
+        """External arm: steps whose command the last guard clamped (Joints.clamp)."""
         stream = qos_lossless() if lossless else qos_stream(history_depth(rate_hz))
         pub = node.create_publisher
         self.send = node.publish_waiting if lossless else (lambda p, m: p.publish(m))
@@ -38,10 +46,13 @@ class ArmOutputs:
                            stream if lossless else qos_stream(10)) if external else None
         self.pub_hand = pub(PointStamped, T.TOPIC_HAND, stream)
         self.pub_int = pub(Float64MultiArray, T.TOPIC_INTERNALS, stream)
-        self.js = JointState(name=list(joints))
-        self.js.position = array('d', (0.0, 0.0))      # refilled in place each step
-        self.js.velocity = array('d', (0.0, 0.0))
-        self.cmd = Float64MultiArray(data=array('d', (0.0, 0.0)))
+        self.arm, self.order = arm, tuple(order)
+        zeros = (0.0,) * arm.n
+        self.js = JointState(name=list(arm.names))
+        self.js.position = array('d', zeros)      # refilled in place each step
+        self.js.velocity = array('d', zeros)
+        self.cmd = Float64MultiArray(data=array('d', zeros))
+        self.zero_cmd = Float64MultiArray(data=array('d', zeros))
         self.hand_msg = PointStamped()
         self.hand_msg.header.frame_id = node.frame
         label = internals.labels(state_names, n_targets)
@@ -56,36 +67,56 @@ class ArmOutputs:
                 self.pub_hand.get_subscription_count() > 0,
                 self.pub_int.get_subscription_count() > 0)
 
-    def publish(self, stamp, k: int, angles, rates, hand, obs, state, params,
+    def publish(self, stamp, k: int, q, rates, hand, obs, state, params,
                 wanted=(True, True, True)) -> None:
-        """Step ``k``: joint ``angles`` (alpha, beta) rad and squashed ``rates`` (rad/s) at its
-        start, ``hand`` (x, y) m, the Stepper's observation ``obs`` and pre-step ``state``;
-        ``wanted`` (from :meth:`wanted`) says which of joint_states, hand and internals to
-        publish (the values of the others may be None). Commands go out for every step."""
+        """Step ``k``: the model's coordinates ``q`` (rad) and Eq. (5)'s ``rates`` (rad/s) at
+        its start, the ``hand`` (the model's DIM coordinates, m), the Stepper's observation
+        ``obs`` and pre-step ``state``; ``wanted`` (from :meth:`wanted`) says which of
+        joint_states, hand and internals to publish (the values of the others may be None;
+        ``hand`` is needed for either of the last two). Commands go out for every step."""
         js, to_hand, to_int = wanted
-        velocities = T.joint_velocities_from_rates(*rates) if rates is not None else None
+        arm = self.arm
+        velocities = arm.velocities(rates) if rates is not None else None
         if js:
             self.js.header.stamp = stamp
-            self.js.position[0], self.js.position[1] = T.joint_positions_from_angles(*angles)
-            self.js.velocity[0], self.js.velocity[1] = velocities
+            self.js.position[:] = array('d', arm.positions(q))
+            self.js.velocity[:] = array('d', velocities)
             self.send(self.pub_js, self.js)
         if self.pub_cmd is not None:
-            self.cmd.data[0], self.cmd.data[1] = velocities
+            sent, clamped = arm.clamp(arm.positions(q), velocities, params.dt)
+            if clamped:
+                self.clamps += 1
+                which = ', '.join(arm.names[i] for i in clamped)
+                self.node.warn('clamp', f'step {k}: the command of {which} was clamped at a '
+                               'position or velocity limit of the URDF (the last guard; '
+                               f'{self.clamps} steps so far)', 5.0)
+            self.cmd.data[:] = array('d', [sent[i] for i in self.order])
             self.send(self.pub_cmd, self.cmd)
+        point = arm.hand_point(hand) if hand is not None else None
         if to_hand:
             self.hand_msg.header.stamp = stamp
-            self.hand_msg.point.x, self.hand_msg.point.y = hand
+            p = self.hand_msg.point
+            p.x, p.y, p.z = point
             self.send(self.pub_hand, self.hand_msg)
         if to_int:
             self.int_msg.data = array('d', internals.encode(
                 stamp.sec + stamp.nanosec * 1e-9, k, obs.U, obs.f, obs.v_arm, params.E_t,
-                params.v_tar_max, obs.nearest, state, obs.distances, f_limit=obs.f_limit))
+                params.v_tar_max, obs.nearest, state, obs.distances, f_limit=obs.f_limit,
+                hand=point))
             self.send(self.pub_int, self.int_msg)
 
     def command_zero(self) -> None:
         """Zero joint velocity to the external arm."""
-        self.pub_cmd.publish(Float64MultiArray(data=array('d', (0.0, 0.0))))
+        self.pub_cmd.publish(self.zero_cmd)
 
     def readers(self) -> int:
         """Subscribers of the internals topic (lockstep waits for enough of them)."""
         return self.pub_int.get_subscription_count()
+
+    def all_matched(self) -> bool:
+        """Every subscription the graph shows on our topics is matched to our publisher (a
+        recorder subscribes to each topic on its own discovery: lockstep waits for all of them,
+        or the first steps of joint_states would go to no one)."""
+        return all(self.node.count_subscribers(p.topic_name) <= p.get_subscription_count()
+                   for p in (self.pub_js, self.pub_cmd, self.pub_hand, self.pub_int)
+                   if p is not None)

@@ -1,4 +1,6 @@
-"""``controller``: the arm of Eq. (5) with its dissipation controller (its variant).
+"""``controller``: the arm of Eq. (5) with its dissipation controller (its variant), for any
+arm kind: the paper's planar arm or a serial chain from a URDF (its joints by their names,
+:mod:`arm_selforg.graph.joints`).
 
 Each step is one call of the core's :class:`~arm_selforg.core.stepper.Stepper` with the
 targets of that step (taken in by :mod:`.controller_inputs`); :mod:`.arm_outputs` publishes
@@ -7,7 +9,7 @@ it (joint_states, hand, internals, or commands for an external arm). Also publis
 
 Time (:mod:`arm_selforg.graph.pacing`): ``lockstep`` takes step k as soon as the targets
 stamped k * dt are in (bit-identical runs); ``realtime`` paces the steps on the steady clock.
-External arm: the measured joint angles replace the integrated ones before each step; in real
+External arm: the measured joint positions replace the integrated ones before each step; in real
 time each joint_states message takes the next step at once (one step per message, paced to real
 time), so the command answers it without waiting for a timer; stale or malformed joint_states
 command zero velocity, with a throttled warning. In lockstep the step
@@ -24,6 +26,7 @@ from rosgraph_msgs.msg import Clock
 from ..core.params import ParameterError
 from ..core.stepper import Stepper
 from ..graph import topics as T
+from ..graph.joints import joints_of
 from ..graph.pacing import RealtimePacer
 from .arm_outputs import ArmOutputs
 from .clocks import dt_ns, stamp_ns, steady_clock
@@ -38,6 +41,11 @@ CLOCK_EVERY = 10
 EXTERNAL_WATCH_S = 0.05
 """External arm in real time: how often (s) the controller checks for stale joint_states (at
 most half of joint_states_timeout); its steps come with the joint_states themselves."""
+START_SETTLE_S = 0.5
+"""Lockstep starts once its readers have been there and matched on every topic for this long
+(s): a recorder subscribes to each topic on its own discovery (every 0.1 s), so the topics of
+one reader can match a few steps apart; without it the first steps of joint_states went to
+no one (8 of 1500 seen)."""
 TRIAL_STEPS = 1000
 """A live model change is tried first on a copy of the arm for this many steps (10 s at the
 paper's dt), the objects held where they are: refused if the numbers go non-finite."""
@@ -53,6 +61,8 @@ class Controller(SuiteNode):
             realtime_scheduling(self, cfg['sched_priority'])
         self.arm = Stepper(prm)
         self.arm.warm_up()
+        self.joints = joints_of(prm)
+        self.nq = self.joints.n
         self.dt_ns = dt_ns(prm.dt)
         self.steady = steady_clock()
         self.inputs = ControllerInputs(self, self.run_lockstep)
@@ -60,7 +70,8 @@ class Controller(SuiteNode):
         # real time keeps STALL_S seconds for a reader that stalls (history_depth)
         steps_per_s = cfg['real_time_factor'] / prm.dt
         self.out = ArmOutputs(self, lossless=self.lockstep, external=self.external,
-                              joints=cfg['joints'], state_names=self.arm.state_names,
+                              arm=self.joints, order=self.joints.order(cfg['joints']),
+                              state_names=self.arm.state_names,
                               n_targets=prm.n_targets, rate_hz=steps_per_s)
         self.pub_clock = self.create_publisher(
             Clock, T.TOPIC_CLOCK, qos_stream(history_depth(steps_per_s))) \
@@ -71,6 +82,7 @@ class Controller(SuiteNode):
         self.zero_v = np.zeros(prm.n_targets)    # object velocity of an external arm (m/s)
         self.resume = True              # external: the next measurement re-anchors the pacer
         self.started = self.finished = False
+        self.ready_since = None         # lockstep: since when the readers are all there
         self.progress_mark = -1
         if self.lockstep:
             self.create_timer(0.05, self.lockstep_watchdog, clock=self.steady)
@@ -78,7 +90,8 @@ class Controller(SuiteNode):
             self._start_timer()
         self.get_logger().info(f'variant {prm.variant}, {prm.integrator}, dt {prm.dt} s, '
                                f'{prm.n_targets} objects, {cfg["time_mode"]}, arm_interface '
-                               f'{cfg["arm_interface"]}')
+                               f'{cfg["arm_interface"]}, arm {prm.arm}: joints '
+                               f'{", ".join(self.joints.names)}')
 
     def check_change(self, params, cfg):
         """Refuse a model change under which the arm's next TRIAL_STEPS steps, from its state
@@ -124,10 +137,10 @@ class Controller(SuiteNode):
     def do_step(self, tx, ty, vx, vy) -> bool:
         arm, k = self.arm, self.arm.step
         wanted = self.out.wanted()      # what has readers: only that is computed and sent
-        angles = (float(arm.arm[0]), float(arm.arm[1]))
+        q = arm.arm[:self.nq].tolist()
         state = arm.state.copy() if wanted[2] else None
         rates = arm.joint_speeds() if wanted[0] or self.external else None
-        hand = arm.hand() if wanted[1] else None
+        hand = arm.hand() if wanted[1] or wanted[2] else None
         self.last_objects = (tx, ty, vx, vy)
         obs = arm.advance(tx, ty, vx, vy)
         if obs is None:
@@ -139,13 +152,19 @@ class Controller(SuiteNode):
                       f'{obs.f_limit:.4g} 1/s of the scheme: the arm jitters (runaway, '
                       'arm_selforg.core.stability)', 10.0)
         if any(wanted) or self.external:
-            self.out.publish(self._stamp(k), k, angles, rates, hand, obs, state, self.params,
+            self.out.publish(self._stamp(k), k, q, rates, hand, obs, state, self.params,
                              wanted)
         return True
 
     def lockstep_watchdog(self):
         if not self.started:
-            if self.out.readers() >= self.cfg['wait_for_subscribers']:
+            now = time.monotonic()
+            if not (self.out.readers() >= self.cfg['wait_for_subscribers'] and
+                    self.out.all_matched()):
+                self.ready_since = None
+            elif self.ready_since is None:
+                self.ready_since = now
+            elif now - self.ready_since >= START_SETTLE_S:
                 self.started = True
                 self.get_logger().info('lockstep starts')
                 self.run_lockstep()
@@ -167,7 +186,7 @@ class Controller(SuiteNode):
             if not (inputs.queue.ready(k) and (not self.external or inputs.by_step.ready(k))):
                 break
             if self.external:
-                self.arm.arm[0], self.arm.arm[1] = inputs.by_step.take(k)
+                self.arm.arm[:self.nq] = inputs.by_step.take(k)
             if not self.do_step(*inputs.queue.take(k)):
                 return
             if self.arm.step % CLOCK_EVERY == 0:
@@ -235,7 +254,7 @@ class Controller(SuiteNode):
             self.resume = False
         if not self.pacer.may_step(now, self.arm.step):
             return
-        self.arm.arm[0], self.arm.arm[1] = self.inputs.measured.angles[:2]
+        self.arm.arm[:self.nq] = self.inputs.measured.q
         if self.do_step(objects[0], objects[1], self.zero_v, self.zero_v):
             self.publish_clock(self.arm.step)
 

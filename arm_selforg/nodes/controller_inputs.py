@@ -1,7 +1,8 @@
 """The controller's inputs, checked (:mod:`arm_selforg.graph.inputs`) and held until their
 step is due (:mod:`arm_selforg.graph.pacing`): the targets (geometry_msgs/PoseArray in the
-suite's base frame) and, for an external arm, its measured joint_states. Bad input is ignored
-with a throttled warning naming the field."""
+suite's base frame: points of the objects' disc, :mod:`arm_selforg.graph.joints`) and, for an
+external arm, its measured joint_states (read by name: any order, other joints ignored). Bad
+input is ignored with a throttled warning naming the field."""
 from __future__ import annotations
 
 import time
@@ -13,17 +14,21 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from ..graph import topics as T
-from ..graph.inputs import InputError, joint_angles, pose_array_from_cdr, target_positions
+from ..graph.inputs import InputError, joint_positions, pose_array_from_cdr, target_positions
 from ..graph.pacing import MAX_AHEAD, LatestTargets, LockstepArm, LockstepQueue, MeasuredArm
 from .clocks import ns_of
 from .qos import qos_latched, qos_lossless, qos_stream
 
+PLANE_TOLERANCE = 1e-6
+"""m: targets farther than this from the plane of the objects' disc are warned about."""
+
 
 class ControllerInputs:
-    """The inputs of ``node`` (the controller: its params, cfg, frame, arm, dt_ns, steady
-    clock, lockstep and external flags). Lockstep: ``queue`` holds the targets and ``by_step``
-    the measured joint angles by step, and ``on_ready()`` is called when one came in that may
-    complete a step; real time: ``targets`` and ``measured`` hold the latest."""
+    """The inputs of ``node`` (the controller: its params, cfg, frame, arm, joints, dt_ns,
+    steady clock, lockstep and external flags). Lockstep: ``queue`` holds the targets and
+    ``by_step`` the measured joint positions (the model's coordinates) by step, and
+    ``on_ready()`` is called when one came in that may complete a step; real time:
+    ``targets`` and ``measured`` hold the latest."""
 
     def __init__(self, node, on_ready):
         self.node, self.on_ready = node, on_ready
@@ -68,7 +73,7 @@ class ControllerInputs:
         node = self.node
         try:
             try:
-                frame, ns, xs, ys = pose_array_from_cdr(raw)
+                frame, ns, xs, ys, zs = pose_array_from_cdr(raw)
             except ValueError as exc:
                 if isinstance(exc, InputError):
                     raise
@@ -78,7 +83,7 @@ class ControllerInputs:
                     raise InputError('targets message is not a PoseArray (CDR)',
                                      'cdr') from None
                 frame, ns = msg.header.frame_id, ns_of(msg.header.stamp)
-                xs, ys = [p.position.x for p in msg.poses], [p.position.y for p in msg.poses]
+                xs, ys, zs = ([getattr(p.position, c) for p in msg.poses] for c in 'xyz')
             if frame != node.frame:
                 node.warn('targets frame ' + frame, f'targets in frame {frame!r} '
                           f'(header.frame_id): ignored, allowed only {node.frame!r} (the arm '
@@ -88,6 +93,11 @@ class ControllerInputs:
         except InputError as exc:
             node.warn(exc.key, f'{exc}: ignored')
             return False
+        x0, y0, z0 = node.joints.origin      # base frame -> the disc's (x, y)
+        tx, ty = tx - x0, ty - y0
+        if len(zs) and np.abs(np.asarray(zs, dtype=float) - z0).max() > PLANE_TOLERANCE:
+            node.warn('targets z', f'targets off the objects\' plane z = {z0:.6g} m '
+                      '(poses[i].position.z): used as their projection onto it', 5.0)
         reach = node.params.r_area + node.params.L
         if (np.hypot(tx, ty) > reach).any():
             node.warn('targets far', f'targets out of the workspace (beyond r_area + L = '
@@ -113,13 +123,14 @@ class ControllerInputs:
     def on_joint_states(self, msg):
         node = self.node
         try:
-            a, b = joint_angles(msg.name, msg.position, node.cfg['joints'])
+            arm = node.joints
+            q = arm.coordinates(joint_positions(msg.name, msg.position, arm.names))
             if node.lockstep:           # the driver's state at the start of step k
                 step, rest = divmod(ns_of(msg.header.stamp), node.dt_ns)
                 if rest:
                     return node.warn('js stamp', 'joint_states stamp is not a multiple of dt: '
                                      'ignored')
-                verdict = self.by_step.put(step, a, b, node.arm.step)
+                verdict = self.by_step.put(step, q, node.arm.step)
                 if verdict == 'ahead':
                     return node.warn('js ahead', f'joint_states header.stamp is step {step}, '
                                      f'more than {MAX_AHEAD} steps ahead of the arm: ignored')
@@ -127,7 +138,7 @@ class ControllerInputs:
                     self.on_ready()
                 return
             now = time.monotonic_ns()       # the steady clock (CLOCK_MONOTONIC)
-            verdict = self.measured.put(a, b, ns_of(msg.header.stamp), now)
+            verdict = self.measured.put(q, ns_of(msg.header.stamp), now)
             if verdict != 'held':
                 node.on_measurement(now)
             if verdict != 'ok':

@@ -1,7 +1,8 @@
 """``targets``: the moving objects (M-PV / M-CV / fixed) as ``geometry_msgs/PoseArray``.
 
-Publishes ``targets`` (PoseArray in ``base_link``, stamped, one pose per object) and
-``targets/markers`` (MarkerArray spheres, at ``marker_rate`` in simulated time). The motion is
+Publishes ``targets`` (PoseArray in ``base_link``, stamped, one pose per object: its point of
+the objects' disc, in 3D for a chain, :mod:`arm_selforg.graph.joints`) and ``targets/markers``
+(MarkerArray spheres, at ``marker_rate`` in simulated time). The motion is
 the core's (:class:`~arm_selforg.core.objects.ObjectStream`: the engine's random numbers in the
 engine's order).
 
@@ -19,6 +20,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.objects import ObjectStream
 from ..graph import topics as T
+from ..graph.joints import joints_of
 from ..graph.pacing import RealtimePacer
 from ..graph.sequence import HELD, SEGMENT, SequenceGuard
 from .clocks import dt_ns, ns_of, stamp_ns, steady_clock
@@ -26,6 +28,8 @@ from .entry import run
 from .qos import history_depth, qos_latched, qos_stream
 from .suite_node import SuiteNode
 
+MARKER_SIZE = 0.04
+"""The markers' diameter over the arm's reach L (0.08 m for the paper's arm, L = 2 m)."""
 CLOCK_SLACK = 20
 """Steps beyond lockstep_window a /clock may move between two messages without being held
 (the controller publishes /clock every 10 steps)."""
@@ -44,6 +48,7 @@ class Targets(SuiteNode):
         prm = self.params
         self.objects = ObjectStream(prm)
         self.objects.warm_up()
+        self.arm = joints_of(prm)
         self.dt_ns = dt_ns(prm.dt)
         self.lockstep = self.cfg['time_mode'] == 'lockstep'
         # real time: STALL_S seconds of history for a reader that stalls (history_depth);
@@ -60,6 +65,7 @@ class Targets(SuiteNode):
         self.msg.poses = [Pose() for _ in range(prm.n_targets)]
         for pose in self.msg.poses:
             pose.orientation.w = 1.0
+            pose.position.z = self.arm.origin[2]
         self.markers = None             # the MarkerArray, built on first use
         self._marker_every()
         self.clock_step = -1
@@ -125,9 +131,10 @@ class Targets(SuiteNode):
 
     def publish(self, stamp, markers=True):
         self.msg.header.stamp = stamp
+        x0, y0, _ = self.arm.origin
         for i, pose in enumerate(self.msg.poses):
-            pose.position.x = float(self.objects.tx[i])
-            pose.position.y = float(self.objects.ty[i])
+            pose.position.x = x0 + float(self.objects.tx[i])
+            pose.position.y = y0 + float(self.objects.ty[i])
         self.pub.publish(self.msg)
         if markers and (self.objects.step == 0 or (
                 self.marker_every and self.objects.step % self.marker_every == 0)):
@@ -142,14 +149,16 @@ class Targets(SuiteNode):
                 m = Marker(ns='targets', id=i, type=Marker.SPHERE, action=Marker.ADD)
                 m.header.frame_id = self.frame
                 m.pose.orientation.w = 1.0
-                m.scale.x = m.scale.y = m.scale.z = 0.08
+                m.scale.x = m.scale.y = m.scale.z = MARKER_SIZE * self.params.L
+                m.pose.position.z = self.arm.origin[2]
                 m.color.r, m.color.g, m.color.b = marker_colour(i)
                 m.color.a = 1.0
                 self.markers.markers.append(m)
+        x0, y0, _ = self.arm.origin
         for i, m in enumerate(self.markers.markers):
             m.header.stamp = stamp
-            m.pose.position.x = float(self.objects.tx[i])
-            m.pose.position.y = float(self.objects.ty[i])
+            m.pose.position.x = x0 + float(self.objects.tx[i])
+            m.pose.position.y = y0 + float(self.objects.ty[i])
         self.pub_markers.publish(self.markers)
 
 
