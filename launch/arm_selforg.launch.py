@@ -4,6 +4,7 @@
     ros2 launch arm_selforg arm_selforg.launch.py config:=tp.yaml overlay:=external.yaml \
         arm_driver:=mock                                               # preset + overlay
     ros2 launch arm_selforg arm_selforg.launch.py namespace:=a         # a second suite in /a
+    ros2 launch arm_selforg arm_selforg.launch.py robot:=ur5 config:=tp.yaml   # TP on a UR5
 
 ``config`` and ``overlay``: parameter files, each one or more (comma-separated; a bare name is
 one of the package's config files, ./NAME a local one), loaded in that order, as

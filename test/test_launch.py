@@ -81,6 +81,30 @@ def test_robot_state_publisher_is_optional_and_its_absence_is_said():
     assert 'robot_state_publisher' not in by_name(p) and not p.notes
 
 
+@pytest.mark.parametrize('robot, joints', [('ur5', 6), ('panda', 7)])
+def test_robot_starts_the_suite_on_that_robot_with_its_urdf(robot, joints):
+    """robot:=ur5: its preset after the variant's file, every node the same files, and
+    robot_state_publisher the robot's own URDF (the one the model reads)."""
+    from arm_selforg.core.config import command_line
+    from arm_selforg.graph.joints import joints_of
+    p = plan('tp.yaml', robot=robot)
+    nodes = by_name(p)
+    assert p.files == [os.path.join(REPO, 'config', f) for f in ('tp.yaml', f'{robot}.yaml')]
+    for name in ('targets', 'controller', 'metrics'):
+        assert list(nodes[name].parameters[:-1]) == p.files
+    params = command_line(p.files).params
+    assert params.variant == 'TP' and params.arm == 'chain' and joints_of(params).n == joints
+    with open(os.path.join(REPO, 'urdf', 'robots', f'{robot}.urdf'), encoding='utf-8') as fh:
+        assert overrides(nodes['robot_state_publisher'])['robot_description'] == fh.read()
+    # planar: the paper's arm, also over a chain's files
+    back = plan('ed.yaml', robot='planar')
+    assert overrides(back.nodes[0])['arm'] == 'planar'
+    with pytest.raises(ParameterError, match=r"robot:='ur6'.*allowed planar, ur5"):
+        plan('ed.yaml', robot='ur6')
+    with pytest.raises(ParameterError, match='ros2_control:=true .*arm_selforg ros2-control'):
+        plan('ed.yaml', 'external.yaml', robot=robot, ros2_control='true')
+
+
 @pytest.mark.parametrize('args, kw, words', [
     (('nope.yaml',), {}, ['config', 'nope.yaml']),
     (('ed.yaml', './nope.yaml'), {}, ['overlay', 'nope.yaml']),

@@ -3,7 +3,8 @@
 The nodes (targets, controller, metrics, and mock_arm_driver with ``--mock-driver``) each run
 as ``python -m arm_selforg.nodes.<name> --ros-args --params-file <config>``, in their own
 process group, with the parent-death signal set so that none outlives this command. Ctrl-C /
-SIGTERM (or the end of ``--duration``) stops them in order: producers first (controller, driver,
+SIGTERM (or the end of ``--duration``, or the controller's ``max_steps`` seen by metrics)
+stops them in order: producers first (controller, driver,
 targets: SIGINT, then SIGTERM, then SIGKILL after a grace period), the metrics node last so that
 it has seen every step; then the metrics summary is printed. Node output goes to stderr (or
 ``--log-dir``), the summary to stdout.
@@ -82,7 +83,7 @@ def add_arguments(p) -> None:
                         '--config config/external.yaml')
     p.add_argument('--duration', type=finite, metavar='S',
                    help='stop S seconds (wall time) after the first step (default: run until '
-                        'Ctrl-C)')
+                        'Ctrl-C, or until metrics saw max_steps steps when that is set)')
     p.add_argument('--namespace', metavar='NS', default='',
                    help='start every node in namespace NS (topics /NS/..., clock /NS/clock, '
                         'frames NS/base_link), so that two suites share one ROS domain')
@@ -137,7 +138,13 @@ def _resolve(args) -> tuple[dict, str, str]:
     if sim_time is not None:
         res.extra['use_sim_time'] = sim_time     # for _run; not a line of the parameter file
     sources = ' + '.join(args.config or ['the presets'])
-    text = as_parameter_file({**res.params.public(), **{
+    public = res.params.public()
+    if res.params.arm == 'chain' and os.path.isfile(res.params.robot_description):
+        # the URDF itself, as ROS passes robot_description: the recorded bag then holds the
+        # robot and replays and analyses anywhere (a robot's name stays: the package has it)
+        with open(res.params.robot_description, encoding='utf-8') as fh:
+            public['robot_description'] = fh.read()
+    text = as_parameter_file({**public, **{
         k: v for k, v in res.extra.items() if k != 'use_sim_time'}}, f'# arm_selforg up: {sources}')
     return res.extra, text, res.params.variant
 
@@ -252,6 +259,10 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
                 status = 2 if 2 in dead.values() else 1
                 break
             if deadline is not None and time.monotonic() >= deadline:
+                break
+            if dog.finished():
+                print(f'arm_selforg up: max_steps {dog.max_steps} reached metrics; stopping',
+                      file=sys.stderr, flush=True)
                 break
             time.sleep(0.05)
     finally:

@@ -10,11 +10,13 @@ starts nothing. Every node gets the files in order and the suite's one time base
 (:func:`~arm_selforg.graph.parameters.use_sim_time`); the arm driver is the files'
 ``arm_driver`` (or the ``arm_driver`` argument, as ``up --mock-driver``); ``ros2_control``
 adds ros2_control_node and the spawners of its controllers for an external arm.
-robot_state_publisher draws the arm for RViz/Foxglove; where it is not installed the suite
-starts without it, with a note saying how to install it. ``namespace`` puts every node into
-one namespace (as ``up --namespace``): topics, clock ``<ns>/clock`` and frames
-``<ns>/base_link`` follow it. Every long-running node is required: the launch file shuts
-everything down when any of them exits, so none is left running on its own.
+``robot`` picks the arm: a preset of the package (config/<robot>.yaml, after ``config``) or
+a file of the user's. robot_state_publisher draws that arm (its URDF) for RViz/Foxglove;
+where it is not installed the suite starts without it, with a note saying how to install
+it. ``namespace`` puts every node into one namespace (as ``up --namespace``): topics, clock
+``<ns>/clock`` and frames ``<ns>/base_link`` follow it. Every long-running node is
+required: the launch file shuts everything down when any of them exits, so none is left
+running on its own.
 """
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ from ..core.config import command_line, read_parameter_file
 from ..core.params import ParameterError
 from .parameters import (ALL_SETTINGS, DRIVER_NODES, DRIVERS, check_suite,
                          explicit_use_sim_time, node_use_sim_time)
+from .joints import robot_description
 from .topics import frame, namespace as ros_namespace
 
 PACKAGE = 'arm_selforg'
@@ -33,16 +36,23 @@ BOOLEANS = {'true': True, 'false': False}
 CONTROLLERS = ('joint_state_broadcaster', 'forward_velocity_controller')
 """The controllers ros2_control.launch.py spawns (config/ros2_controllers.yaml)."""
 
+ROBOTS = ('planar', 'ur5', 'panda', 'xarm7', 'so101')
+"""The robots of the ``robot`` argument: the paper's arm and the package's presets
+(config/<robot>.yaml)."""
+
 ARGUMENTS = {
     'config': ('ed.yaml', 'parameter file(s), comma-separated: a preset (ed.yaml, tp.yaml, '
                'at.yaml, dt.yaml) or your own; a bare name is one of the package\'s config '
                'files, ./NAME a local one'),
+    'robot': ('', 'the arm: ' + ', '.join(ROBOTS) + ' (config/<robot>.yaml, loaded after '
+              'config), or ./FILE.yaml, a robot preset of your own; empty: the arm the files '
+              'give (the paper\'s planar arm by default)'),
     'overlay': ('', 'parameter file(s) loaded after config, e.g. external.yaml or mujoco.yaml'),
     'arm_driver': ('', 'none, mock or mujoco (empty: the files\' arm_driver, default none)'),
     'ros2_control': ('false', 'true: also ros2_control_node with urdf/arm.urdf and '
                      'config/ros2_controllers.yaml and the spawners of its controllers (the '
                      'arm for arm_interface external)'),
-    'robot_state_publisher': ('true', 'start robot_state_publisher with urdf/arm.urdf'),
+    'robot_state_publisher': ('true', "start robot_state_publisher with the arm's URDF"),
     'use_sim_time': ('', 'empty: /clock exactly when the controller publishes it '
                      '(publish_clock); true/false: checked against that'),
     'namespace': ('', 'the namespace of every node (empty: the root), e.g. a: topics /a/..., '
@@ -118,15 +128,33 @@ def flag(value: str, argument: str) -> bool:
             from None
 
 
+def robot_files(robot: str, config_dir: str) -> tuple[list[str], dict]:
+    """The parameter files and overrides of the ``robot`` argument: a preset's file, a file of
+    the user's (a path), or for ``planar`` the override arm = planar."""
+    robot = robot.strip()
+    if not robot:
+        return [], {}
+    if robot == 'planar':
+        return [], {'arm': 'planar'}
+    if robot in ROBOTS:
+        return [os.path.join(config_dir, robot + '.yaml')], {}
+    if os.path.basename(robot) == robot:
+        raise ParameterError(f'launch argument robot:={robot!r}: allowed {", ".join(ROBOTS)} '
+                             'or a robot preset file of your own (./NAME.yaml)')
+    return parameter_files(robot, config_dir, 'robot'), {}
+
+
 def plan(config: str = 'ed.yaml', overlay: str = '', arm_driver: str = '',
          robot_state_publisher: str = 'true', use_sim_time: str = '', namespace: str = '',
-         ros2_control: str = 'false', *, share: str, is_installed=installed) -> Plan:
+         ros2_control: str = 'false', robot: str = '', *, share: str,
+         is_installed=installed) -> Plan:
     """The nodes for the launch arguments (strings, as ``ros2 launch`` gives them, meaning what
     :data:`ARGUMENTS` says; an empty ``use_sim_time`` follows publish_clock, a given one must
     agree with it); ``share``: the package's share folder (config/, urdf/). ParameterError
     (one line) for bad input."""
     config_dir = os.path.join(share, 'config')
-    files = parameter_files(config, config_dir, 'config') + \
+    arm_files, overrides = robot_files(robot, config_dir)
+    files = parameter_files(config, config_dir, 'config') + arm_files + \
         parameter_files(overlay, config_dir, 'overlay')
     if not files:
         raise ParameterError('launch argument config: give at least one parameter file')
@@ -134,9 +162,8 @@ def plan(config: str = 'ed.yaml', overlay: str = '', arm_driver: str = '',
         ns = ros_namespace(namespace)
     except ValueError as exc:
         raise ParameterError(f'launch argument {exc}') from None
-    res = command_line(files, extra=ALL_SETTINGS)
+    res = command_line(files, flags=overrides, extra=ALL_SETTINGS)
     settings = {k: v for k, v in res.extra.items() if v is not None}
-    overrides = {}
     if arm_driver.strip():
         if arm_driver.strip() not in DRIVERS:
             raise ParameterError(f'launch argument arm_driver:={arm_driver!r}: allowed '
@@ -153,6 +180,11 @@ def plan(config: str = 'ed.yaml', overlay: str = '', arm_driver: str = '',
                              'arm_interface external (e.g. overlay:=external.yaml) and no '
                              f'arm_driver of ours (they give arm_interface '
                              f'{settings.get("arm_interface", "simulated")}, arm_driver {driver})')
+    if with_ros2_control and res.params.arm != 'planar':
+        raise ParameterError('launch argument ros2_control:=true starts the paper\'s arm of '
+                             'urdf/arm.urdf; for a chain, write its controllers YAML and '
+                             '<ros2_control> block with `arm_selforg ros2-control --urdf FILE` '
+                             'and start them in your robot\'s bringup (README, "Connect a UR5")')
     out = Plan(files=files, notes=list(res.notes), namespace=ns)
     names = ['targets', 'controller', 'metrics']
     if driver != 'none':
@@ -171,8 +203,7 @@ def plan(config: str = 'ed.yaml', overlay: str = '', arm_driver: str = '',
                                  required=False) for c in CONTROLLERS]
     if flag(robot_state_publisher, 'robot_state_publisher'):
         if is_installed(RSP):
-            with open(urdf_path, encoding='utf-8') as fh:
-                urdf = fh.read()
+            urdf = robot_description(res.params)
             prefix = {'frame_prefix': frame(ns, '')} if ns != '/' else {}
             out.nodes.append(NodeLaunch(RSP, RSP, RSP, ({
                 'robot_description': urdf, **prefix,
