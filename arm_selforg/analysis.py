@@ -48,7 +48,7 @@ def analyze(reader: BagReader, *, keep_series: bool = True, sets=()) -> dict:
     if joints is not None and reader.topics()[joints].type != JOINT_STATES_TYPE:
         joints = None
     stored = stored_configuration(reader.custom_data().get('arm_selforg.params') or '')
-    joint_names = (stored.extra.get('joints') if stored else None) or list(T.JOINT_NAMES)
+    arm = stored_arm(stored)
     params = criterion_params(stored, sets)
     mon = FollowingMonitor(criterion=criterion_of(params))
     rows, follow, js = [], [], []
@@ -66,9 +66,8 @@ def analyze(reader: BagReader, *, keep_series: bool = True, sets=()) -> dict:
                 msg = deserialize(m.data, JOINT_STATES_TYPE)
                 t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
                 names, vel = list(msg.name), list(msg.velocity)
-                if len(vel) == len(names) and all(j in names for j in joint_names):
-                    idx = [names.index(j) for j in joint_names]
-                    js.append((t, m.log_time, vel[idx[0]], vel[idx[1]]))
+                if len(vel) == len(names) and all(j in names for j in arm.names):
+                    js.append((t, m.log_time, *(vel[names.index(j)] for j in arm.names)))
         except DecodeError:
             undecodable += 1
     mon.finish()
@@ -82,9 +81,18 @@ def analyze(reader: BagReader, *, keep_series: bool = True, sets=()) -> dict:
     summary['bag'] = reader.path
     summary['criterion'] = {k: params[k] for k in ('dt',) + CRITERION_PARAMETERS}
     if keep_series:
-        summary['_series'] = {'rows': rows, 'following': np.array(follow, bool),
-                              'joint_states': np.array(js) if js else np.zeros((0, 4))}
+        summary['_series'] = {'rows': rows, 'following': np.array(follow, bool), 'arm': arm,
+                              'joint_states': np.array(js) if js else
+                              np.zeros((0, 2 + arm.n))}
     return summary
+
+
+def stored_arm(stored):
+    """The :class:`~arm_selforg.graph.joints.Joints` of a bag's stored configuration (None:
+    the paper's arm); its joint_states are read by these names."""
+    from .core.config import resolve
+    from .graph.joints import joints_of
+    return joints_of(stored.params if stored is not None else resolve([]).params)
 
 
 def criterion_params(stored, sets=()):
@@ -160,10 +168,14 @@ def plot(summary: dict, outdir: str) -> list[str]:
         tj = js[:, 0]
         if len(t) and not (tj.min() <= t.max() and tj.max() >= t.min()):
             tj = t[0] + (js[:, 1] - js[0, 1]) * 1e-9     # stamps on another clock: log time
-        # graph.topics: shoulder velocity = d alpha/dt, elbow velocity = -d beta/dt; these are
-        # T(v_alpha), T(v_beta) of Eq. (5), not the unsquashed v of the paper's Fig. 3
-        velocities = (tj, js[:, 2], -js[:, 3], r'$\dot\alpha = T(v_\alpha)$',
-                      r'$\dot\beta = T(v_\beta)$')
+        if ser['arm'].planar:
+            # graph.topics: shoulder velocity = d alpha/dt, elbow velocity = -d beta/dt; these
+            # are T(v_alpha), T(v_beta) of Eq. (5), not the unsquashed v of the paper's Fig. 3
+            velocities = (tj, [(js[:, 2], r'$\dot\alpha = T(v_\alpha)$'),
+                               (-js[:, 3], r'$\dot\beta = T(v_\beta)$')])
+        else:
+            velocities = (tj, [(js[:, 2 + i], name.replace('_', ' '))
+                               for i, name in enumerate(ser['arm'].names)])
     series = figures.Series(t=t, v_arm=np.array([r.v_arm for r in rows]),
                             U=np.array([r.U for r in rows]), f=np.array([r.f for r in rows]),
                             following=ser['following'], R=R, velocities=velocities,

@@ -89,7 +89,7 @@ class Series:
     f: np.ndarray
     following: np.ndarray
     R: np.ndarray                   # (samples, n)
-    velocities: tuple | None = None  # (t, v_a, v_b, label_a, label_b): own time axis
+    velocities: tuple | None = None  # (t, [(v, label), ...]) per joint: own time axis
     E_t: float | None = None
 
 
@@ -106,10 +106,10 @@ def timeseries_panels(axes, s: Series) -> None:
     for ax in (axes[0], axes[1], axes[3]):
         shade_following(ax, s.t, s.following)
     if s.velocities is not None:
-        tv, va, vb, la, lb = s.velocities
-        axes[0].plot(tv, va, lw=0.7, label=la)
-        axes[0].plot(tv, vb, lw=0.7, label=lb)
-        axes[0].legend(loc='upper right', fontsize=8)
+        tv, joints = s.velocities
+        for v, label in joints:
+            axes[0].plot(tv, v, lw=0.7, label=label)
+        axes[0].legend(loc='upper right', fontsize=8, ncol=1 + (len(joints) - 1) // 4)
     axes[0].set_ylabel('rad/s')
     axes[0].set_title('joint angular velocities', fontsize=9, loc='left')
     axes[1].plot(s.t, s.v_arm, color='k', lw=0.7)

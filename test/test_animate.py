@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from arm_selforg.cli import main
+from arm_selforg.core.arms.planar import arm_points
 from arm_selforg.core.stability import limit_of
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -104,11 +105,12 @@ def write_bag(path, seconds=8.0, custom_data=None, reverse_joints=False):
                           orientation=Quat(x=0.0, y=0.0, z=0.0, w=1.0)) for i in range(3)]
             pa = T['geometry_msgs/msg/PoseArray'](header=hdr, poses=poses)
             bag.write(TOPIC_TARGETS, ts.serialize_cdr(pa, 'geometry_msgs/msg/PoseArray'), ns)
-            data = internals.encode(t, round(t / params.dt), row[col['U']], row[col['f']],
+            # the row's t is the controller's stamp, as in the node (arm_outputs)
+            data = internals.encode(ns * 1e-9, round(t / params.dt), row[col['U']], row[col['f']],
                                     row[col['v_arm']], params.E_t, params.v_tar_max,
                                     row[col['nearest']], (row[col['f0']],),
                                     [row[col[f'R_{i}']] for i in range(3)],
-                                    f_limit=limit_of(params))
+                                    f_limit=limit_of(params), hand=(0.0, 0.0, 0.0))
             arr = T['std_msgs/msg/Float64MultiArray'](
                 layout=Layout(dim=[Dim(label=label, size=len(data), stride=len(data))],
                               data_offset=0),
@@ -144,6 +146,9 @@ def test_a_bag_is_drawn_with_its_own_arm_and_joint_order(tmp_path):
                    reverse_joints=True)
     args = argparse.Namespace(bag=bag, start=0.0, duration=1.0, speed=1.0, fps=10)
     movie = movie_from_bag(args)
-    assert (movie.l1, movie.l2) == (1.5, 0.5)
-    assert movie.alpha[0] == pytest.approx(tr[0, 1]) and movie.beta[0] == pytest.approx(tr[0, 2])
-    assert movie.E_t == pytest.approx(0.05 * 17.0)
+    base, elbow, hand = movie.points[0]
+    assert np.linalg.norm(elbow - base) == pytest.approx(1.5)
+    assert np.linalg.norm(hand - elbow) == pytest.approx(0.5)
+    ex, ey, hx, hy = arm_points(tr[:1, 1], tr[:1, 2], 1.5, 0.5)       # the trace's alpha, beta
+    assert (elbow[0], elbow[1], hand[0], hand[1]) == pytest.approx((ex[0], ey[0], hx[0], hy[0]))
+    assert movie.planar and movie.E_t == pytest.approx(0.05 * 17.0)

@@ -1,9 +1,13 @@
 """``arm_selforg animate``: a GIF or MP4 of the arm, its objects and the hand's trail, with the
-dissipation f and the potential U running beside it (like the paper's videos S1-S6).
+dissipation f and the potential U running beside it (like the paper's videos S1-S6). The
+paper's planar arm is drawn in its plane; a chain (a URDF's robot) from above and from the
+side, its links from joint to joint, the objects on their disc.
 
 Two sources: ``--config YAML`` simulates with the engine (its trace), a bag path replays what
 the nodes recorded (``joint_states``, ``targets``, ``controller/internals``; read with
-:mod:`arm_selforg.bag.reader`, CDR decoded by :mod:`arm_selforg.nodes.bag_ros`).
+:mod:`arm_selforg.bag.reader`, CDR decoded by :mod:`arm_selforg.nodes.bag_ros`) on the
+messages' own clock (their stamps: simulated time when the controller publishes /clock), from
+the arm's first state on.
 MP4 needs ``imageio-ffmpeg``.
 """
 from __future__ import annotations
@@ -55,15 +59,14 @@ class Movie:
     """What is drawn, sampled on a regular time grid."""
 
     t: np.ndarray
-    alpha: np.ndarray
-    beta: np.ndarray
-    tx: np.ndarray               # (frames, n)
-    ty: np.ndarray
+    points: np.ndarray           # (frames, m, 3): the arm from its base to the hand (m, base)
+    targets: np.ndarray          # (frames, n, 3): the objects (m, base frame)
     f: np.ndarray
     U: np.ndarray
-    l1: float                    # arm lengths (m) and the objects' disc (m)
-    l2: float
+    reach: float                 # the arm's reach L (m)
+    centre: tuple                # the objects' disc: its centre (m, base frame) and radius
     r_area: float
+    planar: bool                 # the paper's arm: one view, its plane
     E_t: float | None = None
     following: np.ndarray | None = None
     bias: np.ndarray | None = None
@@ -74,7 +77,9 @@ class Movie:
 def movie_from_config(args) -> Movie:
     from argparse import Namespace
 
+    from ..core.arms import of as arm_of
     from ..core.engine import run
+    from ..graph.joints import joints_of
     from .simulate import build_params
     params = build_params(Namespace(config=args.config, variant=args.variant, set=args.set,
                                     seed=args.seed, integrator=None, dt=None))
@@ -91,12 +96,15 @@ def movie_from_config(args) -> Movie:
     stride = max(1, every // fine)
     tcol = tr[:, col['t']]
     sel = np.nonzero((tcol >= args.start - 1e-9) & (tcol < end - 1e-9))[0][::stride]
+    arm = joints_of(params)
+    Q = tr[sel][:, [col[c] for c in arm_of(params).COORDINATES]]
+    targets = np.stack([tr[sel][:, [col[f'{c}_{i}'] for i in range(n)]] if f'{c}_0' in col
+                        else np.full((len(sel), n), arm.origin[2]) for c in 'xyz'], axis=-1)
     return Movie(
-        t=tr[sel, col['t']], alpha=tr[sel, col['alpha']], beta=tr[sel, col['beta']],
-        tx=tr[sel][:, [col[f'x_{i}'] for i in range(n)]],
-        ty=tr[sel][:, [col[f'y_{i}'] for i in range(n)]],
-        f=tr[sel, col['f']], U=tr[sel, col['U']], l1=params.l1, l2=params.l2,
-        r_area=params.r_area, E_t=params.E_t, following=tr[sel, col['following']],
+        t=tr[sel, col['t']], points=params.arm_module.points(params, Q), targets=targets,
+        f=tr[sel, col['f']], U=tr[sel, col['U']], reach=params.L, centre=arm.origin,
+        r_area=params.r_area, planar=arm.planar, E_t=params.E_t,
+        following=tr[sel, col['following']],
         bias=tr[sel][:, [col[f'b_{i}'] for i in range(n)]]
         if params.variant_module.bias_rate is not None else None,
         title=f'{params.variant}, n = {n}, v_max = {params.v_max:g} m/s, seed {params.seed}',
@@ -110,8 +118,9 @@ def movie_from_bag(args) -> Movie:
     from ..cli import UserError
     from ..core.config import resolve
     from ..graph.internals import Decoder, InternalsError
-    from ..graph.inputs import InputError, joint_angles
-    from ..graph.topics import JOINT_NAMES, TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_TARGETS
+    from ..analysis import stored_arm
+    from ..graph.inputs import InputError, joint_positions
+    from ..graph.topics import TOPIC_INTERNALS, TOPIC_JOINT_STATES, TOPIC_TARGETS
     from ..nodes.bag_ros import DecodeError, deserialize
     try:
         bag = open_bag(args.bag)
@@ -135,7 +144,7 @@ def movie_from_bag(args) -> Movie:
         print(f'note: {args.bag} has no readable stored parameters: the arm of '
               'config/model.yaml is drawn', file=sys.stderr)
         stored = resolve([])
-    params, joint_names = stored.params, stored.extra.get('joints') or list(JOINT_NAMES)
+    params, arm = stored.params, stored_arm(stored)
     names = {t.lstrip('/') for t in wanted}
     joints, targets, internals = [], [], []
     decoder = Decoder()
@@ -150,30 +159,37 @@ def movie_from_bag(args) -> Movie:
             msg = deserialize(m.data, m.type)
         except DecodeError as exc:
             raise UserError(f'{args.bag}: {m.topic} at {m.log_time} ns: {exc}') from None
-        t = m.log_time * 1e-9
+        # time: the messages' own (header.stamp; the internals row's t, the controller's
+        # stamp): simulated time for a simulated arm, in lockstep too, whose bag was written
+        # faster than real time
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec \
+            if topic != TOPIC_INTERNALS else None
         if topic == TOPIC_JOINT_STATES:
             try:
-                a, b = joint_angles(msg.name, msg.position, joint_names)
+                q = arm.coordinates(joint_positions(msg.name, msg.position, arm.names))
             except InputError:
                 continue            # another arm's joints or a malformed message
-            joints.append((t, a, b))
+            joints.append((t, q))
         elif topic == TOPIC_TARGETS:
-            targets.append((t, [(p.position.x, p.position.y) for p in msg.poses]))
+            targets.append((t, [(p.position.x, p.position.y, p.position.z)
+                                for p in msg.poses]))
         else:
             try:
                 row = decoder.decode(msg.data, msg.layout.dim[0].label if msg.layout.dim
                                      else None)
             except (InternalsError, AttributeError):
                 continue            # an unreadable row is left out of the f, U panel
-            internals.append((t, row))
+            internals.append((row.t, row))
     if not joints or not targets:
         raise UserError(f'{args.bag}: needs {TOPIC_JOINT_STATES} and {TOPIC_TARGETS} messages '
                         f'(found {len(joints)} and {len(targets)})')
-    t0 = min(joints[0][0], targets[0][0])
+    joints.sort(key=lambda x: x[0])
+    targets.sort(key=lambda x: x[0])        # lockstep: published ahead, in stamp order anyway
+    t0 = joints[0][0]                       # the arm's first state
     jt = np.array([j[0] for j in joints]) - t0
     tt = np.array([x[0] for x in targets]) - t0
     n = max(len(x[1]) for x in targets)
-    tpos = np.full((len(targets), n, 2), np.nan)
+    tpos = np.full((len(targets), n, 3), np.nan)
     for k, (_, pos) in enumerate(targets):
         tpos[k, :len(pos)] = pos
     end = min(jt[-1], args.start + args.duration)
@@ -192,10 +208,10 @@ def movie_from_bag(args) -> Movie:
         ii = np.clip(np.searchsorted(it, grid, side='right') - 1, 0, len(it) - 1)
         f, U = fv[ii], Uv[ii]
         hist = {'t': it, 'f': fv, 'U': Uv}
-    return Movie(t=grid, alpha=np.array([joints[i][1] for i in ji]),
-                 beta=np.array([joints[i][2] for i in ji]), tx=tpos[ti, :, 0],
-                 ty=tpos[ti, :, 1], f=f, U=U, l1=params.l1, l2=params.l2,
-                 r_area=params.r_area, E_t=internals[-1][1].E_t if internals else params.E_t,
+    Q = np.array([joints[i][1] for i in ji])
+    return Movie(t=grid, points=params.arm_module.points(params, Q), targets=tpos[ti], f=f,
+                 U=U, reach=params.L, centre=arm.origin, r_area=params.r_area,
+                 planar=arm.planar, E_t=internals[-1][1].E_t if internals else params.E_t,
                  title=os.path.basename(os.path.abspath(args.bag)), hist=hist)
 
 
@@ -207,28 +223,54 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    from ..core.arms.planar import arm_points
     from ..figures import BLUE, GREY, RED, SHADE, target_colour
     ext = os.path.splitext(out)[1].lower()
     fig = plt.figure(figsize=(10, 5), dpi=dpi)
     gs = fig.add_gridspec(2, 2, width_ratios=[1.05, 1.25])
-    ax = fig.add_subplot(gs[:, 0])
-    reach = movie.l1 + movie.l2
-    lim = max(reach, movie.r_area) * 1.08
-    ax.set_xlim(-lim, lim)
-    ax.set_ylim(-lim, lim)
-    ax.set_aspect('equal')
-    ax.add_patch(plt.Circle((0, 0), movie.r_area, fill=False, color=GREY, ls=':', lw=1))
-    ax.set_xticks([])
-    ax.set_yticks([])
-    ax.set_title(movie.title, fontsize=10)
-    n = movie.tx.shape[1]
-    (trail_line,) = ax.plot([], [], '-', color=BLUE, lw=1.2, alpha=0.6)
-    (arm_line,) = ax.plot([], [], '-o', color='k', lw=4, ms=6, mfc='w', solid_capstyle='round')
-    (hand_dot,) = ax.plot([], [], 'o', color=BLUE, ms=7, mec='k', zorder=7)
-    ax.plot([0], [0], 's', color='k', ms=9, zorder=6)
-    tdots = ax.scatter(np.zeros(n), np.zeros(n), s=90, c=[target_colour(i) for i in range(n)],
-                       edgecolors='k', zorder=5)
+    # the views: the paper's arm in its plane (x, y); a chain from above (x, y) and from the
+    # side (x, z), each with the objects' disc (a circle from above, a line from the side)
+    views = [(gs[:, 0], (0, 1))] if movie.planar else [(gs[0, 0], (0, 1)), (gs[1, 0], (0, 2))]
+    n = movie.targets.shape[1]
+    cx, cy, cz = movie.centre
+    pts = movie.points
+    views_drawn = []
+    for spec, (a, b) in views:
+        ax = fig.add_subplot(spec)
+        if movie.planar:
+            lim = max(movie.reach, movie.r_area) * 1.08
+            ax.set_xlim(-lim, lim)
+            ax.set_ylim(-lim, lim)
+        else:
+            lo = np.nanmin(np.concatenate([pts[:, :, (a, b)].reshape(-1, 2), movie.targets[
+                :, :, (a, b)].reshape(-1, 2)]), axis=0)
+            hi = np.nanmax(np.concatenate([pts[:, :, (a, b)].reshape(-1, 2), movie.targets[
+                :, :, (a, b)].reshape(-1, 2)]), axis=0)
+            pad = 0.08 * movie.reach
+            ax.set_xlim(lo[0] - pad, hi[0] + pad)
+            ax.set_ylim(lo[1] - pad, hi[1] + pad)
+            ax.set_xlabel('x (m)', fontsize=8)
+            ax.set_ylabel('yz'[b - 1] + ' (m)', fontsize=8)
+            ax.tick_params(labelsize=7)
+        ax.set_aspect('equal')
+        if b == 1:
+            ax.add_patch(plt.Circle((cx, cy), movie.r_area, fill=False, color=GREY, ls=':',
+                                    lw=1))
+        else:
+            ax.plot([cx - movie.r_area, cx + movie.r_area], [cz, cz], ':', color=GREY, lw=1)
+        if movie.planar:
+            ax.set_xticks([])
+            ax.set_yticks([])
+        (trail_line,) = ax.plot([], [], '-', color=BLUE, lw=1.2, alpha=0.6)
+        (arm_line,) = ax.plot([], [], '-o', color='k', lw=4 if movie.planar else 2.5,
+                              ms=6 if movie.planar else 3.5, mfc='w', solid_capstyle='round')
+        (hand_dot,) = ax.plot([], [], 'o', color=BLUE, ms=7, mec='k', zorder=7)
+        ax.plot([0], [0], 's', color='k', ms=9, zorder=6)
+        tdots = ax.scatter(np.zeros(n), np.zeros(n), s=90,
+                           c=[target_colour(i) for i in range(n)], edgecolors='k', zorder=5)
+        views_drawn.append(((a, b), trail_line, arm_line, hand_dot, tdots))
+    ax = views_drawn[0][1].axes
+    ax.set_title(movie.title + ('' if movie.planar else ': from above, from the side'),
+                 fontsize=10)
     clock = ax.text(0.02, 0.97, '', transform=ax.transAxes, va='top', fontsize=9)
     phase = ax.text(0.98, 0.97, '', transform=ax.transAxes, va='top', ha='right', fontsize=9)
     axf = fig.add_subplot(gs[0, 1])
@@ -257,7 +299,6 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
     shades = []
     cur = [a.axvline(0, color='k', lw=1) for a in (axf, axu)]
     fig.tight_layout()
-    ex, ey, hx, hy = arm_points(movie.alpha, movie.beta, movie.l1, movie.l2)
     frame_dt = movie.t[1] - movie.t[0] if len(movie.t) > 1 else 1.0
     ntrail = max(1, int(round(trail / frame_dt)))
     if ext == '.gif':
@@ -269,16 +310,17 @@ def render(movie: Movie, out: str, *, fps: int, trail: float, window: float, dpi
     try:
         for k in range(len(movie.t)):
             t = movie.t[k]
-            arm_line.set_data([0, ex[k], hx[k]], [0, ey[k], hy[k]])
-            a = max(0, k - ntrail)
-            trail_line.set_data(hx[a:k + 1], hy[a:k + 1])
-            hand_dot.set_data([hx[k]], [hy[k]])
-            tdots.set_offsets(np.column_stack([movie.tx[k], movie.ty[k]]))
+            first = max(0, k - ntrail)
+            for (a, b), trail_line, arm_line, hand_dot, tdots in views_drawn:
+                arm_line.set_data(pts[k, :, a], pts[k, :, b])
+                trail_line.set_data(pts[first:k + 1, -1, a], pts[first:k + 1, -1, b])
+                hand_dot.set_data([pts[k, -1, a]], [pts[k, -1, b]])
+                tdots.set_offsets(movie.targets[k][:, (a, b)])
+                if movie.bias is not None:
+                    tdots.set_sizes(60 + 200 * np.clip(movie.bias[k], 0, None))
             clock.set_text(f't = {t:7.1f} s')
             if movie.following is not None:
                 phase.set_text('following' if movie.following[k] > 0.5 else 'exploring')
-            if movie.bias is not None:
-                tdots.set_sizes(60 + 200 * np.clip(movie.bias[k], 0, None))
             left = max(t - window * 0.8, float(ht[0]) if len(ht) else t)
             axf.set_xlim(left, left + window)
             seen = (ht <= t) & (ht >= t - window)

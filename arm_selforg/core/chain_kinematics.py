@@ -50,6 +50,20 @@ def fk_jacobian(chain: Chain, Q) -> tuple[np.ndarray, np.ndarray]:
     run along the last axis inside (R[i, m] is a row of n numbers): per joint one product of
     the joint's constants [Ro a | t | M2 | M0 | M1]^T with the rotations, then
     R = R M2 + cos q R M0 + sin q R M1."""
+    r, J, _ = _forward(chain, Q)
+    return r, J
+
+
+def joint_points(chain: Chain, Q) -> np.ndarray:
+    """The arm as drawn (n, N + 2, 3) (m, base frame): the base, each joint's origin, then the
+    hand, at the configurations Q (n, N) (:func:`fk_jacobian`'s walk along the chain)."""
+    r, _, points = _forward(chain, Q)
+    n = r.shape[0]
+    return np.stack([np.zeros((n, 3)), *(p.T for p in points), r], axis=1)
+
+
+def _forward(chain: Chain, Q):
+    """(r, J, the joints' origins: N arrays (3, n)) of :func:`fk_jacobian`."""
     Q = np.asarray(Q, dtype=np.float64)
     if Q.ndim != 2 or Q.shape[1] != chain.n:
         raise ValueError(f'Q: shape {Q.shape}, expected (n, {chain.n}) for the joints '
@@ -59,12 +73,13 @@ def fk_jacobian(chain: Chain, Q) -> tuple[np.ndarray, np.ndarray]:
     R = np.broadcast_to(np.eye(3)[:, :, None], (3, 3, n))
     p = np.zeros((3, n))
     J = np.empty((3, chain.n, n))
-    origins = {}
+    origins, points = {}, []
     for k, (prismatic, t, Ro, Ro_a, M2, M0, M1) in enumerate(_joint_matrices(chain)):
         consts = np.column_stack([Ro_a, t] + ([Ro] if prismatic else [M2, M0, M1]))
         X = np.matmul(consts.T, R)              # X[i, c] = sum_m R[i, m] consts[m, c]
         J[:, k] = X[:, 0]                       # z_k; a revolute column is replaced below
         p = p + X[:, 1]
+        points.append(p)
         if prismatic:
             p = p + X[:, 0] * Qt[k]
             R = X[:, 2:5]
@@ -77,7 +92,7 @@ def fk_jacobian(chain: Chain, Q) -> tuple[np.ndarray, np.ndarray]:
         J[0, k] = z[1] * d[2] - z[2] * d[1]
         J[1, k] = z[2] * d[0] - z[0] * d[2]
         J[2, k] = z[0] * d[1] - z[1] * d[0]
-    return np.ascontiguousarray(r.T), np.ascontiguousarray(J.transpose(2, 0, 1))
+    return np.ascontiguousarray(r.T), np.ascontiguousarray(J.transpose(2, 0, 1)), points
 
 
 # --- compiled: one straight-line scalar function per chain --------------------------------

@@ -122,6 +122,13 @@ def reach(values) -> float:
     return bound(chain_of(values))
 
 
+def points(params, Q) -> np.ndarray:
+    """The arm as drawn (frames, N + 2, 3) (m, base frame): its base, each joint, the hand, at
+    the joint positions Q (frames, N) (the figures and the animation)."""
+    from ..chain_kinematics import joint_points
+    return joint_points(chain_of(params), np.asarray(Q, dtype=float))
+
+
 def disc_points(values, rings: int = 4, per_ring: int = 16) -> np.ndarray:
     """Points (m, base frame) of the objects' disc: its centre and ``rings`` circles."""
     pts = [(0.0, 0.0)]

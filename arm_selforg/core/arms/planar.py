@@ -133,6 +133,16 @@ def _points(alpha, beta, l1, l2, out):
         out[2, k], out[3, k] = r[0], r[1]
 
 
+def points(params, Q) -> np.ndarray:
+    """The arm as drawn (frames, 3, 3) (m): the base, the elbow and the hand in the plane
+    z = 0, at the angles Q (frames, 2) = (alpha, beta) (the animation)."""
+    Q = np.asarray(Q, dtype=float)
+    ex, ey, hx, hy = arm_points(Q[:, 0], Q[:, 1], params.l1, params.l2)
+    zero = np.zeros_like(ex)
+    return np.stack([np.stack([zero, zero, zero], -1), np.stack([ex, ey, zero], -1),
+                     np.stack([hx, hy, zero], -1)], axis=1)
+
+
 def arm_points(alpha, beta, l1: float, l2: float):
     """Elbow and hand positions (m) of arrays of joint angles, Eqs. (1)-(2): (ex, ey, hx, hy),
     for the figures and the animation."""

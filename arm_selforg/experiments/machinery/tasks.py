@@ -76,8 +76,8 @@ def series(trace: np.ndarray, col: dict, n: int, E_t=None):
     return Series(t=t, v_arm=trace[:, col['v_arm']], U=trace[:, col['U']],
                   f=trace[:, col['f']], following=trace[:, col['following']],
                   R=distances(trace, col, n), E_t=E_t,
-                  velocities=(t, trace[:, col['v_alpha']], trace[:, col['v_beta']],
-                              r'$v_\alpha$', r'$v_\beta$'))
+                  velocities=(t, [(trace[:, col['v_alpha']], r'$v_\alpha$'),
+                                  (trace[:, col['v_beta']], r'$v_\beta$')]))
 
 
 def episode_stats(eps: np.ndarray, n: int, dt_sample: float, total: float) -> dict:
