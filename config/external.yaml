@@ -17,4 +17,4 @@
     arm_interface: external      # read joint_states, command forward_velocity_controller/commands
     time_mode: realtime          # a real arm runs in real time
     publish_clock: false         # wall time: the driver stamps joint_states from its clock
-    # joints: [shoulder_joint, elbow_joint]
+    # joints: []                 # command order (empty: the arm's own, e.g. the URDF chain's)

@@ -80,3 +80,26 @@ def test_the_last_guard_keeps_commands_inside_the_limits():
     # the paper's arm has no limits: nothing is ever clamped
     planar = joints_of(params_of('ed.yaml'))
     assert planar.clamp([0.0, 3.0], [50.0, -50.0], dt) == ([50.0, -50.0], [])
+
+
+def test_the_viewers_get_the_meshes_when_example_robot_data_is_there(tmp_path, monkeypatch):
+    """robot_state_publisher's URDF: the package robot with its meshes from an installed
+    example-robot-data (package:// made file://), the kinematic one without it, or when that
+    file names other joints."""
+    from arm_selforg.graph import joints as J
+    params = params_of('ur5.yaml')
+    plain = robot_description(params)
+    monkeypatch.setattr(J, 'mesh_root', lambda: None)
+    assert J.display_description(params) == plain
+    member = tmp_path / J.MESH_URDFS['ur5']
+    member.parent.mkdir(parents=True)
+    mesh = '<visual><geometry><mesh filename="package://example-robot-data/robots/' \
+        'ur_description/meshes/ur5/visual/base.dae"/></geometry></visual>'
+    member.write_text(plain.replace('<link name="base_link">', '<link name="base_link">' + mesh))
+    monkeypatch.setattr(J, 'mesh_root', lambda: str(tmp_path))
+    shown = J.display_description(params)
+    assert f'file://{tmp_path}/ur_description/meshes/ur5/visual/base.dae' in shown
+    assert 'package://' not in shown and J.joint_names(shown) == J.joint_names(plain)
+    member.write_text(plain.replace('wrist_3_joint', 'other_joint'))
+    assert J.display_description(params) == plain
+    assert J.display_description(params_of('ed.yaml')) == robot_description(params_of('ed.yaml'))

@@ -6,6 +6,7 @@ import math
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -77,6 +78,9 @@ def test_a_robot_runs_through_the_graph_inside_its_limits(ros_env, tmp_path, rob
     targets = read(bag, TOPIC_TARGETS, 'geometry_msgs/msg/PoseArray')
     by_step = {round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) / params.dt): m
                for m in targets}
+    # stamped in the arm's base frame, the root of its TF tree (UR5: world, Panda: panda_link0)
+    assert {m.header.frame_id for m in targets} == {arm.base} == {
+        {'ur5': 'world', 'panda': 'panda_link0'}[robot]}
     for k in (0, STEPS // 2, STEPS - 1):
         for i, p in enumerate(by_step[k].poses):
             assert (p.position.x, p.position.y, p.position.z) == tuple(
@@ -86,3 +90,138 @@ def test_a_robot_runs_through_the_graph_inside_its_limits(ros_env, tmp_path, rob
     # and the bag analyses as the engine does
     summary = analyze(BagReader(bag), keep_series=False)
     assert summary['steps'] == STEPS and summary['p_close'] == ref.p_close
+
+
+def test_the_seam_on_a_ur5_takes_joints_by_name_and_commands_in_the_drivers_order(
+        ros_env, tmp_path):
+    """External mode on the UR5 preset with mock_arm_driver whose command order is the
+    chain's reversed: the loop closes (the hand starts following an object: with the
+    velocities on the wrong joints it would not settle), every command reaches the driver whole,
+    positions stay inside the limits; then, with the driver gone, joint_states with a gripper
+    joint and the arm's in another order are taken, and one without a joint of the arm is
+    refused with one line and zero velocity, the controller running on."""
+    import json
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, String
+    from arm_selforg.core.config import command_line
+    from arm_selforg.graph.topics import TOPIC_EPISODES
+    from arm_selforg.nodes.qos import qos_latched
+    from nodes_helpers import Probe, log_text, start_node, stop, write_yaml
+    from common import wait_for
+    files = [os.path.join(CONFIG, 'ur5.yaml'), os.path.join(CONFIG, 'external.yaml')]
+    arm = joints_of(command_line(files[:1]).params)
+    order = list(arm.names[::-1])
+    extra = write_yaml(tmp_path / 'order.yaml', joints=order)
+    probe = Probe(ros_env)
+    probe.subscribe(JointState, TOPIC_JOINT_STATES)
+    probe.subscribe(Float64MultiArray, 'forward_velocity_controller/commands')
+    probe.subscribe(String, TOPIC_EPISODES, qos_latched(100))
+    driver = start_node('mock_arm_driver', ros_env, tmp_path, config='ur5.yaml',
+                        extra_files=[files[1], extra])
+    nodes = [start_node(n, ros_env, tmp_path, config='ur5.yaml', extra_files=[files[1], extra])
+             for n in ('metrics', 'targets', 'controller')]
+    controller = nodes[-1]
+    try:
+        def following():
+            return [json.loads(m.data) for m in probe.messages(TOPIC_EPISODES)
+                    if json.loads(m.data)['event'] == 'start']
+        assert wait_for(lambda: following() and len(probe.messages(TOPIC_JOINT_STATES)) > 300,
+                        timeout=180), [log_text(p)[-1500:] for p in [driver] + nodes]
+        cmds = [tuple(c.data) for c in probe.messages('forward_velocity_controller/commands')]
+        assert {len(c) for c in cmds} == {6}
+        js = probe.messages(TOPIC_JOINT_STATES)
+        assert {tuple(m.name) for m in js} == {tuple(order)}
+        q = np.array([m.position for m in js])
+        assert (q >= np.array(arm.lower)[::-1]).all() and (q <= np.array(arm.upper)[::-1]).all()
+        # the driver applies the latest command whole: its velocities are one of those sent
+        sent = set(cmds)
+        matched = [tuple(m.velocity) in sent for m in js[-200:] if any(m.velocity)]
+        assert len(matched) > 50 and sum(matched) / len(matched) > 0.9, sum(matched)
+        # no driver: the probe speaks for the arm
+        assert stop(driver) == [0]
+        pub = probe.node.create_publisher(JointState, TOPIC_JOINT_STATES, 10)
+        shuffled = ['gripper_joint'] + list(arm.names[1::2]) + list(arm.names[0::2])
+        q0 = dict(zip(arm.names, command_line(files[:1]).params.q0))
+        good = JointState(name=shuffled, position=[0.0] + [q0[n] for n in shuffled[1:]])
+        n = len(probe.messages('forward_velocity_controller/commands'))
+        for _ in range(100):
+            good.header.stamp = probe.node.get_clock().now().to_msg()
+            pub.publish(good)
+            time.sleep(0.01)
+        taken = probe.messages('forward_velocity_controller/commands')[n:]
+        assert any(any(abs(v) > 1e-6 for v in c.data) for c in taken)     # it stepped on them
+        n = len(probe.messages('forward_velocity_controller/commands'))
+        bad = JointState(name=list(arm.names[:5]), position=[q0[j] for j in arm.names[:5]])
+        for _ in range(100):
+            bad.header.stamp = probe.node.get_clock().now().to_msg()
+            pub.publish(bad)
+            time.sleep(0.01)
+        assert wait_for(lambda: 'without joint wrist_3_joint of the arm' in log_text(controller),
+                        timeout=30)
+        tail = probe.messages('forward_velocity_controller/commands')[n:][-20:]
+        assert tail and all(c.data.tolist() == [0.0] * 6 for c in tail)
+        assert controller.poll() is None and 'commanding zero velocity' in log_text(controller)
+    finally:
+        codes = stop(*nodes)
+        stop(driver)
+        probe.close()
+    assert codes == [0, 0, 0], [log_text(p)[-1500:] for p in nodes]
+
+
+def test_lockstep_through_a_mujoco_ur5_is_the_headless_plant_run(ros_env, tmp_path):
+    """The UR5 preset through mujoco_arm_driver (its URDF compiled by MuJoCo, gravity
+    compensated) in lockstep: the graph's joint positions equal the headless run_plant's bit
+    for bit, inside the URDF's limits."""
+    pytest.importorskip('mujoco')
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from arm_selforg.core.config import command_line
+    from arm_selforg.graph.parameters import HEADLESS_SETTINGS
+    from arm_selforg.graph.topics import TOPIC_INTERNALS
+    from arm_selforg.plant.loop import run_plant
+    from arm_selforg.plant.mujoco_arm import PlantConfig
+    from common import wait_for
+    from nodes_helpers import Probe, log_text, start_node, stop, write_yaml
+    steps = 300
+    extra = write_yaml(tmp_path / 'ls.yaml', time_mode='lockstep', publish_clock=True,
+                       max_steps=steps, wait_for_subscribers=2)
+    files = [f'{CONFIG}/mujoco.yaml', extra]
+    probe = Probe(ros_env)
+    probe.subscribe(JointState, TOPIC_JOINT_STATES)
+    probe.subscribe(Float64MultiArray, TOPIC_INTERNALS)   # the controller waits for us
+    procs = [start_node('mujoco_arm_driver', ros_env, tmp_path, config='ur5.yaml',
+                        extra_files=files)]
+    if not wait_for(lambda: probe.messages(TOPIC_JOINT_STATES), timeout=60):
+        log = log_text(procs[0])[-1500:]
+        stop(*procs)
+        probe.close()
+        pytest.fail(f'the driver was not heard: {log}')
+    procs += [start_node('metrics', ros_env, tmp_path, config='ur5.yaml', extra_files=files,
+                         params={'use_sim_time': 'true'}),
+              start_node('targets', ros_env, tmp_path, config='ur5.yaml', extra_files=files,
+                         params={'use_sim_time': 'true'}),
+              start_node('controller', ros_env, tmp_path, config='ur5.yaml', extra_files=files)]
+
+    def by_step():
+        out = {}
+        for m in probe.messages(TOPIC_JOINT_STATES):
+            out.setdefault((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) // 10**7,
+                           (tuple(m.name), tuple(m.position)))
+        return out
+    try:
+        assert wait_for(lambda: len(by_step()) >= steps, timeout=180), \
+            [log_text(p)[-1500:] for p in procs]
+    finally:
+        codes = stop(*procs)
+        probe.close()
+    assert codes == [0, 0, 0, 0], [log_text(p)[-1500:] for p in procs]
+    params = command_line([os.path.join(CONFIG, 'ur5.yaml')]).params
+    arm = joints_of(params)
+    cfg = PlantConfig.from_settings({k: s.default for k, s in HEADLESS_SETTINGS.items()})
+    ref = run_plant(params, cfg, steps, keep_angles=True)['angles']
+    got = by_step()
+    assert {got[k][0] for k in range(steps)} == {arm.names}
+    q = np.array([got[k][1] for k in range(steps)])
+    assert q.tolist() == ref.tolist()
+    assert (q >= np.array(arm.lower)).all() and (q <= np.array(arm.upper)).all()
+    assert np.abs(q[-1] - q[0]).max() > 0.01            # it moved

@@ -15,12 +15,13 @@ called from Python), so the graph and the kernels cannot put the objects apart.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 from ..core import arms
 from ..core.params import ParameterError
-from .topics import (JOINT_NAMES, angles_from_joint_positions, joint_positions_from_angles,
-                     joint_velocities_from_rates)
+from .topics import (BASE_FRAME, JOINT_NAMES, angles_from_joint_positions,
+                     joint_positions_from_angles, joint_velocities_from_rates)
 
 
 @dataclass(frozen=True)
@@ -28,8 +29,9 @@ class Joints:
     """The joints of one arm: ``names`` (ROS names, in the model's order), ``lower`` and
     ``upper`` position limits (rad; -inf/inf where none), ``velocity`` limits (rad/s; inf where
     none), ``planar`` (the paper's arm: its angles are not the joint positions), ``dim`` (2:
-    the hand in the plane z = 0; 3) and ``origin`` (m, base frame: the disc point of the
-    object at (0, 0))."""
+    the hand in the plane z = 0; 3), ``origin`` (m, base frame: the disc point of the
+    object at (0, 0)) and ``base``, the base frame: the URDF link the kinematics start from,
+    which the suite's targets, markers and hand are stamped in."""
 
     names: tuple[str, ...]
     lower: tuple[float, ...]
@@ -38,6 +40,7 @@ class Joints:
     planar: bool
     dim: int
     origin: tuple[float, float, float]
+    base: str
 
     @property
     def n(self) -> int:
@@ -122,13 +125,60 @@ def joints_of(params) -> Joints:
     origin = origin + (0.0,) * (3 - len(origin))
     if params.arm == 'planar':
         inf = math.inf
-        return Joints(JOINT_NAMES, (-inf, -inf), (inf, inf), (inf, inf), True, 2, origin)
+        return Joints(JOINT_NAMES, (-inf, -inf), (inf, inf), (inf, inf), True, 2, origin,
+                      BASE_FRAME)
     from ..core.arms.chain import chain_of
     chain = chain_of(params)
     lo = tuple(-math.inf if j.lower is None else j.lower for j in chain.joints)
     hi = tuple(math.inf if j.upper is None else j.upper for j in chain.joints)
     vel = tuple(math.inf if j.velocity is None else j.velocity for j in chain.joints)
-    return Joints(tuple(chain.names), lo, hi, vel, False, kind.DIM, origin)
+    return Joints(tuple(chain.names), lo, hi, vel, False, kind.DIM, origin, chain.base_link)
+
+
+MESH_URDFS = {
+    'ur5': 'ur_description/urdf/ur5_robot.urdf',
+    'panda': 'panda_description/urdf/panda.urdf',
+    'xarm7': 'xarm_description/urdf/xarm7.urdf',
+    'so101': 'so_arm_description/urdf/so101.urdf',
+}
+"""The package robots' URDFs with meshes in the example-robot-data wheel (under its
+``cmeel.prefix/share/example-robot-data/robots/``); urdf/robots/ holds them without the
+meshes (scripts/robot_urdfs.py)."""
+MESH_PACKAGE = 'package://example-robot-data/robots/'
+
+
+def display_description(params) -> str:
+    """The URDF robot_state_publisher gets, for the viewers: a package robot's URDF with its
+    meshes (their ``package://`` paths made ``file://`` ones) when example-robot-data is
+    installed and names the same joints, else :func:`robot_description`."""
+    plain = robot_description(params)
+    member = MESH_URDFS.get(params.robot_description) if params.arm == 'chain' else None
+    root = mesh_root() if member else None
+    if root is None or not os.path.isfile(os.path.join(root, member)):
+        return plain
+    with open(os.path.join(root, member), encoding='utf-8') as fh:
+        text = fh.read()
+    if joint_names(text) != joint_names(plain):
+        return plain
+    return text.replace(MESH_PACKAGE, 'file://' + root.rstrip('/') + '/')
+
+
+def mesh_root() -> str | None:
+    """The robots folder of an installed example-robot-data, or None."""
+    from importlib import metadata
+    try:
+        path = metadata.distribution('example-robot-data').locate_file(
+            'cmeel.prefix/share/example-robot-data/robots')
+    except metadata.PackageNotFoundError:
+        return None
+    return str(path) if os.path.isdir(str(path)) else None
+
+
+def joint_names(urdf_text: str) -> set[str]:
+    """The names of a URDF's moving joints."""
+    import xml.etree.ElementTree as ET
+    return {j.get('name') for j in ET.fromstring(urdf_text).iter('joint')
+            if j.get('type') != 'fixed'}
 
 
 def robot_description(params) -> str:

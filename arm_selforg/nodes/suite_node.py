@@ -13,6 +13,7 @@ from rclpy.parameter import Parameter
 
 from ..graph import parameters as gp
 from ..graph import topics
+from ..graph.joints import joints_of
 from .clocks import steady_clock
 from .entry import node_argv
 from .parameter_bridge import ParameterBridge
@@ -63,10 +64,11 @@ class SuiteNode(ParameterBridge, QuietNode):
         self._clock_topic = '/clock' if ns == '/' else f'{ns}/clock'
         super().__init__(name, cli_args=None if ns == '/' else [
             '--ros-args', '-r', f'/clock:={self._clock_topic}'])
-        self.frame = topics.frame(self.get_namespace())
-        """The suite's base frame in this node's namespace (frame_id of targets, hand)."""
         self._warned: dict[str, float] = {}
         suite = self._resolve_parameters(name)
+        self.frame = topics.frame(self.get_namespace(), joints_of(self.params).base)
+        """The suite's base frame in this node's namespace (frame_id of targets, hand): the
+        arm's base link (the paper's arm: base_link)."""
         self._time_base(name, suite)
         self._declare_parameters(name)
 
