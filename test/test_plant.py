@@ -1,4 +1,5 @@
-"""The physical arm (arm_selforg.plant): built from the URDF, the seam's loop headless, the
+"""The physical arm (arm_selforg.plant): built from the URDF by MuJoCo's compiler (the paper's
+arm and a UR5), gravity compensated through the actuators, the seam's loop headless, the
 stiff-actuator limit, latency, noise, and bad input."""
 import json
 import math
@@ -14,8 +15,9 @@ from arm_selforg.core.config import preset
 from arm_selforg.core.engine import run
 from arm_selforg.graph.parameters import HEADLESS_SETTINGS
 from arm_selforg.plant.loop import run_plant
+from arm_selforg.plant.loop import plant_of
 from arm_selforg.plant.mujoco_arm import (JOINTS, MujocoArm, PlantConfig, PlantError,
-                                          default_urdf, mjcf_from_urdf, read_urdf)
+                                          arm_spec, default_urdf)
 
 pytest.importorskip('mujoco')
 
@@ -30,26 +32,65 @@ def stiff(gain: float) -> PlantConfig:
 
 
 def test_the_mujoco_arm_is_the_urdfs():
-    import mujoco
-    u = read_urdf(default_urdf())
-    assert set(JOINTS) <= set(u)
-    assert u['elbow_joint']['offset'] == [1.0, 0.0, 0.0]
-    m = mujoco.MjModel.from_xml_string(mjcf_from_urdf(default_urdf(), DEFAULT))
-    assert m.njnt == 2 and m.nu == 2
-    assert list(m.body_mass[1:]) == [u[j]['mass'] for j in JOINTS]
-    assert tuple(m.actuator_forcerange[0]) == (-DEFAULT.torque_limit, DEFAULT.torque_limit)
+    """urdf/arm.urdf through MuJoCo's compiler: two hinges, the links' 1 kg masses, the
+    actuators limited to torque_limit (the URDF has no effort limit), the hand at l1 + l2."""
     arm = MujocoArm(DEFAULT, [0.0, 0.0], 0.01)
-    assert arm.hand() == pytest.approx((2.0, 0.0))      # stretched: l1 + l2 along x
+    m = arm.model
+    assert m.njnt == 2 and m.nu == 2
+    assert sorted(m.body_mass) == [0.0, 0.0, 0.0, 1.0, 1.0]     # world, base, hand: no mass
+    assert [tuple(r) for r in m.actuator_forcerange] == [(-DEFAULT.torque_limit,
+                                                          DEFAULT.torque_limit)] * 2
+    assert list(m.dof_damping) == [DEFAULT.joint_damping] * 2
+    assert arm.hand() == pytest.approx((2.0, 0.0, 0.0))    # stretched: l1 + l2 along x
     assert 5.0 < arm.bandwidth_hz < 50.0
+
+
+def test_a_ur5_from_its_urdf_holds_itself_against_gravity_within_its_effort_limits():
+    """The UR5 of config/ur5.yaml: six actuated joints in the chain's order with the URDF's
+    effort limits (150 N m on the big joints, 28 N m on the wrists), the hand where the model
+    puts it; commanded to stand, it stands (gravity compensated through the actuators: the
+    measured effort holds the arm), and the same arm without compensation falls (the
+    control)."""
+    import mujoco
+    from arm_selforg.core.config import command_line
+    from arm_selforg.graph.joints import joints_of, robot_description
+    params = command_line([os.path.join(os.path.dirname(default_urdf()), '..', 'config',
+                                        'ur5.yaml')]).params
+    arm = joints_of(params)
+    plant = plant_of(params, DEFAULT, params.dt)
+    assert plant.joints == arm.names and plant.model.nu == 6
+    assert [r[1] for r in plant.model.actuator_forcerange] == [150.0] * 3 + [28.0] * 3
+    hand = arms_hand(params)
+    assert plant.hand() == pytest.approx(hand, abs=1e-9)
+    for _ in range(100):                                   # 1 s at zero velocity
+        plant.step([0.0] * 6)
+    q, v, effort = plant.measured()
+    assert np.abs(q - np.array(params.q0)).max() < 1e-6 and np.abs(v).max() < 1e-6
+    assert abs(effort[1]) > 5.0                            # the shoulder holds the arm up
+    spec = arm_spec(robot_description(params), arm.names, DEFAULT)
+    for body in spec.bodies:
+        body.gravcomp = 0.0
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    adr = [model.joint(j).qposadr[0] for j in arm.names]
+    data.qpos[adr] = params.q0
+    mujoco.mj_step(model, data, nstep=1000)
+    assert np.abs(data.qpos[adr] - np.array(params.q0)).max() > 0.01
+
+
+def arms_hand(params):
+    from arm_selforg.core.stepper import Stepper
+    return Stepper(params).hand()
 
 
 def test_a_urdf_without_the_joints_is_one_clear_error(tmp_path):
     bad = tmp_path / 'arm.urdf'
     bad.write_text('<robot name="x"><link name="a"/></robot>')
     with pytest.raises(PlantError, match='needs the joints shoulder_joint, elbow_joint'):
-        read_urdf(str(bad))
+        MujocoArm(DEFAULT, [0.0, 0.0], 0.01, urdf=str(bad))
     with pytest.raises(PlantError, match='cannot be read'):
-        read_urdf(str(tmp_path / 'missing.urdf'))
+        MujocoArm(DEFAULT, [0.0, 0.0], 0.01, urdf=str(tmp_path / 'missing.urdf'))
+    assert set(JOINTS) == {'shoulder_joint', 'elbow_joint'}
 
 
 def test_the_stiff_actuator_limit_is_the_kinematic_arm():

@@ -67,9 +67,6 @@ def plant_results(params, plist, steps, extra):
     from ..plant.loop import run_plant
     from ..plant.mujoco_arm import PlantConfig, PlantError
     from ..cli import UserError
-    if params.arm != 'planar':
-        raise UserError(f"--set plant=mujoco: the physical arm is the planar one only (arm = "
-                        f"{params.arm!r}); a chain's MuJoCo plant is issue 22's")
     cfg = PlantConfig.from_settings({k: extra.get(k) if extra.get(k) is not None else s.default
                                      for k, s in HEADLESS_SETTINGS.items()})
     rows = []

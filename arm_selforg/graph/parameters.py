@@ -107,7 +107,8 @@ PLANT_SOURCE = 'docs/CHOICES.md (Physical arm)'
 PLANT_SETTINGS: dict[str, Spec] = {s.name: s for s in [
     _s('actuator_gain', 'N m s/rad', 'velocity actuator gain: torque per unit velocity error',
        'float', 200.0, lo=0.0, hi=1e6, lo_open=True, source=PLANT_SOURCE),
-    _s('torque_limit', 'N m', 'actuator torque limit (each joint)', 'float', 100.0, lo=0.0,
+    _s('torque_limit', 'N m', "actuator torque limit of each joint without an effort limit in "
+       "the URDF (the paper's arm)", 'float', 100.0, lo=0.0,
        hi=1e6, lo_open=True, source=PLANT_SOURCE),
     _s('joint_damping', 'N m s/rad', 'viscous joint damping', 'float', 0.1, lo=0.0, hi=1e4,
        source=PLANT_SOURCE),
@@ -119,7 +120,8 @@ PLANT_SETTINGS: dict[str, Spec] = {s.name: s for s in [
        lo=0.0, hi=1.0, source=PLANT_SOURCE),
     _s('physics_timestep', 's', "MuJoCo's integration step", 'float', 0.001, lo=0.0,
        hi=0.01, lo_open=True, source=PLANT_SOURCE),
-    _s('urdf', '', "the arm's URDF (empty: the package's urdf/arm.urdf)", 'str', '',
+    _s('urdf', '', "the physical arm's URDF (empty: the model's: the package's urdf/arm.urdf "
+       "for the paper's arm, a chain's robot_description)", 'str', '',
        source=PLANT_SOURCE),
 ]}
 """The physical arm (arm_selforg.plant): the mujoco_arm_driver node's and the headless
@@ -281,8 +283,3 @@ def check_suite(params, settings: dict) -> None:
     if q0 and len(q0) != arm.n:
         raise ParameterError(f"parameter 'initial_positions' has {len(q0)} numbers: allowed "
                              f'exactly one per joint ({arm.n}: {", ".join(arm.names)})')
-    if params.arm != 'planar' and settings.get('arm_driver', 'none') == 'mujoco':
-        raise ParameterError("parameter 'arm_driver' = 'mujoco' with 'arm' = "
-                             f"{params.arm!r}: the MuJoCo plant runs the paper's planar arm "
-                             "only so far (a chain's plant from its URDF is still to come); "
-                             "'arm_driver' = 'mock' runs a chain")

@@ -2,9 +2,10 @@
 
 Takes ``forward_velocity_controller/commands`` (one velocity per joint in ``joints`` order,
 rad/s; :class:`~arm_selforg.nodes.arm_driver.ArmDriver` handles them), advances the MuJoCo arm
-of ``urdf/arm.urdf``
-(:mod:`arm_selforg.plant.mujoco_arm`: velocity actuators with ``actuator_gain`` and
-``torque_limit``, joint damping and friction, ``sensor_noise``, ``command_latency``) by one
+of the model's URDF (:mod:`arm_selforg.plant.mujoco_arm`: ``urdf/arm.urdf`` for the paper's
+arm, a chain's ``robot_description``; velocity actuators with ``actuator_gain`` and the URDF's
+effort limits (``torque_limit`` where it has none), gravity compensated through them, joint
+damping and friction, ``sensor_noise``, ``command_latency``) by one
 period at ``rate`` in real time (steady clock) and publishes ``joint_states`` with position,
 velocity and effort, like ``joint_state_broadcaster``. No command for ``command_timeout``, or a
 malformed one (wrong length, NaN/inf: ignored with a throttled warning): zero velocity, as a
@@ -19,7 +20,8 @@ physical arm is deterministic and as fast as the graph (equal to the headless
 """
 from __future__ import annotations
 
-from ..plant.mujoco_arm import MujocoArm, PlantConfig, PlantError
+from ..plant.loop import plant_of
+from ..plant.mujoco_arm import PlantConfig, PlantError
 from .arm_driver import ArmDriver
 from .entry import StartupError, run
 
@@ -29,8 +31,8 @@ class MujocoArmDriver(ArmDriver):
         super().__init__('mujoco_arm_driver')
         self.plant_cfg = PlantConfig.from_settings(self.cfg)
         try:
-            self.plant = MujocoArm(self.plant_cfg, self.cfg['initial_positions'], self.period,
-                                   seed=self.params.seed)
+            self.plant = plant_of(self.params, self.plant_cfg, self.period,
+                                  q0=self.cfg['initial_positions'], joints=self.joints)
         except PlantError as exc:
             raise StartupError(str(exc)) from None
         self.start()

@@ -16,6 +16,7 @@ change of the model, the engine or the robot invalidates old numbers.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import glob
 import hashlib
 import json
 import multiprocessing as mp
@@ -49,14 +50,16 @@ def code_version() -> str:
 
 def plant_version() -> str:
     """Hash of what a ``plant`` task depends on beyond the core: arm_selforg/plant, the joint
-    conventions (graph/topics.py), the URDF and the MuJoCo version."""
+    conventions (graph/topics.py, graph/joints.py), the URDFs and the MuJoCo version."""
     import mujoco
 
     from ...core.jit import source_hash
     from ...plant.mujoco_arm import default_urdf
     pkg = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     files = [os.path.join(pkg, 'plant', f) for f in sorted(os.listdir(os.path.join(pkg, 'plant')))
-             if f.endswith('.py')] + [os.path.join(pkg, 'graph', 'topics.py'), default_urdf()]
+             if f.endswith('.py')] + [os.path.join(pkg, 'graph', f) for f in (
+                 'topics.py', 'joints.py')] + [default_urdf()] + sorted(glob.glob(os.path.join(
+                     os.path.dirname(default_urdf()), 'robots', '*.urdf')))
     return source_hash(files) + '-' + mujoco.__version__
 
 

@@ -179,7 +179,8 @@ def compute_plant(task: dict) -> dict:
         wall += r['wall_s']
         runs.append({k: r[k] for k in ('seed', 'p_close', 'p_new', 'episodes', 'steps',
                                        'runaway', 'runaway_t', 'runaway_share',
-                                       'plant_failure', 'steps_per_s')})
+                                       'plant_failure', 'clamps', 'limit_steps',
+                                       'steps_per_s')})
     return {'runs': runs, 'arm_steps': int(task['steps']) * len(runs), 'wall_s': wall,
             'code': [ran_code(base)]}
 
