@@ -1,12 +1,14 @@
 """``plant``: the model through a physical arm -- what inertia, bandwidth, torque limits,
 latency and sensor noise do to following and switching.
 
-The seam's loop headless (:func:`arm_selforg.plant.loop.run_plant`): the MuJoCo arm of
-urdf/arm.urdf with velocity actuators (:mod:`arm_selforg.plant.mujoco_arm`), the model's
-angles replaced by the measured ones before each step, the joint velocities commanded. ED, TP
-and AT on the kinematic arm (the engine) against the physical one with the default actuator;
-then ED against one actuator property at a time. Breakdown: the first swept value where
-P_close (following) or P_new (switching) falls below half of its kinematic value.
+The seam's loop headless (:func:`arm_selforg.plant.loop.run_plant`): the MuJoCo arm of the
+model's URDF with velocity actuators (:mod:`arm_selforg.plant.mujoco_arm`), the model's
+joint positions replaced by the measured ones before each step, the joint velocities commanded.
+ED, TP and AT on the kinematic arm (the engine) against the physical one with the default
+actuator, on the paper's arm and on a UR5 and a Panda (their URDFs' masses, inertias and
+effort limits, gravity compensated); then, on the paper's arm, ED against one actuator
+property at a time. Breakdown: the first swept value where P_close (following) or P_new
+(switching) falls below half of its kinematic value.
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ from dataclasses import asdict, replace
 import numpy as np
 
 from ..core.config import preset
+from .arms import arm_params, label
 from ..graph.parameters import HEADLESS_SETTINGS
 from ..plant.mujoco_arm import PlantConfig
 from .. import figures as pl
@@ -24,6 +27,8 @@ from .machinery.report import table
 NAME = 'plant'
 TITLE = 'The model through a physical arm (MuJoCo): gain, torque limit, latency, noise'
 VARIANTS = ('ED', 'TP', 'AT')
+ROBOTS = ('ur5', 'panda')
+"""6- and 7-joint arms through the physical plant (their presets, config/<robot>.yaml)."""
 SWEEPS = (      # name, unit, values, the bad end ('low': small values hurt)
     ('actuator_gain', 'N m s/rad', (10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0), 'low'),
     ('torque_limit', 'N m', (1.0, 3.0, 10.0, 30.0, 100.0), 'low'),
@@ -61,6 +66,13 @@ def run(ctx) -> str:
     for v in VARIANTS:
         points.append((preset(v), steps, seeds, {}))
         points.append((preset(v), steps, seeds, {'plant': asdict(base)}))
+    robots = ROBOTS if not ctx.quick else ROBOTS[:1]
+    robot_variants = VARIANTS if not ctx.quick else VARIANTS[:1]
+    robot_at = len(points)
+    for robot in robots:
+        for v in robot_variants:
+            points.append((arm_params(robot, v), steps, seeds, {}))
+            points.append((arm_params(robot, v), steps, seeds, {'plant': asdict(base)}))
     sweep_at = {}
     for name, _unit, values, _bad in SWEEPS:
         sweep_at[name] = len(points)
@@ -79,6 +91,26 @@ def run(ctx) -> str:
                      f"{sum(1 for r in phy if r['runaway'])}"])
         out['variants'][v] = {'kinematic': [stat(kin, q) for q in ('p_close', 'p_new')],
                               'physical': [stat(phy, q) for q in ('p_close', 'p_new')]}
+    robot_rows, out['robots'] = [], {}
+    j = robot_at
+    for robot in robots:
+        for v in robot_variants:
+            kin, phy = runs[j], runs[j + 1]
+            j += 2
+            n_steps = sum(r['steps'] for r in phy)
+            robot_rows.append([label(robot), v, pm(*stat(kin, 'p_close')),
+                               pm(*stat(phy, 'p_close')), pm(*stat(kin, 'p_new')),
+                               pm(*stat(phy, 'p_new')),
+                               str(sum(1 for r in phy if r.get('plant_failure'))),
+                               f"{sum(r['clamps'] for r in phy) / n_steps:.2%}",
+                               f"{sum(r['limit_steps'] for r in phy) / n_steps:.1%}",
+                               f"{sum(1 for r in kin if r['runaway'])} / "
+                               f"{sum(1 for r in phy if r['runaway'])}"])
+            out['robots'][f'{robot} {v}'] = {
+                'kinematic': [stat(kin, q) for q in ('p_close', 'p_new')],
+                'physical': [stat(phy, q) for q in ('p_close', 'p_new')],
+                'clamp_share': sum(r['clamps'] for r in phy) / n_steps,
+                'limit_share': sum(r['limit_steps'] for r in phy) / n_steps}
     kin_ed = runs[0]
     kc, kn = stat(kin_ed, 'p_close')[0], stat(kin_ed, 'p_new')[0]
     fig, axes = pl.figure(2, 2, size=(10, 7))
@@ -113,15 +145,23 @@ def run(ctx) -> str:
     return '\n'.join([
         '## The model through a physical arm (MuJoCo)', '',
         f'{len(seeds)} seeds x {steps:.0e} steps of dt = 0.01 s per point. The physical arm: '
-        'urdf/arm.urdf in MuJoCo (1 kg, 1 m links, no gravity), velocity actuators, '
-        f'defaults gain {base.actuator_gain:g} N m s/rad, torque limit {base.torque_limit:g} N '
-        f'm, joint damping {base.joint_damping:g} N m s/rad, physics step '
-        f'{base.physics_timestep:g} s; the model runs the controller\'s external-arm loop on '
-        f'it (median {np.median(speed):.3g} steps/s per core). Files: `plant.png`, '
-        '`plant.json`.', '',
+        'the model\'s URDF compiled by MuJoCo (the paper\'s arm: urdf/arm.urdf, 1 kg, 1 m '
+        'links, moving in the horizontal plane), velocity actuators, gravity on and '
+        f'compensated through them; defaults gain {base.actuator_gain:g} N m s/rad, torque '
+        f'limit the URDF\'s effort limit ({base.torque_limit:g} N m where it has none), joint '
+        f'damping {base.joint_damping:g} N m s/rad, physics step {base.physics_timestep:g} s; '
+        'the model runs the controller\'s external-arm loop on it, commands clamped last at '
+        f'the URDF\'s limits (median {np.median(speed):.3g} steps/s per core). Files: '
+        '`plant.png`, `plant.json`.', '',
         table(['variant', 'P_close kinematic', 'P_close physical', 'P_new kinematic',
                'P_new physical', 'plant failures', 'runaway runs kinematic / physical'],
               rows), '',
+        'The same on 6- and 7-joint arms (their presets; limit zones: the share of the '
+        'physical runs\' steps that started near a joint limit or the table, clamps: of '
+        'commands the last guard clamped):', '',
+        table(['arm', 'variant', 'P_close kinematic', 'P_close physical', 'P_new kinematic',
+               'P_new physical', 'plant failures', 'clamps', 'limit zones',
+               'runaway runs kinematic / physical'], robot_rows), '',
         'ED against one property of the physical arm at a time (the others at their '
         'defaults); breakdown = from the good end, the first value where P_close (following) '
         'or P_new (switching) is below half of the kinematic arm\'s, or where most runs ran '
