@@ -27,6 +27,8 @@ COMMANDS = {
     'animate': 'arm_selforg.commands.animate',
     'cache': 'arm_selforg.commands.cache',
     'ros2-control': 'arm_selforg.commands.ros2_control_files',
+    'layouts': 'arm_selforg.commands.layouts',
+    'robot-preset': 'arm_selforg.commands.robot_preset',
 }
 
 

@@ -4,8 +4,10 @@ each parses in the structure its app reads, every topic it names is one the suit
 field path is valid for that topic's ROS message type (resolved with the message classes'
 get_fields_and_field_types()), every index into controller/internals is a field of the row
 (arm_selforg/graph/internals.py) under its own name, and the layouts show what they are for:
-the arm from the URDF (Foxglove), the objects' markers, f, U and the phase. A running suite
-advertises those topics with those types (the ROS test at the end)."""
+the arm from the URDF (Foxglove), the objects' markers, f, U, the phase and the hand. The
+layouts `arm_selforg layouts` makes for a robot (graph/layouts.py: a Panda's) pass the same
+checks with its joints and base frame. A running suite advertises those topics with those
+types (the ROS test at the end)."""
 import importlib
 import json
 import os
@@ -22,6 +24,8 @@ from nodes_helpers import REPO, Probe, log_text, start_node, stop
 
 FOXGLOVE = os.path.join(REPO, 'config', 'foxglove', 'arm_selforg.json')
 PLOTJUGGLER = os.path.join(REPO, 'config', 'plotjuggler', 'arm_selforg.xml')
+ARMS = ('planar', 'panda')
+"""The layouts checked: the package's (the paper's arm) and those made for a Panda."""
 
 ROBOT_STATE_PUBLISHER = {'/robot_description': 'std_msgs/msg/String',
                          '/tf': 'tf2_msgs/msg/TFMessage', '/tf_static': 'tf2_msgs/msg/TFMessage'}
@@ -106,13 +110,33 @@ def foxglove_leaves(node) -> list[str]:
     return foxglove_leaves(node['first']) + foxglove_leaves(node['second'])
 
 
-@pytest.fixture(scope='module')
-def foxglove():
+def arm_of(name):
+    from arm_selforg.core.config import command_line
+    from arm_selforg.graph.joints import joints_of
+    files = [] if name == 'planar' else [os.path.join(REPO, 'config', f'{name}.yaml')]
+    params = command_line(files).params
+    return params, joints_of(params)
+
+
+def package_foxglove():
     with open(FOXGLOVE, encoding='utf-8') as fh:
         return json.load(fh)
 
 
+@pytest.fixture(scope='module', params=ARMS)
+def foxglove(request):
+    """(the layout, the arm's Joints, its reach L in m)."""
+    from arm_selforg.graph.layouts import foxglove_layout
+    params, arm = arm_of(request.param)
+    layout = package_foxglove()
+    if request.param != 'planar':
+        layout = foxglove_layout(layout, arm.base, params.L)
+        assert layout != package_foxglove()
+    return layout, arm, params.L
+
+
 def test_foxglove_layout_has_the_structure_foxglove_imports(foxglove):
+    foxglove = foxglove[0]
     assert set(foxglove) >= {'configById', 'layout', 'globalVariables', 'userNodes',
                              'playbackConfig'}
     panels = foxglove_leaves(foxglove['layout'])
@@ -141,6 +165,7 @@ def foxglove_paths(foxglove) -> list[tuple[str, str, dict]]:
 
 
 def test_foxglove_paths_are_fields_of_what_the_suite_publishes(foxglove):
+    foxglove = foxglove[0]
     paths = foxglove_paths(foxglove)
     assert paths
     for panel_id, path, entry in paths:
@@ -157,11 +182,18 @@ def test_foxglove_paths_are_fields_of_what_the_suite_publishes(foxglove):
                 assert topic in PUBLISHED, f'{panel_id}: {topic} is not published'
 
 
-def test_foxglove_shows_the_arm_from_the_urdf_the_markers_f_u_and_the_phase(foxglove):
+def test_foxglove_shows_the_arm_from_the_urdf_the_markers_f_u_the_phase_and_hand(foxglove):
+    foxglove, arm, reach = foxglove
     views = {k: v for k, v in foxglove['configById'].items() if k.startswith('3D!')}
     assert len(views) == 1
     view = next(iter(views.values()))
-    assert view['followTf'] == T.BASE_FRAME
+    assert view['followTf'] == arm.base          # the frame the suite stamps in
+    # the grid and the camera span about 4 reaches (the paper's 2 m arm: 8 m in 1 m cells)
+    (grid,) = [la for la in view['layers'].values() if la['layerId'] == 'foxglove.Grid']
+    cell = grid['size'] / grid['divisions']
+    assert grid['frameId'] == arm.base and 4 * reach <= grid['size'] < 4 * reach + cell
+    assert grid['label'] == f'Grid ({cell:g} m)' and view['cameraState']['distance'] == \
+        grid['size']
     urdf = [layer for layer in view['layers'].values() if layer['layerId'] == 'foxglove.Urdf']
     assert len(urdf) == 1 and urdf[0]['visible']
     # robot_state_publisher publishes urdf/arm.urdf on robot_description (latched) and its
@@ -174,20 +206,23 @@ def test_foxglove_shows_the_arm_from_the_urdf_the_markers_f_u_and_the_phase(foxg
         assert (INTERNALS, (('data', internals.FIXED.index(name)),)) in plotted, name
     assert (T.absolute(T.TOPIC_PHASE), (('data', None),)) in plotted
     assert (T.absolute(T.TOPIC_RUNAWAY), (('data', None),)) in plotted
+    hand = T.absolute(T.TOPIC_HAND)
+    assert {(hand, (('point', None), (c, None))) for c in 'xyz'} <= plotted
 
 
 # --- PlotJuggler ----------------------------------------------------------------------------
-def plotjuggler_curve(name: str) -> tuple[str, list]:
+def plotjuggler_curve(name: str, joints=T.JOINT_NAMES) -> tuple[str, list]:
     """A PlotJuggler series name -> (topic, steps). Its ROS 2 parser names a field
     /topic/field[i]/sub; sensor_msgs/JointState is parsed specially, as
-    /topic/<joint name>/position|velocity|effort (the step is then (that array, the joint))."""
+    /topic/<joint name>/position|velocity|effort (the step is then (that array, the joint),
+    ``joints`` the arm's names)."""
     topic = max((t for t in PUBLISHED if name.startswith(t + '/')), key=len, default=None)
     assert topic, f'curve {name!r}: no published topic is a prefix'
     rest = name[len(topic) + 1:].split('/')
     if PUBLISHED[topic] == 'sensor_msgs/msg/JointState':
-        assert len(rest) == 2 and rest[0] in T.JOINT_NAMES, f'curve {name!r}: joint {rest[0]}?'
+        assert len(rest) == 2 and rest[0] in joints, f'curve {name!r}: joint {rest[0]}?'
         assert rest[1] in ('position', 'velocity', 'effort'), name
-        return topic, [(rest[1], T.JOINT_NAMES.index(rest[0]))]
+        return topic, [(rest[1], list(joints).index(rest[0]))]
     steps = []
     for part in rest:
         m = re.fullmatch(r'(\w+)(?:\[(\d+)\])?', part)
@@ -196,9 +231,15 @@ def plotjuggler_curve(name: str) -> tuple[str, list]:
     return topic, steps
 
 
-@pytest.fixture(scope='module')
-def plotjuggler():
-    return ET.parse(PLOTJUGGLER).getroot()
+@pytest.fixture(scope='module', params=ARMS)
+def plotjuggler(request):
+    """(the layout's root element, the arm's joint names)."""
+    from arm_selforg.graph.layouts import plotjuggler_layout
+    _, arm = arm_of(request.param)
+    if request.param == 'planar':
+        return ET.parse(PLOTJUGGLER).getroot(), arm.names
+    with open(PLOTJUGGLER, encoding='utf-8') as fh:
+        return ET.fromstring(plotjuggler_layout(fh.read(), arm.names)), arm.names
 
 
 def dock_areas(splitter) -> list:
@@ -220,6 +261,7 @@ def dock_areas(splitter) -> list:
 
 
 def test_plotjuggler_layout_has_the_structure_plotjuggler_loads(plotjuggler):
+    plotjuggler, _ = plotjuggler
     assert plotjuggler.tag == 'root'
     tabbed = plotjuggler.findall('tabbed_widget')
     assert [t.get('parent') for t in tabbed] == ['main_window']
@@ -245,9 +287,10 @@ def plotjuggler_curves(plotjuggler) -> list[tuple[str, str]]:
 
 
 def test_plotjuggler_curves_are_fields_of_what_the_suite_publishes(plotjuggler):
+    plotjuggler, joints = plotjuggler
     used = set()
     for area, name in plotjuggler_curves(plotjuggler):
-        topic, steps = plotjuggler_curve(name)
+        topic, steps = plotjuggler_curve(name, joints)
         leaf_type(PUBLISHED[topic], steps)
         if topic == INTERNALS:     # the area's title names the row field
             assert internals.FIXED[internals_index(steps)] in area, (area, name)
@@ -257,24 +300,27 @@ def test_plotjuggler_curves_are_fields_of_what_the_suite_publishes(plotjuggler):
 
 
 def test_plotjuggler_shows_f_u_the_phase_and_the_arm(plotjuggler):
+    plotjuggler, joints = plotjuggler
     curves = set()
     for _, name in plotjuggler_curves(plotjuggler):
-        topic, steps = plotjuggler_curve(name)
+        topic, steps = plotjuggler_curve(name, joints)
         curves.add((topic, tuple(steps)))
     for name in ('U', 'f'):
         assert (INTERNALS, (('data', internals.FIXED.index(name)),)) in curves, name
     # the phase as a number: the followed object, -1 while exploring
     assert (T.absolute(T.TOPIC_TARGET), (('data', None),)) in curves
-    joints = T.absolute(T.TOPIC_JOINT_STATES)
-    assert {(joints, (('position', i),)) for i in range(2)} <= curves
+    js = T.absolute(T.TOPIC_JOINT_STATES)
+    assert {(js, (('position', i),)) for i in range(len(joints))} <= curves    # every joint
+    hand = T.absolute(T.TOPIC_HAND)
+    assert {(hand, (('point', None), (c, None))) for c in 'xyz'} <= curves
 
 
 # --- against a running suite ----------------------------------------------------------------
 @pytest.mark.ros
-def test_a_running_suite_advertises_every_layout_topic_with_its_type(ros_env, tmp_path,
-                                                                     foxglove, plotjuggler):
+def test_a_running_suite_advertises_every_layout_topic_with_its_type(ros_env, tmp_path):
     """targets, controller and metrics (ED, real time) advertise each topic the layouts read
     with the type MESSAGE_TYPES gives (robot_state_publisher's are not started here)."""
+    foxglove, plotjuggler = package_foxglove(), ET.parse(PLOTJUGGLER).getroot()
     wanted = {foxglove_path(p)[0] for _, p, _ in foxglove_paths(foxglove)}
     wanted |= {plotjuggler_curve(n)[0] for _, n in plotjuggler_curves(plotjuggler)}
     wanted |= {t for k, v in foxglove['configById'].items() if k.startswith('3D!')
@@ -294,3 +340,20 @@ def test_a_running_suite_advertises_every_layout_topic_with_its_type(ros_env, tm
     assert codes == [0, 0, 0], [log_text(p)[-1500:] for p in procs]
     for topic in wanted:
         assert graph[topic] == [PUBLISHED[topic]], topic
+
+
+def test_the_layouts_command_writes_both_for_a_robot_and_refuses_a_bad_file(tmp_path, capsys):
+    from arm_selforg.cli import main
+    out = tmp_path / 'ur5'
+    assert main(['layouts', '--config', os.path.join(REPO, 'config', 'ur5.yaml'),
+                 '--out', str(out)]) == 0
+    fox = json.loads((out / 'arm_selforg.json').read_text())
+    assert fox['configById']['3D!arm']['followTf'] == 'world'       # ur5.urdf's root
+    curves = [c.get('name') for c in ET.parse(out / 'arm_selforg.xml').getroot().iter('curve')]
+    assert '/joint_states/wrist_3_joint/position' in curves
+    assert '/joint_states/shoulder_joint/position' not in curves
+    bad = tmp_path / 'bad.yaml'
+    with open(os.path.join(REPO, 'config', 'ur5.yaml'), encoding='utf-8') as fh:
+        bad.write_text(fh.read().replace('robot_description: ur5', 'robot_description: ur6'))
+    assert main(['layouts', '--config', str(bad), '--out', str(tmp_path / 'x')]) == 2
+    assert 'robot_description' in capsys.readouterr().err

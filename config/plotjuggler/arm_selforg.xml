@@ -8,7 +8,7 @@
  <tabbed_widget parent="main_window" name="Main Window">
   <Tab containers="1" tab_name="arm_selforg">
    <Container>
-    <DockSplitter orientation="-" sizes="0.2;0.2;0.2;0.2;0.2" count="5">
+    <DockSplitter orientation="-" sizes="0.2;0.2;0.15;0.15;0.15;0.15" count="6">
      <DockArea name="U and E_t (J)">
       <plot flip_x="false" flip_y="false" style="Lines" mode="TimeSeries">
        <limitY/>
@@ -36,6 +36,14 @@
        <curve name="/joint_states/elbow_joint/position" color="#bcbd22"/>
       </plot>
      </DockArea>
+     <DockArea name="hand (m, base frame)">
+      <plot flip_x="false" flip_y="false" style="Lines" mode="TimeSeries">
+       <limitY/>
+       <curve name="/hand/point/x" color="#1f77b4"/>
+       <curve name="/hand/point/y" color="#ff7f0e"/>
+       <curve name="/hand/point/z" color="#2ca02c"/>
+      </plot>
+     </DockArea>
      <DockArea name="P_close and P_new">
       <plot flip_x="false" flip_y="false" style="Lines" mode="TimeSeries">
        <limitY min="0" max="1"/>
@@ -56,7 +64,7 @@
    <max_array_size value="100"/>
    <boolean_strings_to_number value="true"/>
    <remove_suffix_from_strings value="true"/>
-   <selected_topics value="/controller/internals;/metrics/target;/joint_states;/metrics/p_close;/metrics/p_new"/>
+   <selected_topics value="/controller/internals;/metrics/target;/joint_states;/hand;/metrics/p_close;/metrics/p_new"/>
   </plugin>
  </Plugins>
  <previouslyLoaded_Streamer name="ROS2 Topic Subscriber"/>
