@@ -1,6 +1,6 @@
 # Franka Emika Panda as the model's arm (arm: chain): 7 joints (panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6, panda_joint7), rho = 0.9470 m.
 # Its URDF is the package's urdf/robots/panda.urdf (licence there). The workspace and the scales
-# come from scripts/robot_presets.py (the rule: docs/CHOICES.md, "Workspace"): the robot stands
+# come from `arm_selforg robot-preset --urdf panda --tip-link panda_hand_tcp` (the rule: docs/CHOICES.md, "Workspace"): the robot stands
 # on a table (z = 0), the objects move in a disc 0.1 rho above it, 0.55 rho in front, radius
 # 0.3 rho; s_R follows the reach as the paper's (L / 2), v_max the disc. Compose with a variant:
 #   arm_selforg simulate --config config/panda.yaml --variant TP

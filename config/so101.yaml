@@ -1,6 +1,6 @@
 # SO-101 (LeRobot) as the model's arm (arm: chain): 5 joints (shoulder_pan, shoulder_lift, elbow_flex, wrist_flex, wrist_roll), rho = 0.4724 m.
 # Its URDF is the package's urdf/robots/so101.urdf (licence there). The workspace and the scales
-# come from scripts/robot_presets.py (the rule: docs/CHOICES.md, "Workspace"): the robot stands
+# come from `arm_selforg robot-preset --urdf so101 --tip-link gripper_frame_link` (the rule: docs/CHOICES.md, "Workspace"): the robot stands
 # on a table (z = 0), the objects move in a disc 0.1 rho above it, 0.55 rho in front, radius
 # 0.3 rho; s_R follows the reach as the paper's (L / 2), v_max the disc. Compose with a variant:
 #   arm_selforg simulate --config config/so101.yaml --variant TP

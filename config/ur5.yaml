@@ -1,6 +1,6 @@
 # Universal Robots UR5 as the model's arm (arm: chain): 6 joints (shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint), rho = 0.9495 m.
 # Its URDF is the package's urdf/robots/ur5.urdf (licence there). The workspace and the scales
-# come from scripts/robot_presets.py (the rule: docs/CHOICES.md, "Workspace"): the robot stands
+# come from `arm_selforg robot-preset --urdf ur5 --tip-link tool0` (the rule: docs/CHOICES.md, "Workspace"): the robot stands
 # on a table (z = 0), the objects move in a disc 0.1 rho above it, 0.55 rho in front, radius
 # 0.3 rho; s_R follows the reach as the paper's (L / 2), v_max the disc. Compose with a variant:
 #   arm_selforg simulate --config config/ur5.yaml --variant TP

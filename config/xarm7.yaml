@@ -1,6 +1,6 @@
 # UFACTORY xArm7 as the model's arm (arm: chain): 7 joints (joint1, joint2, joint3, joint4, joint5, joint6, joint7), rho = 0.7719 m.
 # Its URDF is the package's urdf/robots/xarm7.urdf (licence there). The workspace and the scales
-# come from scripts/robot_presets.py (the rule: docs/CHOICES.md, "Workspace"): the robot stands
+# come from `arm_selforg robot-preset --urdf xarm7` (the rule: docs/CHOICES.md, "Workspace"): the robot stands
 # on a table (z = 0), the objects move in a disc 0.1 rho above it, 0.55 rho in front, radius
 # 0.3 rho; s_R follows the reach as the paper's (L / 2), v_max the disc. Compose with a variant:
 #   arm_selforg simulate --config config/xarm7.yaml --variant TP

@@ -12,13 +12,17 @@ import sys
 import xml.etree.ElementTree as ET
 import zipfile
 
-ROBOTS = {
-    # name: (file in the wheel, upstream licence as the wheel's README for it states)
-    'ur5': ('ur_description/urdf/ur5_robot.urdf', 'BSD (ros-industrial/universal_robot)'),
-    'panda': ('panda_description/urdf/panda.urdf', 'Apache-2.0 (frankaemika/franka_ros)'),
-    'xarm7': ('xarm_description/urdf/xarm7.urdf', 'BSD-3-Clause (xArm-Developer/xarm_ros2)'),
-    'so101': ('so_arm_description/urdf/so101.urdf', 'Apache-2.0 (TheRobotStudio/SO-ARM100)'),
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from arm_selforg.graph.joints import MESH_URDFS  # noqa: E402
+
+LICENCES = {    # upstream licence as the wheel's README for it states
+    'ur5': 'BSD (ros-industrial/universal_robot)',
+    'panda': 'Apache-2.0 (frankaemika/franka_ros)',
+    'xarm7': 'BSD-3-Clause (xArm-Developer/xarm_ros2)',
+    'so101': 'Apache-2.0 (TheRobotStudio/SO-ARM100)',
 }
+ROBOTS = {name: (MESH_URDFS[name], licence) for name, licence in LICENCES.items()}
 PREFIX = 'cmeel.prefix/share/example-robot-data/robots/'
 DROP = {'visual', 'collision', 'material', 'gazebo', 'transmission', 'ros2_control'}
 

@@ -27,7 +27,7 @@ from ..core.config import command_line, read_parameter_file
 from ..core.params import ParameterError
 from .parameters import (ALL_SETTINGS, DRIVER_NODES, DRIVERS, check_suite,
                          explicit_use_sim_time, node_use_sim_time)
-from .joints import robot_description
+from .joints import display_description
 from .topics import frame, namespace as ros_namespace
 
 PACKAGE = 'arm_selforg'
@@ -47,6 +47,9 @@ ARGUMENTS = {
     'robot': ('', 'the arm: ' + ', '.join(ROBOTS) + ' (config/<robot>.yaml, loaded after '
               'config), or ./FILE.yaml, a robot preset of your own; empty: the arm the files '
               'give (the paper\'s planar arm by default)'),
+    'robot_description': ('', 'a URDF file: that chain as the arm, its workspace and scales '
+                          'derived by the presets\' rule (arm_selforg robot-preset; base and tip '
+                          'links those of robot:=, else the tree\'s root and only end)'),
     'overlay': ('', 'parameter file(s) loaded after config, e.g. external.yaml or mujoco.yaml'),
     'arm_driver': ('', 'none, mock or mujoco (empty: the files\' arm_driver, default none)'),
     'ros2_control': ('false', 'true: also ros2_control_node with urdf/arm.urdf and '
@@ -144,10 +147,30 @@ def robot_files(robot: str, config_dir: str) -> tuple[list[str], dict]:
     return parameter_files(robot, config_dir, 'robot'), {}
 
 
+def urdf_preset(path: str, params) -> dict:
+    """The parameters of the ``robot_description`` argument: the chain of the URDF file
+    ``path`` (between the base and tip links of ``params``' chain, if it has one) with its
+    workspace and scales (:func:`arm_selforg.core.arms.workspace.derive`)."""
+    from ..core.arms.workspace import derive
+    if not os.path.isfile(os.path.expanduser(path)):
+        raise ParameterError(f'launch argument robot_description:={path!r}: no such file (a '
+                             'URDF; for a package robot use robot:=)')
+    links = {k: params[k] for k in ('base_link', 'tip_link', 'tool_offset', 'joint_limits')} \
+        if params.arm == 'chain' else {}
+    try:
+        values, _ = derive({'robot_description': os.path.abspath(os.path.expanduser(path)),
+                            **links}, params.n_targets)
+    except ParameterError as exc:
+        raise ParameterError(f'launch argument robot_description:={path!r}: {exc} (write a '
+                             'preset with `arm_selforg robot-preset --urdf FILE --tip-link L` '
+                             'and give it as robot:=./FILE.yaml)') from None
+    return values
+
+
 def plan(config: str = 'ed.yaml', overlay: str = '', arm_driver: str = '',
          robot_state_publisher: str = 'true', use_sim_time: str = '', namespace: str = '',
-         ros2_control: str = 'false', robot: str = '', *, share: str,
-         is_installed=installed) -> Plan:
+         ros2_control: str = 'false', robot: str = '', robot_description: str = '', *,
+         share: str, is_installed=installed) -> Plan:
     """The nodes for the launch arguments (strings, as ``ros2 launch`` gives them, meaning what
     :data:`ARGUMENTS` says; an empty ``use_sim_time`` follows publish_clock, a given one must
     agree with it); ``share``: the package's share folder (config/, urdf/). ParameterError
@@ -163,6 +186,9 @@ def plan(config: str = 'ed.yaml', overlay: str = '', arm_driver: str = '',
     except ValueError as exc:
         raise ParameterError(f'launch argument {exc}') from None
     res = command_line(files, flags=overrides, extra=ALL_SETTINGS)
+    if robot_description.strip():
+        overrides.update(urdf_preset(robot_description.strip(), res.params))
+        res = command_line(files, flags=overrides, extra=ALL_SETTINGS)
     settings = {k: v for k, v in res.extra.items() if v is not None}
     if arm_driver.strip():
         if arm_driver.strip() not in DRIVERS:
@@ -203,7 +229,7 @@ def plan(config: str = 'ed.yaml', overlay: str = '', arm_driver: str = '',
                                  required=False) for c in CONTROLLERS]
     if flag(robot_state_publisher, 'robot_state_publisher'):
         if is_installed(RSP):
-            urdf = robot_description(res.params)
+            urdf = display_description(res.params)
             prefix = {'frame_prefix': frame(ns, '')} if ns != '/' else {}
             out.nodes.append(NodeLaunch(RSP, RSP, RSP, ({
                 'robot_description': urdf, **prefix,
