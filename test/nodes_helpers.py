@@ -165,3 +165,46 @@ def write_yaml(path, **values) -> str:
     with open(path, 'w', encoding='utf-8') as fh:
         yaml.safe_dump({'/**': {'ros__parameters': values}}, fh)
     return str(path)
+
+
+def mujoco_lockstep(env: dict, folder, steps: int, config: str = 'ed.yaml') -> dict:
+    """The suite with ``config`` through mujoco_arm_driver in lockstep for ``steps`` steps:
+    {step: (joint names, positions)} of the driver's joint_states (stamped k * dt), every
+    node stopped with exit 0 (asserted)."""
+    import pytest
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from arm_selforg.graph.topics import TOPIC_INTERNALS, TOPIC_JOINT_STATES
+    from common import wait_for
+    extra = write_yaml(os.path.join(str(folder), 'ls.yaml'), time_mode='lockstep',
+                       publish_clock=True, max_steps=steps, wait_for_subscribers=2)
+    files = [os.path.join(CONFIG, 'mujoco.yaml'), extra]
+    probe = Probe(env)
+    probe.subscribe(JointState, TOPIC_JOINT_STATES)
+    probe.subscribe(Float64MultiArray, TOPIC_INTERNALS)   # the controller waits for us
+    procs = [start_node('mujoco_arm_driver', env, folder, config=config, extra_files=files)]
+    # the probe must hear the driver (it offers step 0 until the first command) before the
+    # graph steps: discovery can lag on a busy machine
+    if not wait_for(lambda: probe.messages(TOPIC_JOINT_STATES), timeout=60):
+        log = log_text(procs[0])[-1500:]
+        stop(*procs)
+        probe.close()
+        pytest.fail(f'the driver was not heard: {log}')
+    procs += [start_node(name, env, folder, config=config, extra_files=files,
+                         params={'use_sim_time': 'true'}) for name in ('metrics', 'targets')]
+    procs.append(start_node('controller', env, folder, config=config, extra_files=files))
+
+    def by_step():
+        out = {}
+        for m in probe.messages(TOPIC_JOINT_STATES):
+            out.setdefault((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) // 10**7,
+                           (tuple(m.name), tuple(m.position)))
+        return out
+    try:
+        assert wait_for(lambda: len(by_step()) >= steps, timeout=180), \
+            [log_text(p)[-1500:] for p in procs]
+    finally:
+        codes = stop(*procs)
+        probe.close()
+    assert codes == [0, 0, 0, 0], [log_text(p)[-1500:] for p in procs]
+    return by_step()

@@ -271,11 +271,18 @@ def test_every_task_records_the_code_that_ran_it_and_a_foreign_one_is_refused(
     from arm_selforg.core.kernels import code_name
     from arm_selforg.core.variants import builtin_names, load
     from arm_selforg.experiments.machinery.executor import ExecutorError
+    from arm_selforg.core import arms
+    from arm_selforg.experiments.arms import arm_params
     out, summary = full_quick
     names = {code_name(load(v)): v for v in builtin_names()}
     assert len(names) == len(builtin_names())       # one name per variant
+    # the plant experiment also runs the UR5 (its own code per variant, named by the chain)
+    ur5 = {code_name(load(v), arms.of(arm_params('ur5', v))): v for v in ('ED', 'TP', 'AT')}
+    assert not set(ur5) & set(names)
     for exp, info in summary['experiments'].items():     # as benchmark.json has it
-        assert info['code'] and set(info['code']) <= set(names), exp
+        allowed = set(names) | (set(ur5) if exp == 'plant' else set())
+        assert info['code'] and set(info['code']) <= allowed, exp
+    assert {ur5[c] for c in summary['experiments']['plant']['code'] if c in ur5} == {'ED'}
     assert {'ED', 'TP', 'AT'} <= {names[c] for c in summary['experiments']['table']['code']}
     again = run_experiments(out, ['table'], quick=True, scale=SCALE, workers=1,
                             progress=False, log=lambda s: None)      # cached: files anew

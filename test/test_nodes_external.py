@@ -8,7 +8,7 @@ import pytest
 from arm_selforg.graph.topics import JOINT_NAMES, TOPIC_COMMANDS, TOPIC_EPISODES, TOPIC_JOINT_STATES
 
 from common import wait_for
-from nodes_helpers import CONFIG, Probe, log_text, start_node, stop, write_yaml
+from nodes_helpers import CONFIG, Probe, log_text, mujoco_lockstep, start_node, stop, write_yaml
 
 pytestmark = pytest.mark.ros
 
@@ -122,49 +122,13 @@ def test_lockstep_through_the_mujoco_arm_is_the_headless_plant_run(ros_env, tmp_
     stamped k * dt, and its joint angles equal the headless run_plant's bit for bit."""
     pytest.importorskip('mujoco')
     import math
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
     from arm_selforg.core.config import preset
-    from arm_selforg.graph.topics import TOPIC_INTERNALS
     from arm_selforg.graph.parameters import HEADLESS_SETTINGS
     from arm_selforg.plant.loop import run_plant
     from arm_selforg.plant.mujoco_arm import PlantConfig
     steps = 400
-    extra = write_yaml(tmp_path / 'ls.yaml', time_mode='lockstep', publish_clock=True,
-                       max_steps=steps, wait_for_subscribers=2)
-    files = [f'{CONFIG}/mujoco.yaml', extra]
-    probe = Probe(ros_env)
-    probe.subscribe(JointState, TOPIC_JOINT_STATES)
-    probe.subscribe(Float64MultiArray, TOPIC_INTERNALS)   # the controller waits for us
-    procs = [start_node('mujoco_arm_driver', ros_env, tmp_path, extra_files=files)]
-    # the probe must hear the driver (it offers step 0 until the first command) before the
-    # graph steps: discovery can lag on a busy machine
-    if not wait_for(lambda: probe.messages(TOPIC_JOINT_STATES), timeout=60):
-        log = log_text(procs[0])[-1500:]
-        stop(*procs)
-        probe.close()
-        pytest.fail(f'the driver was not heard: {log}')
-    procs += [start_node('metrics', ros_env, tmp_path, extra_files=files,
-                         params={'use_sim_time': 'true'}),
-              start_node('targets', ros_env, tmp_path, extra_files=files,
-                         params={'use_sim_time': 'true'}),
-              start_node('controller', ros_env, tmp_path, extra_files=files)]
-
-    def by_step():
-        out = {}
-        for m in probe.messages(TOPIC_JOINT_STATES):
-            out.setdefault((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) // 10**7,
-                           tuple(m.position))
-        return out
-    try:
-        assert wait_for(lambda: len(by_step()) >= steps, timeout=120), \
-            [log_text(p)[-1500:] for p in procs]
-    finally:
-        codes = stop(*procs)
-        probe.close()
-    assert codes == [0, 0, 0, 0], [log_text(p)[-1500:] for p in procs]
+    got = mujoco_lockstep(ros_env, tmp_path, steps)
     cfg = PlantConfig.from_settings({k: s.default for k, s in HEADLESS_SETTINGS.items()})
     ref = run_plant(preset('ED'), cfg, steps, keep_angles=True)['angles']
-    got = by_step()
-    assert [got[k][0] for k in range(steps)] == list(ref[:, 0])
-    assert [math.pi - got[k][1] for k in range(steps)] == list(ref[:, 1])
+    assert [got[k][1][0] for k in range(steps)] == list(ref[:, 0])
+    assert [math.pi - got[k][1][1] for k in range(steps)] == list(ref[:, 1])

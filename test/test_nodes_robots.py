@@ -173,53 +173,17 @@ def test_lockstep_through_a_mujoco_ur5_is_the_headless_plant_run(ros_env, tmp_pa
     compensated) in lockstep: the graph's joint positions equal the headless run_plant's bit
     for bit, inside the URDF's limits."""
     pytest.importorskip('mujoco')
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
     from arm_selforg.core.config import command_line
     from arm_selforg.graph.parameters import HEADLESS_SETTINGS
-    from arm_selforg.graph.topics import TOPIC_INTERNALS
     from arm_selforg.plant.loop import run_plant
     from arm_selforg.plant.mujoco_arm import PlantConfig
-    from common import wait_for
-    from nodes_helpers import Probe, log_text, start_node, stop, write_yaml
+    from nodes_helpers import mujoco_lockstep
     steps = 300
-    extra = write_yaml(tmp_path / 'ls.yaml', time_mode='lockstep', publish_clock=True,
-                       max_steps=steps, wait_for_subscribers=2)
-    files = [f'{CONFIG}/mujoco.yaml', extra]
-    probe = Probe(ros_env)
-    probe.subscribe(JointState, TOPIC_JOINT_STATES)
-    probe.subscribe(Float64MultiArray, TOPIC_INTERNALS)   # the controller waits for us
-    procs = [start_node('mujoco_arm_driver', ros_env, tmp_path, config='ur5.yaml',
-                        extra_files=files)]
-    if not wait_for(lambda: probe.messages(TOPIC_JOINT_STATES), timeout=60):
-        log = log_text(procs[0])[-1500:]
-        stop(*procs)
-        probe.close()
-        pytest.fail(f'the driver was not heard: {log}')
-    procs += [start_node('metrics', ros_env, tmp_path, config='ur5.yaml', extra_files=files,
-                         params={'use_sim_time': 'true'}),
-              start_node('targets', ros_env, tmp_path, config='ur5.yaml', extra_files=files,
-                         params={'use_sim_time': 'true'}),
-              start_node('controller', ros_env, tmp_path, config='ur5.yaml', extra_files=files)]
-
-    def by_step():
-        out = {}
-        for m in probe.messages(TOPIC_JOINT_STATES):
-            out.setdefault((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) // 10**7,
-                           (tuple(m.name), tuple(m.position)))
-        return out
-    try:
-        assert wait_for(lambda: len(by_step()) >= steps, timeout=180), \
-            [log_text(p)[-1500:] for p in procs]
-    finally:
-        codes = stop(*procs)
-        probe.close()
-    assert codes == [0, 0, 0, 0], [log_text(p)[-1500:] for p in procs]
+    got = mujoco_lockstep(ros_env, tmp_path, steps, config='ur5.yaml')
     params = command_line([os.path.join(CONFIG, 'ur5.yaml')]).params
     arm = joints_of(params)
     cfg = PlantConfig.from_settings({k: s.default for k, s in HEADLESS_SETTINGS.items()})
     ref = run_plant(params, cfg, steps, keep_angles=True)['angles']
-    got = by_step()
     assert {got[k][0] for k in range(steps)} == {arm.names}
     q = np.array([got[k][1] for k in range(steps)])
     assert q.tolist() == ref.tolist()

@@ -3,16 +3,13 @@ URDF, its workspace and scales derived by the presets' rule (:mod:`arm_selforg.c
 workspace`; docs/CHOICES.md, "Workspace")."""
 from __future__ import annotations
 
+from . import add_chain_arguments
+
 HELP = "write a robot preset (the arm, its workspace and scales) for a URDF's chain"
 
 
 def add_arguments(p) -> None:
-    p.add_argument('--urdf', required=True, metavar='URDF',
-                   help="the robot: a URDF file, or one of the package's robots (ur5, panda, "
-                        'xarm7, so101)')
-    p.add_argument('--base-link', default='', help='first link of the chain (default: the root)')
-    p.add_argument('--tip-link', default='',
-                   help='last link of the chain, the hand (default: the end of the only chain)')
+    add_chain_arguments(p)
     p.add_argument('--tool-offset', nargs=3, type=float, metavar=('X', 'Y', 'Z'),
                    help='the hand as a point of the tip frame (m)')
     p.add_argument('--joint-limits', default='', metavar='YAML',

@@ -4,17 +4,14 @@ from __future__ import annotations
 
 import os
 
+from . import add_chain_arguments
+
 HELP = ('write the ros2_control controllers YAML and the URDF <ros2_control> block for a '
         'chain (velocity commands, position and velocity states)')
 
 
 def add_arguments(p) -> None:
-    p.add_argument('--urdf', required=True, metavar='URDF',
-                   help='the robot: a URDF file, or one of the package\'s robots (ur5, panda, '
-                        'xarm7, so101)')
-    p.add_argument('--base-link', default='', help='first link of the chain (default: the root)')
-    p.add_argument('--tip-link', default='',
-                   help='last link of the chain (default: the end of the only chain)')
+    add_chain_arguments(p)
     p.add_argument('--joints', nargs='+', metavar='NAME',
                    help='the command order (every joint of the chain once; default: the '
                         'chain\'s order from the base), e.g. your driver\'s')
