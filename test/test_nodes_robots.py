@@ -42,6 +42,8 @@ def test_a_robot_runs_through_the_graph_inside_its_limits(ros_env, tmp_path, rob
         env=ros_env, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-3000:]
     assert f'max_steps {STEPS} reached metrics' in res.stderr
+    assert f'controller: {STEPS} steps, ' in res.stderr and 'started in a limit zone' in \
+        res.stderr
     # everything below comes from the bag: its stored parameters give the robot
     stored = stored_configuration(BagReader(bag).custom_data()['arm_selforg.params'])
     params = stored.params
@@ -87,9 +89,17 @@ def test_a_robot_runs_through_the_graph_inside_its_limits(ros_env, tmp_path, rob
                 ref.trace[k, col[f'{c}_{i}']] for c in 'xyz')
             assert math.hypot(p.position.x - params.disc_x,
                               p.position.y - params.disc_y) <= params.r_area
-    # and the bag analyses as the engine does
+    # and the bag analyses as the engine does, and draws the chain where the hand was
     summary = analyze(BagReader(bag), keep_series=False)
     assert summary['steps'] == STEPS and summary['p_close'] == ref.p_close
+    import argparse
+    from arm_selforg.commands.animate import movie_from_bag
+    movie = movie_from_bag(argparse.Namespace(bag=bag, start=0.0, duration=10.0, speed=1.0,
+                                              fps=10))
+    assert not movie.planar and movie.points.shape[1:] == (arm.n + 2, 3)
+    k = round(movie.t[5] / params.dt)            # the frame's joint_states step (+- 1: time
+    assert any(np.allclose(movie.points[5, -1], rows[j].hand, rtol=0, atol=1e-12)   # grid)
+               for j in (k - 1, k, k + 1))
 
 
 def test_the_seam_on_a_ur5_takes_joints_by_name_and_commands_in_the_drivers_order(

@@ -258,6 +258,16 @@ class Controller(SuiteNode):
         if self.do_step(objects[0], objects[1], self.zero_v, self.zero_v):
             self.publish_clock(self.arm.step)
 
+    def on_shutdown(self):
+        """The limits' account of the run, one line: steps that started in a limit zone (the
+        model's limits, core/arms) and commands the last guard clamped (an external arm)."""
+        steps = self.arm.step
+        share = f' ({self.arm.limit_steps / steps:.1%})' if steps else ''
+        clamps = f', {self.out.clamps} commands clamped at the URDF\'s limits by the last ' \
+            'guard' if self.external else ''
+        print(f'controller: {steps} steps, {self.arm.limit_steps} started in a limit '
+              f'zone{share}{clamps}', flush=True)
+
 
 def main(args=None) -> int:
     return run('controller', Controller, args)
