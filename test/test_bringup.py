@@ -195,3 +195,21 @@ def test_ctrl_c_stops_every_node_without_a_traceback(ros_env, tmp_path):
     out, _ = play.communicate(timeout=60)
     # 130: playback interrupted before the end (128 + SIGINT, as a shell reports it)
     assert play.returncode == 130 and not quiet_stop_violations(out), out[-3000:]
+
+
+def test_up_at_max_steps_stops_once_the_recorder_has_every_row(ros_env, tmp_path):
+    """Lockstep with max_steps: up stops when metrics saw the last step, but only after the
+    recorder took in every row too (it lags metrics: without the wait a 20,000-step UR5 run
+    lost its last 1,139 rows of each stream)."""
+    from arm_selforg.bag.reader import BagReader
+    steps = 12_000
+    bag = str(tmp_path / 'bag')
+    res = subprocess.run([sys.executable, '-m', 'arm_selforg', 'up', '--config',
+                          f'{CONFIG}/ed.yaml', '--set', 'time_mode=lockstep', '--set',
+                          f'max_steps={steps}', '--record', bag, '--duration', '300'],
+                         env=ros_env, capture_output=True, text=True, timeout=400)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert f'max_steps {steps} reached metrics' in res.stderr
+    counts = {name: info.message_count for name, info in BagReader(bag).topics().items()}
+    for topic in ('/controller/internals', '/hand', '/joint_states'):
+        assert counts[topic] == steps, (topic, counts)

@@ -28,6 +28,8 @@ PRODUCERS = ('controller', 'mock_arm_driver', 'mujoco_arm_driver', 'targets')
 GRACE_S = 10.0
 STARTUP_TIMEOUT_S = 120.0
 """--duration counts from the first step the metrics node saw (start-up takes seconds)."""
+DRAIN_QUIET_S = 10.0
+"""s: at max_steps, how long the recorder may take in no row before up stops it anyway."""
 WATCHDOG_S = 15.0
 """Default --watchdog: the longest time without a new step at metrics before the run is
 called stuck (docs/CHOICES.md, "up's watchdog")."""
@@ -184,6 +186,7 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
     with open(params_file, 'w', encoding='utf-8') as fh:
         fh.write(params_text)
     summary_file = os.path.join(tmp, 'metrics.json')
+    progress_file = os.path.join(tmp, 'recorder.json')
     if args.log_dir:
         os.makedirs(args.log_dir, exist_ok=True)
     stop = {'signal': None}
@@ -207,7 +210,8 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
             if name == 'metrics':
                 cmd += ['-p', f'summary_file:={summary_file}']
             if name == 'recorder':
-                cmd += ['-p', f'output:={bag}', '-p', f'params_file:={params_file}']
+                cmd += ['-p', f'output:={bag}', '-p', f'params_file:={params_file}',
+                        '-p', f'progress_file:={progress_file}']
             if name == 'controller' and bag and 'wait_for_subscribers' not in settings:
                 cmd += ['-p', 'wait_for_subscribers:=2']   # metrics and the recorder
             out = sys.stderr
@@ -263,6 +267,10 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
             if dog.finished():
                 print(f'arm_selforg up: max_steps {dog.max_steps} reached metrics; stopping',
                       file=sys.stderr, flush=True)
+                if bag:
+                    from ..graph.topics import TOPIC_INTERNALS, absolute
+                    _drain(progress_file, absolute(TOPIC_INTERNALS, args.namespace),
+                           dog.max_steps, stop)
                 break
             time.sleep(0.05)
     finally:
@@ -295,6 +303,31 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
     if stop['signal'] is not None and status == 0:
         return 0
     return status
+
+
+def _drain(progress_file: str, topic: str, rows: int, stop: dict,
+           quiet_s: float = DRAIN_QUIET_S) -> None:
+    """Before the recorder is stopped: wait until it has received ``rows`` messages of
+    ``topic`` (the internals rows of max_steps steps; it takes them in after metrics, and
+    what it has not taken when stopped is not in the bag), or its count has not grown for
+    ``quiet_s`` s (then say how many are missing), or a signal came."""
+    last, since = -1, time.monotonic()
+    while stop['signal'] is None:
+        try:
+            with open(progress_file, encoding='utf-8') as fh:
+                got = int(json.load(fh).get(topic, 0))
+        except (OSError, ValueError):
+            got = 0
+        if got >= rows:
+            return
+        if got != last:
+            last, since = got, time.monotonic()
+        elif time.monotonic() - since > quiet_s:
+            print(f'arm_selforg up: the recorder has {got} of {rows} rows of {topic} and '
+                  f'took none for {quiet_s:g} s: stopping it anyway', file=sys.stderr,
+                  flush=True)
+            return
+        time.sleep(0.1)
 
 
 def _stop(procs: list) -> None:

@@ -12,11 +12,12 @@ summary and the error, and exits 1; the bag is left as a crash leaves it (``reco
 Parameters: output, topics, all, include, exclude, compression, chunk_size, chunk_interval,
 max_bag_size, max_bag_duration, duration, qos_depth (0, the default: keep all, so a lockstep
 run waits for the recorder instead of losing rows; N: keep the last N), discovery_period,
-params_file.
+params_file, progress_file (the messages received per topic, JSON, every 0.5 s).
 """
 from __future__ import annotations
 
 import json
+import os
 import re
 import sys
 import time
@@ -84,6 +85,7 @@ class Recorder(QuietNode):
             'qos_depth': self.declare_parameter('qos_depth', 0).value,
             'discovery_period': self.declare_parameter('discovery_period', 0.1).value,
             'params_file': self.declare_parameter('params_file', '').value,
+            'progress_file': self.declare_parameter('progress_file', '').value,
         }
         self.cfg = p
         self.select = Selection(p['topics'], p['include'], p['exclude'], p['all'],
@@ -142,6 +144,7 @@ class Recorder(QuietNode):
         if self._done:
             return
         self._discover()
+        self._write_progress()
         try:
             self.bag.flush_if_due()
         except BagWriteError as exc:
@@ -151,6 +154,19 @@ class Recorder(QuietNode):
             self._done = True
             self.get_logger().info('duration reached: stopping')
             self.context.try_shutdown()
+
+    def _write_progress(self, every_s: float = 0.5) -> None:
+        """With ``progress_file``: the messages received per topic, as JSON, every ``every_s``
+        (``arm_selforg up`` waits on it for the last rows before it stops the recorder)."""
+        path = self.cfg['progress_file']
+        now = time.monotonic()
+        if not path or now - getattr(self, '_progress_at', -1e9) < every_s:
+            return
+        self._progress_at = now
+        tmp = path + '.tmp'
+        with open(tmp, 'w', encoding='utf-8') as fh:
+            json.dump({k: s['received'] for k, s in self.stats.items()}, fh)
+        os.replace(tmp, path)
 
     def _callback_for(self, name: str):
         stats = self.stats[name]
