@@ -199,8 +199,9 @@ def test_ctrl_c_stops_every_node_without_a_traceback(ros_env, tmp_path):
 
 def test_up_at_max_steps_stops_once_the_recorder_has_every_row(ros_env, tmp_path):
     """Lockstep with max_steps: up stops when metrics saw the last step, but only after the
-    recorder took in every row too (it lags metrics: without the wait a 20,000-step UR5 run
-    lost its last 1,139 rows of each stream)."""
+    recorder took in every row of each stream too (it lags metrics, and takes the streams at
+    their own paces: without the wait a 20,000-step UR5 run lost its last 1,139 rows of each,
+    and waiting for the internals rows alone a Panda run still lost 1,592 of /hand)."""
     from arm_selforg.bag.reader import BagReader
     steps = 12_000
     bag = str(tmp_path / 'bag')

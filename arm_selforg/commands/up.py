@@ -268,9 +268,11 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
                 print(f'arm_selforg up: max_steps {dog.max_steps} reached metrics; stopping',
                       file=sys.stderr, flush=True)
                 if bag:
-                    from ..graph.topics import TOPIC_INTERNALS, absolute
-                    _drain(progress_file, absolute(TOPIC_INTERNALS, args.namespace),
-                           dog.max_steps, stop)
+                    from ..graph import topics as T
+                    arm = T.TOPIC_COMMANDS if settings.get('arm_interface') == 'external' \
+                        else T.TOPIC_JOINT_STATES
+                    _drain(progress_file, [T.absolute(t, args.namespace) for t in (
+                        T.TOPIC_INTERNALS, T.TOPIC_HAND, arm)], dog.max_steps, stop)
                 break
             time.sleep(0.05)
     finally:
@@ -305,26 +307,29 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
     return status
 
 
-def _drain(progress_file: str, topic: str, rows: int, stop: dict,
+def _drain(progress_file: str, topics: list, rows: int, stop: dict,
            quiet_s: float = DRAIN_QUIET_S) -> None:
-    """Before the recorder is stopped: wait until it has received ``rows`` messages of
-    ``topic`` (the internals rows of max_steps steps; it takes them in after metrics, and
-    what it has not taken when stopped is not in the bag), or its count has not grown for
-    ``quiet_s`` s (then say how many are missing), or a signal came."""
-    last, since = -1, time.monotonic()
+    """Before the recorder is stopped: wait until it has received ``rows`` messages of each of
+    ``topics`` it records (the streams of max_steps steps: it takes them in after metrics,
+    each at its own pace, and what it has not taken when stopped is not in the bag), or none
+    of their counts has grown for ``quiet_s`` s (then say what is missing), or a signal
+    came."""
+    last, since = None, time.monotonic()
     while stop['signal'] is None:
         try:
             with open(progress_file, encoding='utf-8') as fh:
-                got = int(json.load(fh).get(topic, 0))
+                counts = json.load(fh)
         except (OSError, ValueError):
-            got = 0
-        if got >= rows:
+            counts = {}
+        got = {t: int(counts[t]) for t in topics if t in counts}
+        if got and all(n >= rows for n in got.values()):
             return
         if got != last:
             last, since = got, time.monotonic()
         elif time.monotonic() - since > quiet_s:
-            print(f'arm_selforg up: the recorder has {got} of {rows} rows of {topic} and '
-                  f'took none for {quiet_s:g} s: stopping it anyway', file=sys.stderr,
+            short = ', '.join(f'{t} {n} of {rows}' for t, n in got.items() if n < rows)
+            print(f'arm_selforg up: the recorder took no row for {quiet_s:g} s '
+                  f'({short or "no stream yet"}): stopping it anyway', file=sys.stderr,
                   flush=True)
             return
         time.sleep(0.1)
