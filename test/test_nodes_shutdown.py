@@ -67,3 +67,28 @@ def test_a_node_stopped_while_it_starts_exits_quietly(ros_env, node):
                         f'{proc.communicate()[0][-2000:]}')
         assert proc.returncode == 0, (delay, out[-2000:])
         assert 'Traceback' not in out and 'FATAL' not in out, (delay, out[-2000:])
+
+
+HUNG_DESTROY = '''
+import ctypes, sys, time
+from arm_selforg.nodes import entry
+
+class Node:
+    def destroy_node(self):
+        ctypes.PyDLL(None).sleep(60)    # a C call that keeps the GIL, as the rclpy hang did
+
+entry.DESTROY_WAIT_S = 0.5
+t0 = time.monotonic()
+entry.destroy_bounded(Node())
+print('returned after', time.monotonic() - t0)
+'''
+
+
+def test_a_destroy_that_holds_the_gil_is_cut_at_the_bound():
+    """The hang seen after lockstep runs: rclpy's destroy never returned and held the GIL, so
+    a Python thread could not bound it. The watchdog ends the process, stacks printed."""
+    res = subprocess.run([sys.executable, '-c', HUNG_DESTROY], capture_output=True, text=True,
+                         timeout=30)
+    assert res.returncode == 1, (res.returncode, res.stdout, res.stderr)
+    assert 'returned after' not in res.stdout
+    assert 'Timeout' in res.stderr and 'destroy_node' in res.stderr, res.stderr

@@ -7,7 +7,6 @@ import faulthandler
 import re
 import signal
 import sys
-import threading
 from typing import Any, Callable
 
 import rclpy
@@ -19,7 +18,7 @@ from . import PENDING
 from .executor import ros_executor, spin_for
 
 DESTROY_WAIT_S = 5.0
-"""The longest a node's exit waits for rclpy to release its handle (:func:`destroy_bounded`)."""
+"""The longest a node's exit waits for rclpy to destroy its handle (:func:`destroy_bounded`)."""
 
 ARGV: list[str] | None = None
 """The command line :func:`run` started the node with (its namespace is read from it)."""
@@ -140,21 +139,23 @@ def run(name: str, factory: Callable[[], Any], args: list[str] | None = None, *,
                 print(f'{name}: error during shutdown: {exc!r}', file=sys.stderr)
                 status = status or 1
         if executor is not None:
+            if node is not None:
+                executor.remove_node(node)  # its DDS callbacks go before the handle does
             executor.shutdown()
         if node is not None:
-            destroy_bounded(name, node)
+            destroy_bounded(node)
         rclpy.try_shutdown()
     return status
 
 
-def destroy_bounded(name: str, node) -> None:
-    """``node.destroy_node()``, waiting at most DESTROY_WAIT_S: once its publishers and
-    subscriptions are gone, rclpy waits for the node handle to be out of use, and we saw that
-    wait never end after a lockstep run (stack: rclpy destroy_when_not_in_use), so the node
-    was killed. The DDS participant belongs to the context, shut down next either way."""
-    worker = threading.Thread(target=node.destroy_node, daemon=True)
-    worker.start()
-    worker.join(DESTROY_WAIT_S)
-    if worker.is_alive():
-        print(f'{name}: the node handle was still in use {DESTROY_WAIT_S:g} s after the '
-              'executor shut down; exiting without it', file=sys.stderr, flush=True)
+def destroy_bounded(node) -> None:
+    """``node.destroy_node()``, at most DESTROY_WAIT_S: we saw rclpy's last step of it
+    (``destroy_when_not_in_use``) never return after a lockstep run, holding the GIL, so no
+    Python thread could bound it and the node was killed. faulthandler's watchdog is a C
+    thread: past the bound it prints every thread's stack and exits with status 1 (the
+    summary is out by then). The DDS participant belongs to the context either way."""
+    faulthandler.dump_traceback_later(DESTROY_WAIT_S, exit=True)
+    try:
+        node.destroy_node()
+    finally:
+        faulthandler.cancel_dump_traceback_later()
