@@ -1,8 +1,10 @@
 """Benchmark of the controller with an external arm at a real arm's rates (figures, no test).
 
     source scripts/env.sh && ROS_DOMAIN_ID=21 python benchmarks/bench_external.py [--quick]
+        [--robots planar ur5 panda] [--rates 500 1000]
 
-For each rate R (500 Hz: a UR arm's driver; 1 kHz: Franka), as separate processes: the mock
+For each arm (the paper's 2 joints, the UR5's 6, the Panda's 7) and each rate R (500 Hz: a UR
+arm's driver; 1 kHz: Franka), as separate processes: the mock
 arm driver publishing ``joint_states`` at R, the targets node (real time, 100 Hz) and the
 controller in external mode with dt = 1 / R (``publish_clock`` false: every stamp is wall
 time). A probe node in this process subscribes to ``joint_states`` and
@@ -17,7 +19,9 @@ time). A probe node in this process subscribes to ``joint_states`` and
   newest one before its command is the one it used unless it was more than a period late
   (then "unanswered" counts it); median, p99 and max;
 * unanswered: joint_states after which no command was published before the next
-  joint_states (dropped or late answers); the rates of both streams received here.
+  joint_states (dropped or late answers); the rates of both streams received here;
+* the same for the floor: a bare rclpy node in the controller's place that answers each
+  joint_states with a command (:func:`floor_node`): what the middleware costs at that rate.
 
 The machine is 2 shared cores (other jobs run): the load average is printed with the figures.
 """
@@ -49,10 +53,22 @@ alternating with this code's, 10 s each, load average 7-9 (2026-12-21; the drive
 3.3 ms, p99 18.6 ms, 34 % unanswered; 1 kHz 28.9 %, median 3.6 ms, p99 284 ms, 55 %."""
 
 
-def spawn(name, env, log_dir, *params):
-    cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args', '--params-file',
-           CONFIG]
-    for p in params:
+ROBOTS = {'planar': ([], 2), 'ur5': ([os.path.join(REPO, 'config', 'ur5.yaml')], 6),
+          'panda': ([os.path.join(REPO, 'config', 'panda.yaml')], 7)}
+"""The arms measured (--robots): parameter files and joints; the paper's 2 joints, a 6- and a
+7-joint chain."""
+
+
+def spawn(name, env, log_dir, *params, robot='planar', program=None):
+    """A node of the suite with ed.yaml, the robot's parameter file and ``params``; or
+    ``program``, a command line as it is."""
+    if program:
+        cmd = program
+    else:
+        files = [CONFIG] + ROBOTS[robot][0]
+        cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args'] + \
+            [a for f in files for a in ('--params-file', f)]
+    for p in params if not program else ():
         cmd += ['-p', p]
     log = open(os.path.join(log_dir, f'{name}.log'), 'w')
     return subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
@@ -86,7 +102,41 @@ def latencies(js, cmd):
     return lat, int((~answered[:-1]).sum())
 
 
-def run_rate(env, rate: float, seconds: float) -> dict:
+def floor_node(n_joints: int) -> int:
+    """The middleware's share (``--floor-node N``, run as the controller's stand-in): a bare
+    rclpy node that answers each joint_states with an N-joint command, the controller's QoS
+    and executor, no model and no Python of ours; until Ctrl-C."""
+    import rclpy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from arm_selforg.graph import topics as T
+    from arm_selforg.nodes.executor import ros_executor, spin_for
+    from arm_selforg.nodes.qos import qos_stream
+    rclpy.init()
+    node = rclpy.create_node('controller')
+    pub = node.create_publisher(Float64MultiArray, T.TOPIC_COMMANDS, qos_stream(10))
+    cmd = Float64MultiArray(data=[0.0] * n_joints)
+    node.create_subscription(JointState, T.TOPIC_JOINT_STATES, lambda _m: pub.publish(cmd),
+                             qos_stream(10))
+    ex = ros_executor()
+    ex.add_node(node)
+    try:
+        while rclpy.ok():
+            spin_for(ex, 0.1)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def run_rate(env, rate: float, seconds: float, robot: str = 'planar',
+             floor_joints: int = 0) -> dict:
+    """The controller (or, with ``floor_joints``, the bare node of :func:`floor_node`) with an
+    external ``robot`` against the mock driver at ``rate``."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
@@ -96,11 +146,13 @@ def run_rate(env, rate: float, seconds: float) -> dict:
     from arm_selforg.nodes.qos import qos_stream
     dt = 1.0 / rate
     with tempfile.TemporaryDirectory() as d:
-        procs = [spawn('targets', env, d, 'use_sim_time:=false'),
+        bare = [sys.executable, os.path.abspath(__file__), '--floor-node',
+                str(floor_joints)] if floor_joints else None
+        procs = [spawn('targets', env, d, 'use_sim_time:=false', robot=robot),
                  spawn('mock_arm_driver', env, d, f'rate:={rate}', 'command_timeout:=0.5',
-                       'use_sim_time:=false'),
+                       'use_sim_time:=false', robot=robot),
                  spawn('controller', env, d, 'arm_interface:=external', f'dt:={dt}',
-                       'publish_clock:=false')]
+                       'publish_clock:=false', robot=robot, program=bare)]
         ctx = rclpy.Context()
         rclpy.init(context=ctx, args=['probe'])
         node = rclpy.create_node('external_probe', context=ctx)
@@ -144,12 +196,29 @@ def run_rate(env, rate: float, seconds: float) -> dict:
             'unanswered': unanswered, 'js': n_js, 'cmd': n_cmd}
 
 
+def report(tag: str, r: dict, seconds: float) -> None:
+    head = f'{tag} {r["cpu_pct"]:.1f} % of a core'
+    if 'median_ms' not in r:
+        print(f'{head}; no command matched ({r["js"]} joint_states, {r["cmd"]} commands)')
+        return
+    print(f'{head} (goal < 15 at 500 Hz); joint_states -> command latency median '
+          f'{r["median_ms"]:.3f} ms, p99 {r["p99_ms"]:.3f} ms (goal < 1), max '
+          f'{r["max_ms"]:.2f} ms; {r["unanswered"]} of {r["js"]} joint_states unanswered, '
+          f'{r["cmd"]} commands in {seconds:g} s (joint_states at '
+          f'{r["js"] / seconds:.0f} Hz)', flush=True)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true', help='shorter runs (8 s a rate)')
     ap.add_argument('--seconds', type=float, default=20.0, help='measured window per rate (s)')
     ap.add_argument('--rates', type=float, nargs='+', default=[500.0, 1000.0])
+    ap.add_argument('--robots', nargs='+', choices=list(ROBOTS), default=list(ROBOTS),
+                    help='arms (default all: 2, 6 and 7 joints)')
+    ap.add_argument('--floor-node', type=int, metavar='N', help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.floor_node:
+        return floor_node(args.floor_node)
     if args.quick:
         args.seconds = 8.0
     env = dict(os.environ)
@@ -159,19 +228,14 @@ def main() -> int:
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     print(f'machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} '
           f'(other jobs share it); ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}')
-    for rate in args.rates:
-        r = run_rate(env, rate, args.seconds)
-        head = f'[external {rate:g} Hz] controller {r["cpu_pct"]:.1f} % of a core'
-        if 'median_ms' not in r:
-            print(f'{head}; no command matched ({r["js"]} joint_states, {r["cmd"]} commands)')
-            continue
-        print(f'{head} (goal < 15 at 500 Hz); joint_states -> command latency median '
-              f'{r["median_ms"]:.3f} ms, p99 {r["p99_ms"]:.3f} ms (goal < 1), max '
-              f'{r["max_ms"]:.2f} ms; {r["unanswered"]} of {r["js"]} joint_states unanswered, '
-              f'{r["cmd"]} commands in {args.seconds:g} s (joint_states at '
-              f'{r["js"] / args.seconds:.0f} Hz)', flush=True)
-        if int(rate) in BEFORE:
-            print(f'    before (91a718a): {BEFORE[int(rate)]}')
+    for robot in args.robots:
+        nq = ROBOTS[robot][1]
+        for rate in args.rates:
+            for who, floor_joints in (('controller', 0), ('floor', nq)):
+                r = run_rate(env, rate, args.seconds, robot, floor_joints)
+                report(f'[external {rate:g} Hz, {robot} ({nq} joints)] {who}', r, args.seconds)
+            if int(rate) in BEFORE and robot == 'planar':
+                print(f'    before (91a718a): {BEFORE[int(rate)]}')
     print(f'load average at the end {os.getloadavg()[0]:.2f}')
     return 0
 

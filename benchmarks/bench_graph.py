@@ -148,9 +148,12 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
             cpu, wall = time.process_time() - cpu0, time.monotonic() - wall0
             steps = node.arm.step - steps0
             skipped = node.pacer.skipped        # since the start, warm-up included
-        finally:
+            traffic = sent_per_step(node)
             ex.shutdown()
             node.destroy_node()
+            floor_pct = floor(traffic, node.params.dt, seconds, ros_executor, spin) \
+                if executor == 'events' and not priority else None
+        finally:
             rclpy.try_shutdown()
             stop(*procs)
     t = (np.array(ticks) - ticks[0]) * 1e-9
@@ -159,7 +162,54 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
     return {'cpu_pct': 100.0 * cpu / wall, 'steps_per_s': steps / wall,
             'jitter_median_ms': 1e3 * float(np.median(dev)),
             'jitter_p99_ms': 1e3 * float(np.percentile(dev, 99)),
-            'jitter_max_ms': 1e3 * float(dev.max()), 'ticks': len(ticks), 'skipped': skipped}
+            'jitter_max_ms': 1e3 * float(dev.max()), 'ticks': len(ticks), 'skipped': skipped,
+            'floor_pct': floor_pct, 'topics': [t for t, _, _ in traffic]}
+
+
+def sent_per_step(node) -> list:
+    """What the controller published each step to somebody: (topic, publisher QoS, the last
+    message), for the topics that had readers (it publishes only those)."""
+    out = node.out
+    pairs = [(node.pub_clock, node.clock_msg), (out.pub_js, out.js),
+             (out.pub_hand, out.hand_msg), (out.pub_int, out.int_msg)]
+    return [(p.topic_name, p.qos_profile, m) for p, m in pairs
+            if p is not None and p.get_subscription_count() > 0]
+
+
+def floor(traffic, dt: float, seconds: float, ros_executor, spin) -> float:
+    """The middleware's share: a bare rclpy node in this process that, on a ``dt`` timer,
+    publishes the controller's messages of one step to the same readers (``traffic``) and
+    takes the targets stream as the controller does, no model, no Python of ours; % of a
+    core. What the controller costs above it is ours to remove."""
+    import rclpy
+    from geometry_msgs.msg import PoseArray
+    from rclpy.node import Node
+
+    from arm_selforg.graph import topics as T
+    from arm_selforg.nodes.qos import qos_latched
+    node = Node('floor')
+    pubs = [(node.create_publisher(type(m), topic, qos), m) for topic, qos, m in traffic]
+
+    def tick():
+        for pub, msg in pubs:
+            pub.publish(msg)
+    node.create_subscription(PoseArray, T.TOPIC_TARGETS, lambda _m: None, qos_latched(1000),
+                             raw=True)      # as the controller takes them
+    node.create_timer(dt, tick, clock=rclpy.clock.Clock(
+        clock_type=rclpy.clock.ClockType.STEADY_TIME))
+    ex = ros_executor()
+    ex.add_node(node)
+    try:
+        warm = time.monotonic() + 2.0
+        while time.monotonic() < warm:
+            spin(ex, 0.1)
+        cpu0, wall0 = time.process_time(), time.monotonic()
+        while time.monotonic() < wall0 + seconds:
+            spin(ex, 0.1)
+        return 100.0 * (time.process_time() - cpu0) / (time.monotonic() - wall0)
+    finally:
+        ex.shutdown()
+        node.destroy_node()
 
 
 def main() -> int:
@@ -193,6 +243,10 @@ def main() -> int:
               f'{r["jitter_median_ms"]:.3f} ms, p99 {r["jitter_p99_ms"]:.3f} ms (goal < 1), '
               f'max {r["jitter_max_ms"]:.2f} ms over {r["ticks"]} ticks; {r["skipped"]} steps '
               'skipped from the start', flush=True)
+        if r['floor_pct'] is not None:
+            print(f'    floor: a bare rclpy node publishing the same messages per step '
+                  f'({", ".join(r["topics"])}) to the same readers and taking targets: '
+                  f'{r["floor_pct"]:.1f} % of a core', flush=True)
         if tag in BEFORE:
             print(f'    before (91a718a): {BEFORE[tag]}')
     print(f'load average at the end {os.getloadavg()[0]:.2f}')
