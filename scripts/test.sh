@@ -11,4 +11,5 @@ if [ ! -d .venv/npm/node_modules ] || [ test/js/package.json -nt .venv/npm/packa
   (cd .venv/npm && npm install --silent --no-audit --no-fund)
 fi
 export ROS_HOME="$(mktemp -d)/ros"; export ROS_LOG_DIR="$ROS_HOME/log"; mkdir -p "$ROS_LOG_DIR"
-exec .venv/bin/python -m pytest "$@"   # setup.cfg: testpaths = test
+# two workers, a file each (a file's fixtures are computed once); -n 0 for one process
+exec .venv/bin/python -m pytest -n "${ARM_SELFORG_TEST_WORKERS:-2}" --dist loadfile "$@"
