@@ -5,8 +5,8 @@ from setuptools import find_packages, setup
 
 package_name = 'arm_selforg'
 
-TEST_REQUIRES = ['pytest>=8', 'pytest-timeout>=2.3', 'pytest-xdist>=3.5', 'psutil>=5.9', 'flake8>=7', 'rosbags>=0.10',
-                 'catkin-pkg>=1.0', 'colcon-common-extensions>=0.3']
+TEST_REQUIRES = ['pytest>=8', 'pytest-timeout>=2.3', 'pytest-xdist>=3.5', 'psutil>=5.9',
+                 'flake8>=7', 'rosbags>=0.10', 'catkin-pkg>=1.0', 'colcon-common-extensions>=0.3']
 """`pip install -e .[test]`: the test tools, as in requirements.txt (test_dependencies.py)."""
 
 setup(

@@ -30,9 +30,18 @@ def pytest_configure(config):
 
 def _domain_range() -> range:
     """ARM_SELFORG_TEST_DOMAINS=first:count (default 50:40: inside the 0..101 that is safe on
-    Linux, clear of the default 0 and of scripts/env.sh's 42)."""
+    Linux, clear of the default 0 and of scripts/env.sh's 42); under pytest-xdist, this
+    worker's share of it (a worker holds each domain it used to the end: in turn over the
+    whole range, the first would hold them all and starve the second)."""
     first, _, count = os.environ.get('ARM_SELFORG_TEST_DOMAINS', '50:40').partition(':')
-    return range(int(first), int(first) + int(count or 1))
+    domains = range(int(first), int(first) + int(count or 1))
+    workers = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
+    worker = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:])
+    share = len(domains) // workers
+    if share < 1:
+        pytest.fail(f'ARM_SELFORG_TEST_DOMAINS={first}:{count} has fewer domains than the '
+                    f'{workers} test workers')
+    return domains[worker * share:(worker + 1) * share]
 
 
 def _graph_on(domain: int, seconds: float = 1.5) -> list[str]:

@@ -144,8 +144,8 @@ def test_the_test_extra_is_requirements_txts_test_tools():
     extra = next(ast.literal_eval(n.value) for n in ast.walk(tree) if isinstance(n, ast.Assign)
                  and getattr(n.targets[0], 'id', '') == 'TEST_REQUIRES')
     names = {re.split(r'[\[<>=!~;\s]', r)[0].lower() for r in extra}
-    tools = {pip for pip, _key in TEST_PYTHON.values()} | {'pytest-timeout',
-                                                           'colcon-common-extensions'}
+    tools = {pip for pip, _key in TEST_PYTHON.values()} | {  # plugins and tools, not imports
+        'pytest-timeout', 'pytest-xdist', 'colcon-common-extensions'}
     assert names == tools and names <= requirement_names('requirements.txt')
     assert not any(isinstance(n, ast.keyword) and n.arg == 'tests_require'
                    for n in ast.walk(tree))
