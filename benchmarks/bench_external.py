@@ -53,22 +53,26 @@ alternating with this code's, 10 s each, load average 7-9 (2026-12-21; the drive
 3.3 ms, p99 18.6 ms, 34 % unanswered; 1 kHz 28.9 %, median 3.6 ms, p99 284 ms, 55 %."""
 
 
-ROBOTS = {'planar': ([], 2), 'ur5': ([os.path.join(REPO, 'config', 'ur5.yaml')], 6),
-          'panda': ([os.path.join(REPO, 'config', 'panda.yaml')], 7)}
-"""The arms measured (--robots): parameter files and joints; the paper's 2 joints, a 6- and a
+ROBOTS = {'planar': [CONFIG], 'ur5': [CONFIG, os.path.join(REPO, 'config', 'ur5.yaml')],
+          'panda': [CONFIG, os.path.join(REPO, 'config', 'panda.yaml')]}
+"""The arms measured (--robots), by their parameter files: the paper's 2 joints, a 6- and a
 7-joint chain."""
 
 
+def joint_count(robot: str) -> int:
+    """The joints of ``robot``'s arm, as the nodes read them from its parameter files."""
+    from arm_selforg.core.config import file_layer, resolve
+    from arm_selforg.graph.joints import joints_of
+    return joints_of(resolve([file_layer(f) for f in ROBOTS[robot]], strict=False).params).n
+
+
 def spawn(name, env, log_dir, *params, robot='planar', program=None):
-    """A node of the suite with ed.yaml, the robot's parameter file and ``params``; or
-    ``program``, a command line as it is."""
-    if program:
-        cmd = program
-    else:
-        files = [CONFIG] + ROBOTS[robot][0]
-        cmd = [sys.executable, '-m', f'arm_selforg.nodes.{name}', '--ros-args'] + \
-            [a for f in files for a in ('--params-file', f)]
-    for p in params if not program else ():
+    """A node of the suite (or ``program``, a command line in its place) with the robot's
+    parameter files and ``params``."""
+    cmd = (program or [sys.executable, '-m', f'arm_selforg.nodes.{name}']) + ['--ros-args']
+    for f in ROBOTS[robot]:
+        cmd += ['--params-file', f]
+    for p in params:
         cmd += ['-p', p]
     log = open(os.path.join(log_dir, f'{name}.log'), 'w')
     return subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
@@ -104,33 +108,29 @@ def latencies(js, cmd):
 
 def floor_node(n_joints: int) -> int:
     """The middleware's share (``--floor-node N``, run as the controller's stand-in): a bare
-    rclpy node that answers each joint_states with an N-joint command, the controller's QoS
-    and executor, no model and no Python of ours; until Ctrl-C."""
-    import rclpy
+    rclpy node that answers each joint_states with an N-joint command, the controller's QoS,
+    executor and process entry (:func:`arm_selforg.nodes.entry.run`), no model and no Python
+    of ours; until Ctrl-C."""
+    from rclpy.node import Node
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
     from arm_selforg.graph import topics as T
-    from arm_selforg.nodes.executor import ros_executor, spin_for
+    from arm_selforg.nodes.entry import run
     from arm_selforg.nodes.qos import qos_stream
-    rclpy.init()
-    node = rclpy.create_node('controller')
-    pub = node.create_publisher(Float64MultiArray, T.TOPIC_COMMANDS, qos_stream(10))
-    cmd = Float64MultiArray(data=[0.0] * n_joints)
-    node.create_subscription(JointState, T.TOPIC_JOINT_STATES, lambda _m: pub.publish(cmd),
-                             qos_stream(10))
-    ex = ros_executor()
-    ex.add_node(node)
-    try:
-        while rclpy.ok():
-            spin_for(ex, 0.1)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+
+    class Floor(Node):
+        def __init__(self):
+            super().__init__('controller')
+            pub = self.create_publisher(Float64MultiArray, T.TOPIC_COMMANDS, qos_stream(10))
+            cmd = Float64MultiArray(data=[0.0] * n_joints)
+            self.create_subscription(JointState, T.TOPIC_JOINT_STATES,
+                                     lambda _m: pub.publish(cmd), qos_stream(10))
+
+        def on_shutdown(self):
+            pass
+    ros = sys.argv.index('--ros-args') if '--ros-args' in sys.argv else len(sys.argv)
+    return run('controller', Floor, sys.argv[:1] + sys.argv[ros:])
 
 
 def run_rate(env, rate: float, seconds: float, robot: str = 'planar',
@@ -216,7 +216,8 @@ def main() -> int:
     ap.add_argument('--robots', nargs='+', choices=list(ROBOTS), default=list(ROBOTS),
                     help='arms (default all: 2, 6 and 7 joints)')
     ap.add_argument('--floor-node', type=int, metavar='N', help=argparse.SUPPRESS)
-    args = ap.parse_args()
+    argv = sys.argv[1:]
+    args = ap.parse_args(argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv)
     if args.floor_node:
         return floor_node(args.floor_node)
     if args.quick:
@@ -229,7 +230,7 @@ def main() -> int:
     print(f'machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} '
           f'(other jobs share it); ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}')
     for robot in args.robots:
-        nq = ROBOTS[robot][1]
+        nq = joint_count(robot)
         for rate in args.rates:
             for who, floor_joints in (('controller', 0), ('floor', nq)):
                 r = run_rate(env, rate, args.seconds, robot, floor_joints)
