@@ -116,7 +116,8 @@ def test_kill_9_mid_recording_then_recover(ros_env, tmp_path):
 
 def test_disk_full_recorder_prints_its_summary(ros_env, tmp_path):
     """RLIMIT_FSIZE makes writes past 600 kB fail with EFBIG, as on a full disk: the recorder
-    stops with its counts and one error line, exit 1; recover rebuilds what reached the disk."""
+    stops with its counts, the write that failed and one error line, exit 1; recover rebuilds
+    what reached the disk."""
     bag = tmp_path / 'full'
     limit = 600_000
 
@@ -132,7 +133,13 @@ def test_disk_full_recorder_prints_its_summary(ros_env, tmp_path):
     assert rec.returncode == 1, (rout, rerr[-2000:])
     assert re.search(r'/load/joint_states: received \d+, written \d+, lost upstream 0, '
                      r'write errors \d+', rout), rout
-    assert re.search(r'write errors [1-9]', rout), rout          # the write that failed
+    # the write that failed: a message's (counted on its topic) or the chunk its interval
+    # closed (a timer's, no topic's); which one is up to timing
+    stop = re.search(r'stopped by a write error while (writing a message of (\S+)|writing the '
+                     r'chunk due by chunk_interval): .*File too large', rout)
+    assert stop, rout
+    if stop.group(2):
+        assert re.search(re.escape(stop.group(2)) + r': .*write errors 1 ', rout), rout
     errors = [ln for ln in rerr.splitlines() if ln.startswith('recorder: error:')]
     assert len(errors) == 1 and 'File too large' in errors[0], rerr[-2000:]
     mcap = bag / 'full_0.mcap'

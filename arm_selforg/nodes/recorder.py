@@ -105,6 +105,7 @@ class Recorder(QuietNode):
         self._skipped: set = set()
         self._done = False
         self.failed = ''              # the write error that stopped the recording
+        self.failed_while = ''        # ... and what was being written
         self._t_end = time.monotonic() + p['duration'] if p['duration'] > 0 else None
         self.get_logger().info(f'recording into {self.bag.path}')
         self._discover()
@@ -131,7 +132,7 @@ class Recorder(QuietNode):
                 self.get_logger().error(f'not recording {name}: {exc}')
                 continue
             except BagWriteError as exc:
-                self._fail(exc)
+                self._fail(exc, f'adding {name}')
                 return
             self.stats[name] = {'received': 0, 'written': 0, 'lost_upstream': 0,
                                 'before_subscribed': 0, 'write_errors': 0}
@@ -148,7 +149,7 @@ class Recorder(QuietNode):
         try:
             self.bag.flush_if_due()
         except BagWriteError as exc:
-            self._fail(exc)
+            self._fail(exc, 'writing the chunk due by chunk_interval')
             return
         if self._t_end is not None and time.monotonic() >= self._t_end:
             self._done = True
@@ -193,17 +194,19 @@ class Recorder(QuietNode):
                 stats['written'] += 1
             except BagWriteError as exc:   # disk full: stop, counted and reported
                 stats['write_errors'] += 1
-                self._fail(exc)
+                self._fail(exc, f'writing a message of {name}')
             except Exception as exc:   # counted and reported, never silent
                 stats['write_errors'] += 1
                 if stats['write_errors'] == 1:
                     self.get_logger().error(f'{name}: write failed: {exc}')
         return callback
 
-    def _fail(self, exc: Exception) -> None:
-        """A write error: stop recording (the summary is printed at shutdown)."""
+    def _fail(self, exc: Exception, while_: str) -> None:
+        """A write error while ``while_``: stop recording (the summary, printed at shutdown,
+        says which write failed)."""
         if not self.failed:
             self.failed = str(exc)
+            self.failed_while = while_
             self._done = True
             self.context.try_shutdown()
 
@@ -221,6 +224,7 @@ class Recorder(QuietNode):
             out.append('  never published (not recorded): ' + ', '.join(missing))
         out.extend('  ' + line for line in first_seen_lines(self.bag.topics.values()))
         if self.failed:
+            out.append(f'  stopped by a write error while {self.failed_while}: {self.failed}')
             out.append('  (written = handed to the bag; the chunk open when the write failed '
                        f'is not on disk: arm_selforg recover {self.bag.path} counts what is)')
         return out
@@ -233,7 +237,8 @@ class Recorder(QuietNode):
         try:
             self.bag.close()
         except BagWriteError as exc:       # the disk filled up while finishing
-            self.failed = self.failed or str(exc)
+            if not self.failed:
+                self.failed, self.failed_while = str(exc), 'closing the bag'
         print('\n'.join(self.summary_lines()), flush=True)
         if self.failed:
             print(f'recorder: error: {self.failed}', file=sys.stderr, flush=True)
