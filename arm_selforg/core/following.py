@@ -20,8 +20,10 @@ Definitions (docs/CHOICES.md):
   (``finish``; a gap still open then is not merged).
 
 The tracker state of arm ``k`` is row ``k`` of three integer arrays (``stats``, ``counts``,
-``episodes``), so the same inlined code runs in both loops of the ensemble kernels and, one
-step at a time, in :class:`FollowingTracker` (the metrics node and the bag analyser).
+``episodes``); :func:`tracker_step` is the rule on its scalars, run in the ensemble kernels
+(which hold the scalars in rows of a block while they advance it, :mod:`.layout`, every lane in
+one loop) and, one step at a time, in :class:`FollowingTracker` (the metrics node and the bag
+analyser).
 """
 from __future__ import annotations
 

@@ -125,9 +125,10 @@ def _build(variant, arm) -> Kernels:
     NP, NS, NQ, DIM = len(fields), len(variant.state), arm.NQ, arm.DIM
     NX = 2 * NQ + NS                # state rows: joint positions, velocities, variant's state
     NK = DIM + DIM * NQ             # the kinematics: hand, Jacobian column by column
-    I_SIGMA_V, I_SIGMA_X, I_KEY, IDT, I_E_T, I_V_TAR_MAX, I_R_AREA, I_V_MAX, I_T_MAX = (
-        fields.index(f) for f in ('sigma_v', 'sigma_x', 'noise_key', 'dt', 'E_t', 'v_tar_max',
-                                  'r_area', 'v_max', 't_max'))
+    I_SIGMA_V, I_SIGMA_X, I_KEY, IDT, I_E_T, I_V_TAR_MAX, I_R_AREA, I_V_MAX, I_T_MAX, I_BAND, \
+        I_TAU_GAP = (fields.index(f) for f in (
+            'sigma_v', 'sigma_x', 'noise_key', 'dt', 'E_t', 'v_tar_max', 'r_area', 'v_max',
+            't_max', 'criterion_band', 'tau_gap'))
     dissipation, rates = variant.dissipation, variant.rates
     kinematics, object_point, arm_rates, span, contact, arm_reflect = arm.kinematics, \
         arm.object_point, arm.rates, arm.span, arm.contact, arm.reflect
@@ -175,6 +176,8 @@ def _build(variant, arm) -> Kernels:
         TX, TY, VX, VY, BIAS, LEFT, MX, MY, RR = (
             L.TX, L.TY, L.VX, L.VY, L.BIAS, L.LEFT, L.MX, L.MY, L.RR)
         KU, KF, KN, KV = L.KU, L.KF, L.KN, L.KV
+        TS, TC, TI, TG, GG, LS, HD, CH, AT = L.TS, L.TC, L.TI, L.TG, L.GG, L.LS, L.HD, L.CH, \
+            L.AT
         L_SIZE = L.size
 
         gradient = gradient_block(sub, L, NQ, DIM, load_p, object_point, store_point)
@@ -312,6 +315,10 @@ def _build(variant, arm) -> Kernels:
                     B[PB + r * W + j] = P[k, r]
                 B[FL + j] = limit(load_p(B, PB + j, W), method)
                 B[RA + j], B[RB + j] = stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS]
+                B[TS + j], B[TC + j], B[TI + j], B[TG + j], B[LS + j] = stats[k, fl.N_STEPS], \
+                    stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], stats[k, fl.GAP], \
+                    stats[k, fl.LIMIT_STEPS]
+                B[GG + j] = fl.gap_steps(B[PB + I_TAU_GAP * W + j], B[PB + IDT * W + j])
                 B[MOV + j] = 1.0 if j < m and (motion[k] == M_PV or motion[k] == M_CV) else 0.0
                 for r in range(2 * NQ):
                     B[X + r * W + j] = arm_[k, r]
@@ -335,6 +342,9 @@ def _build(variant, arm) -> Kernels:
                 k = k0 + j
                 stats[k, fl.RUNAWAY_AT], stats[k, fl.RUNAWAY_STEPS] = int(B[RA + j]), \
                     int(B[RB + j])
+                stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], \
+                    stats[k, fl.GAP], stats[k, fl.LIMIT_STEPS] = int(B[TS + j]), \
+                    int(B[TC + j]), int(B[TI + j]), int(B[TG + j]), int(B[LS + j])
                 for r in range(2 * NQ):
                     arm_[k, r] = B[X + r * W + j]
                 for r in range(NS):
@@ -382,35 +392,35 @@ def _build(variant, arm) -> Kernels:
                         for r in range(NX):
                             row[1 + r] = B[X + r * W + j]
                 step_block(B, n, method, step, noisy_x, noisy_v)
-                for j in range(W):      # Eq. (9) for every lane
-                    B[FOL + j] = 1.0 if is_following(
-                        B[OBS + j], B[OBS + W + j], B[OBS + 2 * W + j],
-                        B[PB + I_E_T * W + j], B[PB + I_V_TAR_MAX * W + j]) else 0.0
+                for j in range(W):      # Eq. (9), the metrics' criterion, the tracker
+                    U, f, v_arm = B[OBS + j], B[OBS + W + j], B[OBS + 2 * W + j]
+                    E_t, v_tar = B[PB + I_E_T * W + j], B[PB + I_V_TAR_MAX * W + j]
+                    B[FOL + j] = 1.0 if is_following(U, f, v_arm, E_t, v_tar) else 0.0
+                    held = criterion_holds(U, f, v_arm, E_t, v_tar, B[PB + I_BAND * W + j],
+                                           fl.held_before(B[TI + j], B[TG + j]))
+                    B[HD + j] = 1.0 if held else 0.0
+                    B[TS + j], B[TC + j], B[TI + j], B[TG + j], B[CH + j], B[AT + j] = \
+                        fl.tracker_step(B[TS + j], B[TC + j], B[TI + j], B[TG + j], held,
+                                        B[GG + j])
+                    B[LS + j] += B[CT + j]
                 for j in range(W):      # the runaway record (.stability)
                     B[RA + j], B[RB + j] = runaway_step(B[RA + j], B[RB + j], float(step),
                                                         B[OBS + W + j], B[FL + j])
-                for j in range(m):
+                for j in range(m):      # per arm: episodes, votes, biases, the trace
                     k = k0 + j
-                    follow = B[FOL + j] == 1.0
                     nearest = int(B[OBS + 3 * W + j])
-                    p = load_p(B, PB + j, W)
-                    held = criterion_holds(B[OBS + j], B[OBS + W + j], B[OBS + 2 * W + j],
-                                           p.E_t, p.v_tar_max, p.criterion_band,
-                                           fl.held_before(stats[k, fl.IN_EPISODE],
-                                                          stats[k, fl.GAP]))
-                    stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE], stats[k, fl.IN_EPISODE], \
-                        stats[k, fl.GAP], change, at = fl.tracker_step(   # its scalars
-                            stats[k, fl.N_STEPS], stats[k, fl.N_CLOSE],
-                            stats[k, fl.IN_EPISODE], stats[k, fl.GAP], held,
-                            fl.gap_steps(p.tau_gap, p.dt))
-                    if change != 0:
-                        fl.episode_event(stats, counts, episodes, k, at, change)
-                    counts[k, nearest] += 1 if held else 0
-                    stats[k, fl.LIMIT_STEPS] += int(B[CT + j])
-                    if HAS_BIAS:
-                        bias_step(B, j, p, weights, k, n, nearest, follow)
-                    if tr:
-                        trace_after(trace[k, step // every], B, j, p, follow, nearest, n)
+                    if B[CH + j] != 0.0:    # rare: an episode starts or ends
+                        fl.episode_event(stats, counts, episodes, k, int(B[AT + j]),
+                                         int(B[CH + j]))
+                    if B[HD + j] == 1.0:
+                        counts[k, nearest] += 1
+                    if HAS_BIAS or tr:
+                        follow = B[FOL + j] == 1.0
+                        p = load_p(B, PB + j, W)
+                        if HAS_BIAS:
+                            bias_step(B, j, p, weights, k, n, nearest, follow)
+                        if tr:
+                            trace_after(trace[k, step // every], B, j, p, follow, nearest, n)
                 events = 0
                 for i in range(n):      # the objects, as advance_objects: straight steps
                     for j in range(W):  # first, then (rarely) reflections and new segments

@@ -42,7 +42,10 @@ class Layout:
     """Offsets of the rows of a block's flat buffer, for ``W`` lanes: row r of lane j at
     ``OFFSET + r * W + j``, object i of lane j at ``OFFSET + i * W + j`` (N_MAX rows per
     quantity). One array instead of thirty: no reference count per call, and constant
-    distances between accesses, so LLVM vectorises the lane loops."""
+    distances between accesses, so LLVM vectorises the lane loops. The tracker's scalars
+    (:mod:`.following`) are rows too, as floats (integers, exact below 2**53): TS, TC, TI,
+    TG its N_STEPS, N_CLOSE, IN_EPISODE, GAP, GG its G, LS the LIMIT_STEPS; HD, CH, AT a
+    step's criterion, change and its step."""
 
     def __init__(self, W: int, NP: int, NX: int, NQ: int, DIM: int):
         self.W = W
@@ -54,6 +57,8 @@ class Layout:
                            ('SUF', 1), ('GR', DIM), ('DU', NQ), ('K1', self.KR),
                            ('K2', self.KR), ('K3', self.KR), ('K4', self.KR), ('OBS', 4),
                            ('FL', 1), ('RA', 1), ('RB', 1), ('CT', 1),
+                           *((name, 1) for name in ('TS', 'TC', 'TI', 'TG', 'GG', 'LS', 'HD',
+                                                    'CH', 'AT')),
                            *((name, N_MAX) for name in ('TX', 'TY', 'VX', 'VY', 'BIAS', 'LEFT',
                                                         'SX', 'SY', 'MX', 'MY', 'T2', 'G',
                                                         'PRE', 'RR')),
