@@ -176,8 +176,8 @@ def _build(variant, arm) -> Kernels:
         TX, TY, VX, VY, BIAS, LEFT, MX, MY, RR = (
             L.TX, L.TY, L.VX, L.VY, L.BIAS, L.LEFT, L.MX, L.MY, L.RR)
         KU, KF, KN, KV = L.KU, L.KF, L.KN, L.KV
-        TS, TC, TI, TG, GG, LS, HD, CH, AT = L.TS, L.TC, L.TI, L.TG, L.GG, L.LS, L.HD, L.CH, \
-            L.AT
+        TS, TC, TI, TG, GG, LS, HD, EV, ES = L.TS, L.TC, L.TI, L.TG, L.GG, L.LS, L.HD, L.EV, \
+            L.ES
         L_SIZE = L.size
 
         gradient = gradient_block(sub, L, NQ, DIM, load_p, object_point, store_point)
@@ -399,7 +399,7 @@ def _build(variant, arm) -> Kernels:
                     held = criterion_holds(U, f, v_arm, E_t, v_tar, B[PB + I_BAND * W + j],
                                            fl.held_before(B[TI + j], B[TG + j]))
                     B[HD + j] = 1.0 if held else 0.0
-                    B[TS + j], B[TC + j], B[TI + j], B[TG + j], B[CH + j], B[AT + j] = \
+                    B[TS + j], B[TC + j], B[TI + j], B[TG + j], B[EV + j], B[ES + j] = \
                         fl.tracker_step(B[TS + j], B[TC + j], B[TI + j], B[TG + j], held,
                                         B[GG + j])
                     B[LS + j] += B[CT + j]
@@ -409,9 +409,9 @@ def _build(variant, arm) -> Kernels:
                 for j in range(m):      # per arm: episodes, votes, biases, the trace
                     k = k0 + j
                     nearest = int(B[OBS + 3 * W + j])
-                    if B[CH + j] != 0.0:    # rare: an episode starts or ends
-                        fl.episode_event(stats, counts, episodes, k, int(B[AT + j]),
-                                         int(B[CH + j]))
+                    if B[EV + j] != 0.0:    # rare: an episode starts or ends
+                        fl.episode_event(stats, counts, episodes, k, int(B[ES + j]),
+                                         int(B[EV + j]))
                     if B[HD + j] == 1.0:
                         counts[k, nearest] += 1
                     if HAS_BIAS or tr:

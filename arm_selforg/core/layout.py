@@ -44,8 +44,9 @@ class Layout:
     quantity). One array instead of thirty: no reference count per call, and constant
     distances between accesses, so LLVM vectorises the lane loops. The tracker's scalars
     (:mod:`.following`) are rows too, as floats (integers, exact below 2**53): TS, TC, TI,
-    TG its N_STEPS, N_CLOSE, IN_EPISODE, GAP, GG its G, LS the LIMIT_STEPS; HD, CH, AT a
-    step's criterion, change and its step."""
+    TG its N_STEPS, N_CLOSE, IN_EPISODE, GAP, GG its G, LS the LIMIT_STEPS; HD whether a
+    step's criterion held, EV the episode event it made (1 start, -1 end, 0 none), ES the
+    event's step."""
 
     def __init__(self, W: int, NP: int, NX: int, NQ: int, DIM: int):
         self.W = W
@@ -58,7 +59,7 @@ class Layout:
                            ('K2', self.KR), ('K3', self.KR), ('K4', self.KR), ('OBS', 4),
                            ('FL', 1), ('RA', 1), ('RB', 1), ('CT', 1),
                            *((name, 1) for name in ('TS', 'TC', 'TI', 'TG', 'GG', 'LS', 'HD',
-                                                    'CH', 'AT')),
+                                                    'EV', 'ES')),
                            *((name, N_MAX) for name in ('TX', 'TY', 'VX', 'VY', 'BIAS', 'LEFT',
                                                         'SX', 'SY', 'MX', 'MY', 'T2', 'G',
                                                         'PRE', 'RR')),
