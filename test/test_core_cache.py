@@ -9,6 +9,12 @@ function the same number (the coincidence made certain); then every order of the
 in one process, from the cache, and must give each variant's bits as computed alone; and the
 check of ``arm_selforg cache --check`` finds no symbol defined from two sources. The control
 compiles the helpers under their names before the fix and shows both checks fail.
+
+The probes compile the right-hand side at one state (``kernels.evaluate``: the variant's
+equations through the helpers of its one-arm family, 12-14 s a process here) rather than the
+block loop (``fast_serial``, 41 s): every closure of a family is named the same way, and with
+the names before the fix the control fails with either entry (measured 2026-12-24: ED then TP
+in one process gave TP wrong, TP then ED gave ED wrong, for both).
 """
 import itertools
 import json
@@ -39,14 +45,14 @@ def _probe(cache: str, *args) -> dict:
 def _fill(cache: str, names, *flags) -> dict:
     """Each variant compiled alone in its own process (two at a time): name -> bits."""
     with ThreadPoolExecutor(2) as pool:
-        outs = list(pool.map(lambda v: _probe(cache, 'fill', 'fast', v, *flags), names))
+        outs = list(pool.map(lambda v: _probe(cache, 'fill', 'rhs', v, *flags), names))
     assert all(o['cache_misses'] == 1 for o in outs), 'each fill compiles its kernel'
     return {k: v for o in outs for k, v in o['results'].items()}
 
 
 def _orders(cache: str, orders) -> list[dict]:
     with ThreadPoolExecutor(2) as pool:
-        return list(pool.map(lambda o: _probe(cache, 'run', 'fast', *o), orders))
+        return list(pool.map(lambda o: _probe(cache, 'run', 'rhs', *o), orders))
 
 
 def _folder(cache: str) -> str:
@@ -65,6 +71,7 @@ def filled(tmp_path_factory):
 
 def test_every_order_of_the_variants_in_one_process_gives_each_alone_bits(filled):
     cache, alone = filled
+    assert len(set(map(tuple, alone.values()))) == len(VARIANTS), 'a swap must show'
     orders = list(itertools.permutations(VARIANTS))
     for order, out in zip(orders, _orders(cache, orders)):
         assert out['cache_misses'] == 0 and out['cache_hits'] == len(VARIANTS), \
