@@ -112,6 +112,27 @@ def test_up_stops_on_signal_cleanly(ros_env, sig):
     assert not quiet_stop_violations(err), err[-3000:]
 
 
+@pytest.mark.ros
+def test_a_killed_node_stops_the_run_and_up_removes_the_segment_it_left(ros_env):
+    """SIGKILL gives a node no chance to close its participant: its Fast DDS segment stays
+    in /dev/shm until someone removes it. up stops the run naming the node and removes it."""
+    proc = start_up(ros_env, '--config', f'{CONFIG}/ed.yaml')
+    children, segments = watch(proc)
+    (controller,) = [c for c in children if 'arm_selforg.nodes.controller' in c.cmdline()]
+    own = {f.path[:-len('_el')] for f in controller.open_files()   # its lock files
+           if re.fullmatch(r'/dev/shm/fastdds_[0-9a-f]{16}_el', f.path)}
+    assert own
+    os.kill(controller.pid, signal.SIGKILL)
+    out, _ = proc.communicate(timeout=60)
+    err = err_text(proc)
+    assert proc.returncode == 1, err[-3000:]
+    assert 'controller exited with status -9; stopping' in err, err[-3000:]
+    left = re.search(r'controller stopped with status -9; it left its shared memory \((.*)\): '
+                     r'removed', err)
+    assert left and set(left.group(1).split(', ')) == own, err[-3000:]
+    assert_clean(children, segments)
+
+
 NOT_QUIET = ('Traceback', 'FATAL', 'context is invalid', 'RCLError', 'did not stop in time')
 
 

@@ -7,13 +7,17 @@ SIGTERM (or the end of ``--duration``, or the controller's ``max_steps`` seen by
 stops them in order: producers first (controller, driver,
 targets: SIGINT, then SIGTERM, then SIGKILL after a grace period), the metrics node last so that
 it has seen every step; then the metrics summary is printed. Node output goes to stderr (or
-``--log-dir``), the summary to stdout.
+``--log-dir``), the summary to stdout. A node that exits without closing its DDS participant
+(killed, or cut while rclpy destroyed it) leaves its Fast DDS shared-memory segment; ``up``
+removes it once its lock is free and says which node left it.
 """
 from __future__ import annotations
 
+import fcntl
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -30,6 +34,8 @@ STARTUP_TIMEOUT_S = 120.0
 """--duration counts from the first step the metrics node saw (start-up takes seconds)."""
 DRAIN_QUIET_S = 10.0
 """s: at max_steps, how long the recorder may take in no row before up stops it anyway."""
+SCAN_S = 1.0
+"""s between two reads of the nodes' Fast DDS segments (:func:`scan_segments`)."""
 WATCHDOG_S = 15.0
 """Default --watchdog: the longest time without a new step at metrics before the run is
 called stuck (docs/CHOICES.md, "up's watchdog")."""
@@ -196,6 +202,7 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     procs: dict[str, subprocess.Popen] = {}
+    segments: dict[str, set] = {}
     logs = []
     status = 0
     try:
@@ -229,9 +236,13 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
         deadline = None
         started = None
         launched = time.monotonic()
+        next_scan = launched
         dog = Watchdog(args.watchdog, int(settings.get('max_steps') or 0))
         while stop['signal'] is None:
             now = time.monotonic()
+            if now >= next_scan:        # a node that dies has no fds left to read
+                scan_segments(procs, segments)
+                next_scan = now + SCAN_S
             steps = _steps(summary_file)
             if steps > 0:
                 dog.update(steps, now)
@@ -276,8 +287,15 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
                 break
             time.sleep(0.05)
     finally:
+        scan_segments(procs, segments)
         _stop([procs[n] for n in PRODUCERS if n in procs])
         _stop([procs[n] for n in procs if n not in PRODUCERS])
+        for n, p in procs.items():
+            removed = remove_abandoned(sorted(segments.get(n, ())))
+            if p.returncode not in (0, None) or removed:
+                print(f'arm_selforg up: {n} stopped with status {p.returncode}' + (
+                    f'; it left its shared memory ({", ".join(removed)}): removed'
+                    if removed else ''), file=sys.stderr, flush=True)
         for fh in logs:
             fh.close()
         for s, handler in old.items():
@@ -335,9 +353,67 @@ def _drain(progress_file: str, topics: list, rows: int, stop: dict,
         time.sleep(0.1)
 
 
+SEGMENT_LOCK = re.compile(r'(/dev/shm/fastdds_[0-9a-f]{16})_el')
+"""A Fast DDS participant's segment lock file: the participant keeps it open and flocked."""
+
+
+def own_segments(pid: int) -> list[str]:
+    """The Fast DDS shared-memory segments of the participants of process ``pid``: each keeps
+    its segment's lock file (``<segment>_el``) open, and flocked, for its life. The port
+    files (``fastdds_port<N>``), which any participant may open, are not listed."""
+    out = []
+    try:
+        fds = os.listdir(f'/proc/{pid}/fd')
+    except OSError:
+        return out
+    for fd in fds:
+        try:
+            m = SEGMENT_LOCK.fullmatch(os.readlink(f'/proc/{pid}/fd/{fd}'))
+        except OSError:
+            continue
+        if m:
+            out.append(m.group(1))
+    return sorted(set(out))
+
+
+def scan_segments(procs: dict, segments: dict) -> None:
+    """Add each running node's own segments (:func:`own_segments`) to ``segments`` (name ->
+    set of paths)."""
+    for name, proc in procs.items():
+        if proc.poll() is None:
+            segments.setdefault(name, set()).update(own_segments(proc.pid))
+
+
+def remove_abandoned(segments: list[str]) -> list[str]:
+    """Remove each segment and its lock file whose participant is gone (its flock is free:
+    the process exited without closing it, e.g. killed, or cut in rclpy's node destroy);
+    returns the removed ones. A segment whose owner still runs is left alone."""
+    removed = []
+    for seg in segments:
+        try:
+            fd = os.open(seg + '_el', os.O_RDONLY)
+        except OSError:
+            continue                    # closed by its participant: removed already
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            continue                    # its participant runs
+        else:
+            for path in (seg, seg + '_el'):
+                try:
+                    os.unlink(path)
+                except FileNotFoundError:
+                    pass
+            removed.append(seg)
+        finally:
+            os.close(fd)
+    return removed
+
+
 def _stop(procs: list) -> None:
     """SIGINT, then SIGTERM, then SIGKILL, each after a grace period; reaps every process and
-    says which needed more than SIGINT (its shared memory may be left behind then). SIGCONT
+    says which needed more than SIGINT (its shared memory, left behind then, is removed by
+    :func:`remove_abandoned` afterwards). SIGCONT
     first: a stopped process would hold SIGINT pending."""
     for p in procs:
         if p.poll() is None:
