@@ -412,9 +412,9 @@ def remove_abandoned(segments: list[str]) -> list[str]:
 
 def _stop(procs: list) -> None:
     """SIGINT, then SIGTERM, then SIGKILL, each after a grace period; reaps every process and
-    says which needed more than SIGINT (its shared memory, left behind then, is removed by
-    :func:`remove_abandoned` afterwards). SIGCONT
-    first: a stopped process would hold SIGINT pending."""
+    says which needed more than SIGINT (the shared memory it leaves then is removed by
+    :func:`remove_abandoned` afterwards). SIGCONT first: a stopped process would hold SIGINT
+    pending."""
     for p in procs:
         if p.poll() is None:
             try:
