@@ -59,8 +59,10 @@ def test_a_robot_runs_through_the_graph_inside_its_limits(ros_env, tmp_path, rob
     assert (q >= np.array(arm.lower)).all() and (q <= np.array(arm.upper)).all()
     assert (np.abs(v) <= np.array(arm.velocity)).all()
     assert np.abs(v).max() > 0.1                    # the arm moved
-    # lockstep: stamps k * dt and the engine's joint positions bit for bit
-    ref = engine_run(params, STEPS, trace_every=1, trace_rows=STEPS)
+    # lockstep: stamps k * dt and the engine's joint positions bit for bit (its block loop,
+    # as test_arms runs these robots; a single arm would take the per-arm loop, whose bits are
+    # the block loop's, test_arms, and whose compile for the Panda took 66 s of this file's 70)
+    ref = engine_run(params, STEPS, kernel='fast', trace_every=1, trace_rows=STEPS)
     col = ref.columns
     steps = [round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) / params.dt) for m in js]
     assert steps == list(range(STEPS))
