@@ -78,6 +78,12 @@ def test_bad_targets_and_internals(ros_env, tmp_path):
         pub.publish(pose_array([(1e6, 0.0), (0.0, -1e6), (-1e6, 1e6)]))
         assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= 50, timeout=30)
         assert wait_for(lambda: 'workspace' in log_text(controller), timeout=10)
+        # off the objects' plane (z = 0 here): used as their projection, warned
+        off = pose_array([(0.5, 0.5), (-1.0, 0.2), (0.3, -1.2)])
+        off.poses[1].position.z = 0.25
+        pub.publish(off)
+        assert wait_for(lambda: "off the objects' plane z = 0 m" in log_text(controller),
+                        timeout=10), log_text(controller)[-2000:]
         pub.publish(pose_array([(0.5, 0.5), (-1.0, 0.2), (0.3, -1.2)]))
         # malformed internals into metrics: wrong length, NaN, a label without U
         good = list(probe.messages(TOPIC_INTERNALS)[-1].data)

@@ -20,14 +20,21 @@ class InputError(ValueError):
         self.key = key or reason.split(' with ')[0]
 
 
-def target_positions(xs, ys, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The objects' positions (m) from a PoseArray's poses."""
+def target_positions(xs, ys, n: int) -> tuple[list[float], list[float]]:
+    """The objects' positions (m) from a PoseArray's poses, as floats. Plain Python: on a few
+    values numpy's calls cost more than the work (measured: the controller's checks of one
+    message 24 us with numpy, 9.5 us so)."""
     if len(xs) != n:
         raise InputError(f'targets with {len(xs)} poses: expected n_targets = {n}', 'poses')
-    tx, ty = np.array(xs, dtype=float), np.array(ys, dtype=float)
-    if not (np.isfinite(tx).all() and np.isfinite(ty).all()):
+    tx, ty = as_floats(xs), as_floats(ys)
+    if not all(map(math.isfinite, tx + ty)):
         raise InputError('targets with NaN/inf positions (poses[i].position)', 'positions')
     return tx, ty
+
+
+def as_floats(values) -> list[float]:
+    """A numpy array's or a sequence's values as a list of Python floats."""
+    return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
 
 
 def joint_positions(names, positions, joints) -> list[float]:

@@ -5,6 +5,7 @@ external arm, its measured joint_states (read by name: any order, other joints i
 input is ignored with a throttled warning naming the field."""
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -14,7 +15,8 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from ..graph import topics as T
-from ..graph.inputs import InputError, joint_positions, pose_array_from_cdr, target_positions
+from ..graph.inputs import (InputError, as_floats, joint_positions, pose_array_from_cdr,
+                            target_positions)
 from ..graph.pacing import MAX_AHEAD, LatestTargets, LockstepArm, LockstepQueue, MeasuredArm
 from .clocks import ns_of
 from .qos import qos_latched, qos_lossless, qos_stream
@@ -94,14 +96,15 @@ class ControllerInputs:
             node.warn(exc.key, f'{exc}: ignored')
             return False
         x0, y0, z0 = node.joints.origin      # base frame -> the disc's (x, y)
-        tx, ty = tx - x0, ty - y0
-        if len(zs) and np.abs(np.asarray(zs, dtype=float) - z0).max() > PLANE_TOLERANCE:
+        tx, ty = [x - x0 for x in tx], [y - y0 for y in ty]
+        if any(abs(z - z0) > PLANE_TOLERANCE for z in as_floats(zs)):
             node.warn('targets z', f'targets off the objects\' plane z = {z0:.6g} m '
                       '(poses[i].position.z): used as their projection onto it', 5.0)
         reach = node.params.r_area + node.params.L
-        if (np.hypot(tx, ty) > reach).any():
+        if any(math.hypot(x, y) > reach for x, y in zip(tx, ty)):
             node.warn('targets far', f'targets out of the workspace (beyond r_area + L = '
                       f'{reach:.3g} m): used, the arm cannot reach them', 5.0)
+        tx, ty = np.array(tx), np.array(ty)
         if node.lockstep:
             step, rest = divmod(ns, node.dt_ns)
             if rest:
