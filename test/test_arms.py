@@ -129,6 +129,23 @@ def test_reflection_turns_round_the_velocities_towards_a_limit():
     assert np.array_equal(out, np.where(jz * v < 0.0, -v, v))
 
 
+def test_the_steps_hand_and_joint_speeds_are_the_python_paths_on_a_chain():
+    """The UR5's step returns the hand and the joint speeds at its start as Stepper.hand and
+    joint_speeds give them (before the reflection off the limits), bit for bit, also at the
+    steps that start in a limit zone."""
+    from arm_selforg.core.objects import ObjectStream
+    from arm_selforg.core.stepper import Stepper
+    params = robot('ur5', seed=1)
+    arm, objects = Stepper(params), ObjectStream(params)
+    zero = np.zeros(params.n_targets)
+    for k in range(3000):
+        hand, speeds = arm.hand(), arm.joint_speeds()
+        obs = arm.advance(objects.tx, objects.ty, zero, zero)
+        assert (obs.hand, obs.joint_speeds) == (hand, speeds), k
+        objects.advance()
+    assert len(hand) == 3 and len(speeds) == 6 and arm.limit_steps > 0
+
+
 def test_both_loops_give_the_same_bits_on_a_chain():
     plist = [robot('ur5', seed=s) for s in range(3)]
     a, b = Ensemble(plist, kernel='fast'), Ensemble(plist, kernel='reference')

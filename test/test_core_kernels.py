@@ -235,7 +235,9 @@ def test_a_non_finite_arm_counts_in_its_own_histogram_only(kernel):
 
 def test_the_nodes_stepper_gives_the_engines_bits():
     """Stepper (one entry call per step, as the controller) with the objects of ObjectStream
-    (as the targets node) equals the engine's run, step by step for RK4 too."""
+    (as the targets node) equals the engine's run, step by step for RK4 too; the hand and
+    joint speeds the step returns are those of the Python path (Stepper.hand and
+    joint_speeds: the arm kind's functions called from Python) before it, bit for bit."""
     for params in (preset('TP', seed=9), preset('AT', seed=2, integrator='rk4'),
                    preset('DT', seed=3), preset('ED', seed=4, sigma_v=0.3, sigma_x=0.03),
                    preset('AT', seed=5, integrator='rk4', sigma_v=0.2, sigma_x=0.02)):
@@ -249,7 +251,9 @@ def test_the_nodes_stepper_gives_the_engines_bits():
             vy = (ty - prev[1]) / params.dt if prev is not None else np.zeros_like(ty)
             if params.integrator == 'rk4':      # the engine knows the true object velocity
                 vx, vy = objects.vx.copy(), objects.vy.copy()
+            hand, speeds = arm.hand(), arm.joint_speeds()
             obs = arm.advance(tx, ty, vx, vy)
+            assert (obs.hand, obs.joint_speeds) == (hand, speeds), k
             row = res.trace[k]
             col = res.columns
             assert (obs.U, obs.f, obs.v_arm) == (row[col['U']], row[col['f']],

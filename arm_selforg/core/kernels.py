@@ -517,12 +517,17 @@ def _build(variant, arm) -> Kernels:
     ONE_SIZE, O_X, O_TX, O_TY, O_DU, O_BIAS = one.size, one.X, one.TX, one.TY, one.DU, one.BIAS
     KU1, KF1, KV1, KN1 = one.KU, one.KF, one.KV, one.KN
 
+    NO_FORCE = (0.0,) * NQ
+
     @one_fam.entry
     def step(P1, method, arm_, S1, tx, ty, vx, vy, bias, weights, B, obs, R, k):
         """Step k of one arm (the nodes' stepper; 1-D arrays of one arm, ``B`` a block buffer
         of :attr:`Kernels.step_size`): obs <- (U, f, |v_arm|, nearest, following, limit
-        contact) and R <- the distances R_i (m), at the start of the step. Returns False, and
-        leaves arm_, S1 and bias as they were, when the step would give non-finite numbers."""
+        contact, the hand (DIM, m), the joint speeds dq/dt (NQ, rad/s)) and R <- the
+        distances R_i (m), at the start of the step (the hand and the joint speeds before the
+        step's reflection off the limits: the arm kind's kinematics and rates at the stored
+        state, what the nodes publish). Returns False, and leaves arm_, S1 and bias as they
+        were, when the step would give non-finite numbers."""
         csr = flush_subnormals_on()
         n = tx.shape[0]
         one_row = (1, n)
@@ -537,6 +542,13 @@ def _build(variant, arm) -> Kernels:
                                     left, b2, stats)
         p = load_p(P1, 0, 1)
         distances_one(B, n, 0, p, R, 0, 1)
+        q0 = load_q(B, O_X, 1)
+        kin = kinematics(q0, p)
+        dq = arm_rates(q0, load_q(B, O_X + NQ, 1), 0.0, NO_FORCE, kin, p)
+        for c in range(DIM):
+            obs[6 + c] = kin[c]
+        for r in range(NQ):
+            obs[6 + DIM + r] = dq[r]
         step_one(B, n, method, k, noisy_x, noisy_v)
         U, f, speed, nearest = B[O_OBS], B[O_OBS + 1], B[O_OBS + 2], int(B[O_OBS + 3])
         follow = is_following(U, f, speed, p.E_t, p.v_tar_max)

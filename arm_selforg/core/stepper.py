@@ -28,6 +28,8 @@ class Observables:
     following: bool     # Eq. (9)
     distances: tuple    # R_i (m)
     f_limit: float      # the scheme's stability limit of f (1/s), .stability
+    hand: tuple         # the hand (m), as :meth:`Stepper.hand` before the step
+    joint_speeds: tuple  # dq/dt (rad/s), as :meth:`Stepper.joint_speeds` before the step
 
     @property
     def runaway(self) -> bool:
@@ -47,7 +49,7 @@ class Stepper:
         """The joint positions then velocities (rad, rad/s)."""
         self.state = np.array(variant.initial_state(params), dtype=float)
         self.bias = np.zeros(n)
-        self._obs = np.zeros(6)
+        self._obs = np.zeros(6 + self.kind.DIM + self.kind.NQ)
         self.limit_steps = 0
         """Steps that started in a limit's zone (core/arms: the kind's contact)."""
         self._R = np.zeros(n)
@@ -65,15 +67,12 @@ class Stepper:
         self.f_limit = limit_of(params)
 
     def warm_up(self) -> None:
-        """Compile (or load from the cache) everything a step calls now, on a throw-away copy
-        of the state: the step, and the joint speeds and hand position a node publishes with
-        it (compiled on first call, about 1 s: a real-time node counted it as a stall and
-        skipped about 100 steps). A node must not spend its first step's time compiling."""
+        """Compile (or load from the cache) the step now, on a throw-away copy of the state
+        (compiled on first call: a real-time node counted that as a stall and skipped about
+        100 steps). A node must not spend its first step's time compiling."""
         copy = Stepper(self.params)
         n = self.params.n_targets
         copy.advance(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
-        copy.joint_speeds()
-        copy.hand()
 
     def trial(self, params: Params, steps: int, tx, ty, vx, vy) -> int | None:
         """Step a copy of this arm ``steps`` times with ``params``, the objects held at (tx, ty)
@@ -119,10 +118,11 @@ class Stepper:
         if not ok:
             return None
         self.step += 1
-        U, f, v_arm, nearest, follow, contact = self._obs.tolist()
+        obs, hand_at = self._obs.tolist(), 6 + self.kind.DIM
+        U, f, v_arm, nearest, follow, contact = obs[:6]
         self.limit_steps += int(contact)
         return Observables(U, f, v_arm, int(nearest), bool(follow), tuple(self._R.tolist()),
-                           self.f_limit)
+                           self.f_limit, tuple(obs[6:hand_at]), tuple(obs[hand_at:]))
 
 
 def _floats(x) -> np.ndarray:

@@ -139,10 +139,8 @@ class Controller(SuiteNode):
         wanted = self.out.wanted()      # what has readers: only that is computed and sent
         q = arm.arm[:self.nq].tolist()
         state = arm.state.copy() if wanted[2] else None
-        rates = arm.joint_speeds() if wanted[0] or self.external else None
-        hand = arm.hand() if wanted[1] or wanted[2] else None
         self.last_objects = (tx, ty, vx, vy)
-        obs = arm.advance(tx, ty, vx, vy)
+        obs = arm.advance(tx, ty, vx, vy)   # with the hand and joint speeds at its start
         if obs is None:
             self.warn('non-finite', f'step {k} gave non-finite numbers: state kept, the arm '
                       'stands until the parameters give finite numbers again')
@@ -152,6 +150,8 @@ class Controller(SuiteNode):
                       f'{obs.f_limit:.4g} 1/s of the scheme: the arm jitters (runaway, '
                       'arm_selforg.core.stability)', 10.0)
         if any(wanted) or self.external:
+            rates = obs.joint_speeds if wanted[0] or self.external else None
+            hand = obs.hand if wanted[1] or wanted[2] else None
             self.out.publish(self._stamp(k), k, q, rates, hand, obs, state, self.params,
                              wanted)
         return True

@@ -62,11 +62,11 @@ def run_plant(params: Params, cfg: PlantConfig, steps: int, capacity: int = 0,
         arm.arm[:nq] = joints.coordinates(q)
         if keep_angles:
             angles[k] = arm.arm[:nq]
-        rates = arm.joint_speeds()
         obs = arm.advance(objects.tx, objects.ty, objects.vx, objects.vy)   # RK4 uses them
         if obs is None:
             failure = f'step {k}: the model gave non-finite numbers'
             break
+        rates = obs.joint_speeds                # at the step's start
         tracker.observe(obs.U, obs.f, obs.v_arm, obs.nearest, params.E_t, params.v_tar_max)
         runaway_at, beyond = runaway_step(runaway_at, beyond, k, obs.f, f_lim)
         command, clamped = joints.clamp(q, joints.velocities(rates), params.dt)
