@@ -102,6 +102,11 @@ def code_name(variant, arm=None) -> str:
     return family(variant, arm).suffix[2:]
 
 
+STEP_OBS = 6
+"""The scalars at the head of the ``step`` entry's obs (U, f, |v_arm|, nearest, following,
+limit contact); the hand (DIM) and the joint speeds (NQ) follow them."""
+
+
 class Kernels:
     """The entry points of one variant on one arm (see the module docstring), their layout
     and ``code`` (:func:`code_name`)."""
@@ -546,9 +551,9 @@ def _build(variant, arm) -> Kernels:
         kin = kinematics(q0, p)
         dq = arm_rates(q0, load_q(B, O_X + NQ, 1), 0.0, NO_FORCE, kin, p)
         for c in range(DIM):
-            obs[6 + c] = kin[c]
+            obs[STEP_OBS + c] = kin[c]
         for r in range(NQ):
-            obs[6 + DIM + r] = dq[r]
+            obs[STEP_OBS + DIM + r] = dq[r]
         step_one(B, n, method, k, noisy_x, noisy_v)
         U, f, speed, nearest = B[O_OBS], B[O_OBS + 1], B[O_OBS + 2], int(B[O_OBS + 3])
         follow = is_following(U, f, speed, p.E_t, p.v_tar_max)

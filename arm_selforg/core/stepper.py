@@ -12,7 +12,7 @@ import numpy as np
 
 from . import arms
 from .integrators import INTEGRATOR_CODE
-from .kernels import build
+from .kernels import STEP_OBS, build
 from .params import Params, kernel_vector
 from .stability import limit_of
 
@@ -49,7 +49,7 @@ class Stepper:
         """The joint positions then velocities (rad, rad/s)."""
         self.state = np.array(variant.initial_state(params), dtype=float)
         self.bias = np.zeros(n)
-        self._obs = np.zeros(6 + self.kind.DIM + self.kind.NQ)
+        self._obs = np.zeros(STEP_OBS + self.kind.DIM + self.kind.NQ)
         self.limit_steps = 0
         """Steps that started in a limit's zone (core/arms: the kind's contact)."""
         self._R = np.zeros(n)
@@ -118,11 +118,11 @@ class Stepper:
         if not ok:
             return None
         self.step += 1
-        obs, hand_at = self._obs.tolist(), 6 + self.kind.DIM
-        U, f, v_arm, nearest, follow, contact = obs[:6]
+        obs, hand_at = self._obs.tolist(), STEP_OBS + self.kind.DIM
+        U, f, v_arm, nearest, follow, contact = obs[:STEP_OBS]
         self.limit_steps += int(contact)
         return Observables(U, f, v_arm, int(nearest), bool(follow), tuple(self._R.tolist()),
-                           self.f_limit, tuple(obs[6:hand_at]), tuple(obs[hand_at:]))
+                           self.f_limit, tuple(obs[STEP_OBS:hand_at]), tuple(obs[hand_at:]))
 
 
 def _floats(x) -> np.ndarray:
