@@ -46,7 +46,8 @@ class Layout:
     (:mod:`.following`) are rows too, as floats (integers, exact below 2**53): TS, TC, TI,
     TG its N_STEPS, N_CLOSE, IN_EPISODE, GAP, GG its G, LS the LIMIT_STEPS; HD whether a
     step's criterion held, EV the episode event it made (1 start, -1 end, 0 none), ES the
-    event's step."""
+    event's step. OX1, OY1, OB1, T21, G1, PRE1 and D1 hold one object of every lane while
+    the gradient works on it (:mod:`.potential`: its loops then touch fixed rows only)."""
 
     def __init__(self, W: int, NP: int, NX: int, NQ: int, DIM: int):
         self.W = W
@@ -55,7 +56,9 @@ class Layout:
         pos = 0
         for name, rows in (('PB', NP), ('MOV', 1), ('FOL', 1), ('X', NX),
                            ('XS', NX), ('KIN', DIM + DIM * NQ), ('BEST', 1), ('ACC', 1),
-                           ('SUF', 1), ('GR', DIM), ('DU', NQ), ('K1', self.KR),
+                           ('SUF', 1), ('GR', DIM), ('DU', NQ), ('OX1', 1), ('OY1', 1),
+                           ('OB1', 1), ('T21', 1), ('G1', 1), ('PRE1', 1), ('D1', DIM),
+                           ('K1', self.KR),
                            ('K2', self.KR), ('K3', self.KR), ('K4', self.KR), ('OBS', 4),
                            ('FL', 1), ('RA', 1), ('RB', 1), ('CT', 1),
                            *((name, 1) for name in ('TS', 'TC', 'TI', 'TG', 'GG', 'LS', 'HD',

@@ -19,11 +19,18 @@ def gradient_block(fam, L, NQ: int, DIM: int, load_p, object_point, store_point)
     for the rows of ``L`` (a :class:`.layout.Layout`): for each lane, with the hand and its
     Jacobian in the KIN rows and n objects at rows OX, OY (their disc coordinates): U (J) into
     K's U row, dU/dq (J/rad, or J/m for a prismatic joint) into the DU rows, the nearest object
-    into K's nearest row; r - m_i stays in the D rows."""
+    into K's nearest row; r - m_i stays in the D rows.
+
+    Each object's lane loops read and write only rows at fixed offsets (the one-object rows
+    OX1 ... D1, copied from and to object i's rows before and after): a loop that stores at
+    ``i * W + j`` and loads elsewhere in the same buffer has a dependence LLVM cannot
+    resolve, and it stays scalar. With the copies the loops are SIMD code, the same
+    operations, the same bits (README "Tests and benchmarks")."""
     W = L.W
     PB, KIN, BEST, ACC, SUF, GR, DU, BIAS = L.PB, L.KIN, L.BEST, L.ACC, L.SUF, L.GR, L.DU, \
         L.BIAS
     T2, G, PRE, D, KU, KN = L.T2, L.G, L.PRE, L.D, L.KU, L.KN
+    OX1, OY1, OB1, T21, G1, PRE1, D1 = L.OX1, L.OY1, L.OB1, L.T21, L.G1, L.PRE1, L.D1
     NW = N_MAX * W              # from one axis of D to the next
 
     @fam.helper
@@ -33,23 +40,30 @@ def gradient_block(fam, L, NQ: int, DIM: int, load_p, object_point, store_point)
             B[K + KN * W + j] = 0.0
         for i in range(n):
             fi = float(i)
-            for j in range(W):
+            for j in range(W):      # object i's rows to the one-object rows
                 q = i * W + j
+                B[OX1 + j], B[OY1 + j], B[OB1 + j] = B[OX + q], B[OY + q], B[BIAS + q]
+            for j in range(W):
                 p = load_p(B, PB + j, W)
-                store_point(B, D + q, NW, object_point(B[OX + q], B[OY + q], p))
-                d = B[KIN + j] - B[D + q]          # r - m_i, axis by axis
-                B[D + q] = d
+                store_point(B, D1 + j, W, object_point(B[OX1 + j], B[OY1 + j], p))
+                d = B[KIN + j] - B[D1 + j]          # r - m_i, axis by axis
+                B[D1 + j] = d
                 d2 = d * d
                 for c in range(1, DIM):
-                    d = B[KIN + c * W + j] - B[D + c * NW + q]
-                    B[D + c * NW + q] = d
+                    d = B[KIN + c * W + j] - B[D1 + c * W + j]
+                    B[D1 + c * W + j] = d
                     d2 = d2 + d * d
                 B[BEST + j], B[K + KN * W + j] = closer(d2, B[BEST + j], fi,
                                                         B[K + KN * W + j])
-                t2, g = well(d2, B[BIAS + q], p.s_R, p.kappa_R)
+                t2, g = well(d2, B[OB1 + j], p.s_R, p.kappa_R)
                 acc = B[ACC + j]
-                B[T2 + q], B[G + q], B[PRE + q] = t2, g, acc
+                B[T21 + j], B[G1 + j], B[PRE1 + j] = t2, g, acc
                 B[ACC + j] = acc * t2
+            for j in range(W):
+                q = i * W + j
+                B[T2 + q], B[G + q], B[PRE + q] = B[T21 + j], B[G1 + j], B[PRE1 + j]
+                for c in range(DIM):
+                    B[D + c * NW + q] = B[D1 + c * W + j]
         for j in range(W):
             for c in range(DIM):
                 B[GR + c * W + j] = 0.0
@@ -57,10 +71,14 @@ def gradient_block(fam, L, NQ: int, DIM: int, load_p, object_point, store_point)
         for i in range(n - 1, -1, -1):
             for j in range(W):
                 q = i * W + j
-                w = gradient_weight(B[G + q], B[PRE + q], B[SUF + j])
+                B[T21 + j], B[G1 + j], B[PRE1 + j] = B[T2 + q], B[G + q], B[PRE + q]
                 for c in range(DIM):
-                    B[GR + c * W + j] = B[GR + c * W + j] + w * B[D + c * NW + q]
-                B[SUF + j] = B[SUF + j] * B[T2 + q]
+                    B[D1 + c * W + j] = B[D + c * NW + q]
+            for j in range(W):
+                w = gradient_weight(B[G1 + j], B[PRE1 + j], B[SUF + j])
+                for c in range(DIM):
+                    B[GR + c * W + j] = B[GR + c * W + j] + w * B[D1 + c * W + j]
+                B[SUF + j] = B[SUF + j] * B[T21 + j]
         for j in range(W):
             p = load_p(B, PB + j, W)
             B[K + KU * W + j] = potential(p.U_m, B[ACC + j])
