@@ -284,6 +284,20 @@ def test_statistics_smoke_test():
         assert all(r.n_episodes > 50 for r in runs)
 
 
+def test_a_parameter_file_is_read_again_after_each_change(tmp_path):
+    """Parses are kept per text, not per file: a file rewritten at once with a text of the
+    same length (same size, and a modification time that may not have moved) gives the new
+    values, and a caller's change to what it got does not reach the next reader."""
+    f = tmp_path / 'p.yaml'
+    for u_m in (10.0, 12.0, 10.0):
+        f.write_text(f'/**:\n  ros__parameters:\n    U_m: {u_m}\n')
+        got = read_parameter_file(str(f))
+        assert got == {'U_m': u_m}
+        got['U_m'] = -1.0
+        assert read_parameter_file(str(f)) == {'U_m': u_m}
+    assert command_line([str(f)]).params.U_m == 10.0
+
+
 def test_unreadable_parameter_file_is_a_parameter_error(tmp_path):
     binary = tmp_path / 'binary.yaml'
     binary.write_bytes(b'\xff\xfe\x00')

@@ -19,8 +19,10 @@ non-model parameters it was told about (node settings) and the notes (one line e
 """
 from __future__ import annotations
 
+import copy
 import re
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any, Mapping
 
 import yaml
@@ -101,17 +103,29 @@ def preset_file(variant: str) -> str:
 
 
 def read_parameter_file(path: str) -> dict:
-    """Merge every ``ros__parameters`` block of a ROS 2 parameter file ('/**' first)."""
+    """Merge every ``ros__parameters`` block of a ROS 2 parameter file ('/**' first). A text
+    is parsed once in a process (``preset`` reads model.yaml and a preset for every
+    parameter set: 6 ms of YAML each time); the file is read every time, and the caller gets
+    its own copy."""
     try:
-        with open(path, encoding='utf-8') as fh:
-            doc = load_yaml(fh)
+        with open(path, 'rb') as fh:
+            data = fh.read()
     except FileNotFoundError:
         raise ParameterError(f'parameter file {path!r} does not exist') from None
-    except UnicodeDecodeError:
-        raise ParameterError(f'parameter file {path!r} is not UTF-8 text') from None
     except OSError as exc:
         raise ParameterError(f'parameter file {path!r} cannot be read: '
                              f'{exc.strerror or exc}') from None
+    return copy.deepcopy(_parsed(path, data))
+
+
+@lru_cache(maxsize=64)
+def _parsed(path: str, data: bytes) -> dict:
+    """:func:`read_parameter_file`'s parse of the text ``data`` of ``path`` (errors are not
+    kept)."""
+    try:
+        doc = load_yaml(data.decode('utf-8'))
+    except UnicodeDecodeError:
+        raise ParameterError(f'parameter file {path!r} is not UTF-8 text') from None
     except DuplicateKey as exc:
         raise ParameterError(f'parameter file {path!r}: {exc}') from None
     except yaml.YAMLError as exc:
