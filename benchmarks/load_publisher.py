@@ -1,8 +1,10 @@
 """Publish the suite's topics at ``--rate`` Hz plus a synthetic JointState load at
 ``--load-rate`` Hz on ``load/joint_states`` for ``--duration`` s, then print the published
-counts as one JSON line. Waits (bounded) until every publisher has ``--wait-subs``
-subscriptions, so the counts can be compared with what a recorder wrote. ``--flat-out``
-publishes the load as fast as possible instead of at a rate."""
+counts as one JSON line. Paced runs publish exactly round(duration * rate) messages per topic,
+on schedule (catching up if late), so the counts do not depend on the machine's load. Waits
+(bounded) until every publisher has ``--wait-subs`` subscriptions, so the counts can be
+compared with what a recorder wrote. ``--flat-out`` publishes the load as fast as possible for
+``--duration`` s instead of at a rate."""
 from __future__ import annotations
 
 import argparse
@@ -56,13 +58,15 @@ def main(argv=None) -> int:
     js = JointState(name=list(T.JOINT_NAMES), position=[0.0, 1.0], velocity=[0.0, 0.0])
     big = JointState(name=[f'j{i}' for i in range(12)], position=[0.0] * 12,
                      velocity=[0.0] * 12, effort=[0.0] * 12)
+    k_end = round(a.duration * a.rate)            # suite messages per topic
+    n_end = None if a.flat_out else round(a.duration * a.load_rate)
     t0 = time.monotonic()
     k = n = 0
     while True:
         now = time.monotonic() - t0
-        if now >= a.duration:
+        if (now >= a.duration if n_end is None else k >= k_end and n >= n_end):
             break
-        while k / a.rate <= now:          # suite topics, catching up if late
+        while k < k_end and k / a.rate <= now:    # suite topics, catching up if late
             t = k / a.rate
             stamp = node.get_clock().now().to_msg()
             js.header.stamp = stamp
@@ -88,12 +92,13 @@ def main(argv=None) -> int:
                 load.publish(big)
                 n += 1
         else:
-            while n / a.load_rate <= now:
+            while n < n_end and n / a.load_rate <= now:
                 big.header.stamp = node.get_clock().now().to_msg()
                 load.publish(big)
                 n += 1
-            time.sleep(max(0.0, min((n / a.load_rate), (k / a.rate)) -
-                           (time.monotonic() - t0)))
+            due = [i / r for i, end, r in ((n, n_end, a.load_rate), (k, k_end, a.rate))
+                   if i < end]
+            time.sleep(max(0.0, min(due, default=0.0) - (time.monotonic() - t0)))
     counts[load.topic_name] = n
     elapsed = time.monotonic() - t0
     time.sleep(1.0)                       # reliable delivery of the tail
