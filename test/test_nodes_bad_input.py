@@ -106,7 +106,7 @@ def test_bad_targets_and_internals(ros_env, tmp_path):
     finally:
         codes = stop(controller, metrics)
         probe.close()
-    assert codes == [0, 0]
+    assert codes == [0, 0], [log_text(p)[-2000:] for p in (controller, metrics)]
     assert 'rejected messages' in log_text(metrics)    # the summary on shutdown
 
 
@@ -191,7 +191,7 @@ def test_bad_joint_states_and_clock_jumping_back(ros_env, tmp_path):
     finally:
         codes = stop(controller, targets)
         probe.close()
-    assert codes == [0, 0]
+    assert codes == [0, 0], [log_text(p)[-2000:] for p in (controller, targets)]
 
 
 def test_a_restarted_controller_is_a_new_segment_that_metrics_counts(ros_env, tmp_path):
@@ -231,7 +231,7 @@ def test_a_restarted_controller_is_a_new_segment_that_metrics_counts(ros_env, tm
     finally:
         codes = stop(controller, targets, metrics)
         probe.close()
-    assert codes == [0, 0, 0]
+    assert codes == [0, 0, 0], [log_text(p)[-2000:] for p in (controller, targets, metrics)]
     assert 'segments 2 (the controller restarted)' in log_text(metrics)   # its summary line
 
 
@@ -271,4 +271,4 @@ def test_a_targets_stamp_far_ahead_or_back_costs_one_message(ros_env, tmp_path, 
     finally:
         codes = stop(*procs)
         probe.close()
-    assert codes == [0, 0, 0]
+    assert codes == [0, 0, 0], [log_text(p)[-2000:] for p in procs]

@@ -66,7 +66,7 @@ def test_namespaced_suites_keep_their_own_clock_and_frames(ros_env, tmp_path):
     finally:
         codes = stop(*procs)
         probe.close()
-    assert codes == [0] * len(procs)
+    assert codes == [0] * len(procs), [log_text(p)[-2000:] for p in procs]
 
 
 def test_up_namespace_runs_two_suites_side_by_side(ros_env, tmp_path):

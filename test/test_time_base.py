@@ -91,7 +91,7 @@ def test_a_node_warns_when_its_given_use_sim_time_mixes_time_bases(ros_env, tmp_
     finally:
         codes = stop(*procs)
     assert said and late, [log_text(p)[-1500:] for p in procs]
-    assert codes == [0, 0]            # a warning: the nodes run as told
+    assert codes == [0, 0], [log_text(p)[-1500:] for p in procs]   # a warning: they run as told
 
 
 @pytest.mark.ros
@@ -109,6 +109,7 @@ def test_external_overlay_keeps_the_ros2_run_driver_on_wall_time(ros_env, tmp_pa
     finally:
         codes = stop(*procs)
         probe.close()
-    assert codes == [0] and value is False
+    assert codes == [0], log_text(procs[0])[-1500:]
+    assert value is False
     stamp = probe.messages(TOPIC_JOINT_STATES)[-1].header.stamp
     assert abs(stamp.sec - Clock().now().nanoseconds * 1e-9) < 60   # wall time, not 0
