@@ -306,9 +306,46 @@ def test_every_task_records_the_code_that_ran_it_and_a_foreign_one_is_refused(
         runner.close()
 
 
+def test_each_compiled_code_family_sends_its_other_packs_once_its_first_is_done():
+    """A cold numba cache compiles a family's kernels once: its first pack alone, the others
+    after it (sent together, every worker that took one compiled the same kernels)."""
+    import concurrent.futures as cf
+    from arm_selforg.experiments.machinery.executor import compile_order, pack
+    tasks = [t for v, seeds in (('ED', range(16)), ('TP', range(4)), ('ED', range(16, 20)))
+             for t in point_tasks(preset(v), 1000, list(seeds))]
+    packs = [[tasks[i] for i in p] for p in pack(tasks)]
+    variants = [p[0]['params']['variant'] for p in packs]
+    assert variants == ['ED', 'ED', 'ED', 'TP']          # ED: 8 + 8 + 4 seeds, TP: 4
+    after = compile_order(packs)
+    assert after == {0: [1, 2]}                          # TP's one pack waits for nothing
+
+    class Pool:                                          # completes each pack at once
+        def __init__(self):
+            self.sent, self.futures = [], {}
+
+        def submit(self, fn, job):
+            i = next(k for k, p in enumerate(packs) if p is job)
+            for lead, rest in after.items():             # a follower: its first is done
+                if i in rest:
+                    assert self.futures[lead].done()
+            fut = cf.Future()
+            fut.set_result([i])
+            self.sent.append(i)
+            self.futures[i] = fut
+            return fut
+    ex = LocalExecutor(2)
+    ex._pool = pool = Pool()
+    got = dict(ex.submit_all(packs, after))
+    assert got == {i: [i] for i in range(4)}
+    assert pool.sent == [0, 3, 1, 2]                     # every first pack before the rest
+    ex._pool = None
+
+
 def test_dask_cluster_gives_the_local_numbers(tmp_path):
     distributed = pytest.importorskip('distributed')
-    tasks = [point_tasks(preset(v), 20_000, [0, 1])[0] for v in ('ED', 'TP')]
+    # ED in two packs (16 seeds): the second is sent once the first is done (compile_order)
+    tasks = [t for v, seeds in (('ED', range(16)), ('TP', [0, 1]))
+             for t in point_tasks(preset(v), 20_000, list(seeds))]
     local = Runner(LocalExecutor(1), Cache(None), progress=False)
     try:
         ref = local.map(tasks)

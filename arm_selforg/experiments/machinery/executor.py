@@ -5,7 +5,10 @@ with an on-disk cache of finished tasks and a progress bar.
 whose result is in the cache is not computed again, so an interrupted sweep resumes where it
 stopped. Tasks that can share an ensemble (:func:`tasks.pack_key`) are sent together, up to
 :data:`PACK_ARMS` arms (one SIMD block), so that 2-seed tasks fill the engine's lanes; an arm's
-numbers do not depend on its neighbours, so packing changes only the speed.
+numbers do not depend on its neighbours, so packing changes only the speed. The first pack of
+each compiled-code family goes first and the family's other packs once it is done
+(:func:`compile_order`), so that a cold numba cache compiles each family once, not once in
+every worker that picks one of its packs up at the same time.
 
 Cache key: SHA-256 of the task (complete parameter dict, steps, seeds, options), of the *code
 version* -- the hash of the sources of ``arm_selforg/core`` (:data:`arm_selforg.core.jit.
@@ -134,13 +137,24 @@ class LocalExecutor:
                                                 initializer=_init_worker)
         return self._pool
 
-    def submit_all(self, packs: list[list[dict]]):
-        """Yield (index, results) as packs of tasks finish (:func:`tasks.compute_pack`)."""
+    def submit_all(self, packs: list[list[dict]], after: dict[int, list[int]] | None = None):
+        """Yield (index, results) as packs of tasks finish (:func:`tasks.compute_pack`); the
+        packs ``after[i]`` are sent once pack i is done (:func:`compile_order`)."""
         pool = self._get_pool()
-        futs = {pool.submit(task_module.compute_pack, t): i for i, t in enumerate(packs)}
+        futs: dict = {}
+
+        def send(i):
+            fut = pool.submit(task_module.compute_pack, packs[i])
+            futs[fut] = i
+            return fut
+        pending = {send(i) for i in first_sent(len(packs), after)}
         try:
-            for fut in cf.as_completed(futs):
-                yield futs[fut], fut.result()
+            while pending:
+                done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                for fut in done:
+                    i, res = futs[fut], fut.result()
+                    pending |= {send(j) for j in (after or {}).get(i, ())}
+                    yield i, res
         except BaseException:
             for fut in futs:
                 fut.cancel()
@@ -166,13 +180,23 @@ class DaskExecutor:
             raise ExecutorError(f'--scheduler {address}: cannot connect ({exc})') from None
         self.workers = workers or max(1, sum(self.client.nthreads().values()))
 
-    def submit_all(self, packs: list[list[dict]]):
+    def submit_all(self, packs: list[list[dict]], after: dict[int, list[int]] | None = None):
+        """As :meth:`LocalExecutor.submit_all`, on the cluster."""
         from distributed import as_completed
-        futs = [self.client.submit(task_module.compute_pack, t, pure=False) for t in packs]
-        index = {f.key: i for i, f in enumerate(futs)}
+        futs, index = [], {}
+
+        def send(i):
+            fut = self.client.submit(task_module.compute_pack, packs[i], pure=False)
+            futs.append(fut)
+            index[fut.key] = i
+            return fut
+        done = as_completed([send(i) for i in first_sent(len(packs), after)])
         try:
-            for fut in as_completed(futs):
-                yield index[fut.key], fut.result()
+            for fut in done:
+                i, res = index[fut.key], fut.result()
+                for j in (after or {}).get(i, ()):
+                    done.add(send(j))
+                yield i, res
         except BaseException:
             self.client.cancel(futs)
             raise
@@ -227,9 +251,9 @@ class Runner:
                                   '[{elapsed}<{remaining}]')
         t0 = time.perf_counter()
         packs = pack([tasks[i] for i in todo])
+        jobs = [[tasks[todo[i]] for i in p] for p in packs]
         try:
-            for j, res_list in self.executor.submit_all([[tasks[todo[i]] for i in p]
-                                                         for p in packs]):
+            for j, res_list in self.executor.submit_all(jobs, compile_order(jobs)):
                 for i, res in zip(packs[j], res_list):
                     i = todo[i]
                     self.cache.put(keys[i], res)
@@ -266,6 +290,30 @@ def pack(tasks: list[dict], arms: int = PACK_ARMS) -> list[list[int]]:
             packs.append([])
         packs[-1].append(i)
     return [p for packs in groups.values() for p in packs]
+
+
+def compile_order(packs: list[list[dict]]) -> dict[int, list[int]]:
+    """{index of the first pack of each compiled-code family (:func:`expected_code`): the
+    indices of the family's other packs}. An executor sends those once the first is done: it
+    compiles the family's kernels into numba's cache and the others load them. Sent all at
+    once, every worker that took one of a family's packs compiled the same kernels at the same
+    time (the ``arms`` experiment's 9 families, each on both workers of this 2-core machine).
+    With a warm cache the cost is idle workers while every queued pack waits for a first one
+    still running: at most one pack's time, and only with fewer families than workers or at
+    the end of the first packs."""
+    first: dict[str, int] = {}
+    after: dict[int, list[int]] = {}
+    for i, p in enumerate(packs):
+        lead = first.setdefault(expected_code(p[0]), i)
+        if lead != i:
+            after.setdefault(lead, []).append(i)
+    return after
+
+
+def first_sent(n: int, after: dict[int, list[int]] | None) -> list[int]:
+    """The packs of ``n`` that are not waiting for another (:func:`compile_order`)."""
+    held = {j for js in (after or {}).values() for j in js}
+    return [i for i in range(n) if i not in held]
 
 
 def make_executor(scheduler: str | None, workers: int | None):
