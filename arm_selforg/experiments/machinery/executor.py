@@ -141,6 +141,7 @@ class LocalExecutor:
         """Yield (index, results) as packs of tasks finish (:func:`tasks.compute_pack`); the
         packs ``after[i]`` are sent once pack i is done (:func:`compile_order`)."""
         pool = self._get_pool()
+        after = after or {}
         futs: dict = {}
 
         def send(i):
@@ -153,7 +154,7 @@ class LocalExecutor:
                 done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
                 for fut in done:
                     i, res = futs[fut], fut.result()
-                    pending |= {send(j) for j in (after or {}).get(i, ())}
+                    pending |= {send(j) for j in after.get(i, ())}
                     yield i, res
         except BaseException:
             for fut in futs:
@@ -183,6 +184,7 @@ class DaskExecutor:
     def submit_all(self, packs: list[list[dict]], after: dict[int, list[int]] | None = None):
         """As :meth:`LocalExecutor.submit_all`, on the cluster."""
         from distributed import as_completed
+        after = after or {}
         futs, index = [], {}
 
         def send(i):
@@ -194,7 +196,7 @@ class DaskExecutor:
         try:
             for fut in done:
                 i, res = index[fut.key], fut.result()
-                for j in (after or {}).get(i, ()):
+                for j in after.get(i, ()):
                     done.add(send(j))
                 yield i, res
         except BaseException:
