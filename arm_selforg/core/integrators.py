@@ -20,7 +20,7 @@ def integrator_block(fam, L, NX: int, I_DT: int, rates):
     of dt (the parameter row I_DT of each lane, s) with the scheme ``method`` (EULER, RK4),
     from K1 = the rates at X (computed by the caller)."""
     W = L.W
-    PB, X, XS, K1, K2, K3, K4 = L.PB, L.X, L.XS, L.K1, L.K2, L.K3, L.K4
+    PB, X, XS, K1, KS, KSUM = L.PB, L.X, L.XS, L.K1, L.KS, L.KSUM
     MX, MY, SX, SY, VX, VY = L.MX, L.MY, L.SX, L.SY, L.VX, L.VY
 
     @fam.helper
@@ -38,6 +38,10 @@ def integrator_block(fam, L, NX: int, I_DT: int, rates):
 
     @fam.helper
     def integrate(B, n, method):
+        """RK4's stages K2, K3, K4 each go to the KS rows in turn (one right-hand side
+        compiled for the three: a block's helpers are compiled per row offset, .jit.helper)
+        and are summed as they come, X + dt / 6 (((K1 + 2 K2) + 2 K3) + K4): the order of
+        the sum written out."""
         if method == EULER:
             for r in range(NX):
                 for j in range(W):
@@ -45,16 +49,19 @@ def integrator_block(fam, L, NX: int, I_DT: int, rates):
                         B[K1 + r * W + j]
             return
         stage(B, n, 0.5, K1)
-        rates(B, n, XS, SX, SY, K2, True)
-        stage(B, n, 0.5, K2)
-        rates(B, n, XS, SX, SY, K3, True)
-        stage(B, n, 1.0, K3)
-        rates(B, n, XS, SX, SY, K4, True)
+        rates(B, n, XS, SX, SY, KS, True)
+        for q in range(NX * W):
+            B[KSUM + q] = B[K1 + q] + 2.0 * B[KS + q]
+        stage(B, n, 0.5, KS)
+        rates(B, n, XS, SX, SY, KS, True)
+        for q in range(NX * W):
+            B[KSUM + q] = B[KSUM + q] + 2.0 * B[KS + q]
+        stage(B, n, 1.0, KS)
+        rates(B, n, XS, SX, SY, KS, True)
         for r in range(NX):
             for j in range(W):
                 q = r * W + j
                 w = B[PB + I_DT * W + j] / 6.0
-                B[X + q] = B[X + q] + w * (B[K1 + q] + 2.0 * B[K2 + q] + 2.0 * B[K3 + q] +
-                                           B[K4 + q])
+                B[X + q] = B[X + q] + w * (B[KSUM + q] + B[KS + q])
 
     return integrate

@@ -46,8 +46,10 @@ class Layout:
     (:mod:`.following`) are rows too, as floats (integers, exact below 2**53): TS, TC, TI,
     TG its N_STEPS, N_CLOSE, IN_EPISODE, GAP, GG its G, LS the LIMIT_STEPS; HD whether a
     step's criterion held, EV the episode event it made (1 start, -1 end, 0 none), ES the
-    event's step. OX1, OY1, OB1, T21, G1, PRE1 and D1 hold one object of every lane while
-    the gradient works on it (:mod:`.potential`: its loops then touch fixed rows only)."""
+    event's step. K1 holds a step's first stage of the rates, KS each later stage of RK4 in
+    turn and KSUM the sum K1 + 2 K2 + 2 K3 so far (:mod:`.integrators`). OX1, OY1, OB1,
+    T21, G1, PRE1 and D1 hold one object of every lane while the gradient works on it
+    (:mod:`.potential`: its loops then touch fixed rows only)."""
 
     def __init__(self, W: int, NP: int, NX: int, NQ: int, DIM: int):
         self.W = W
@@ -58,8 +60,8 @@ class Layout:
                            ('XS', NX), ('KIN', DIM + DIM * NQ), ('BEST', 1), ('ACC', 1),
                            ('SUF', 1), ('GR', DIM), ('DU', NQ), ('OX1', 1), ('OY1', 1),
                            ('OB1', 1), ('T21', 1), ('G1', 1), ('PRE1', 1), ('D1', DIM),
-                           ('K1', self.KR),
-                           ('K2', self.KR), ('K3', self.KR), ('K4', self.KR), ('OBS', 4),
+                           ('K1', self.KR), ('KS', self.KR), ('KSUM', NX),
+                           ('OBS', 4),
                            ('FL', 1), ('RA', 1), ('RB', 1), ('CT', 1),
                            *((name, 1) for name in ('TS', 'TC', 'TI', 'TG', 'GG', 'LS', 'HD',
                                                     'EV', 'ES')),
