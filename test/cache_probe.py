@@ -70,7 +70,7 @@ def main(argv) -> None:
         if '--unnamed' in argv:     # helpers named as before issue 19 (entries still apart)
             def unnamed(self, fn):
                 fn._family = self
-                return jit.helper(fn)
+                return jit.helper(fn, literals=self.literals)
             jit.Family.helper = unnamed
         bytecode.FunctionIdentity._unique_ids = itertools.repeat(UID)
     results, hits, misses = {}, 0, 0

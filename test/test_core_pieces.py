@@ -123,3 +123,35 @@ def test_the_integrators_converge_at_their_order(method, order):
         errors.append(math.hypot(x[0] - math.cos(2.0), x[1] + math.sin(2.0)))
     for a, b in zip(errors, errors[1:]):
         assert a / b == pytest.approx(2.0 ** order, rel=0.1), errors
+
+
+def _row_sum_literal(B, K):
+    return B[K] + B[K + 1]
+
+
+def _row_sum_plain(B, K):
+    return B[K] + B[K + 1]
+
+
+ROW_A, ROW_B = 0, 2
+"""Two row offsets: constants of the caller, typed as literals by numba."""
+
+
+def test_a_helper_compiles_once_per_constant_unless_told_not_to():
+    """jit.helper: called with two constant offsets, the default compiles twice (the
+    offsets as literals, what the 8-lane block loops need to vectorise), literals=False once
+    (int64): what halves the one-lane family's compiles. The sums agree."""
+    import numba
+
+    from arm_selforg.core.jit import helper
+    literal, plain = helper(_row_sum_literal), helper(_row_sum_plain, literals=False)
+
+    @numba.njit
+    def both(B):
+        return (literal(B, ROW_A) + literal(B, ROW_B), plain(B, ROW_A) + plain(B, ROW_B))
+
+    B = np.arange(1.0, 5.0)
+    assert both(B) == (10.0, 10.0)
+    assert len(literal.signatures) == 2
+    assert [str(t) for t in plain.signatures[0]] == ['array(float64, 1d, C)', 'int64']
+    assert len(plain.signatures) == 1

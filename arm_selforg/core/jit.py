@@ -20,6 +20,9 @@ label and the digest of its key in its symbol, so that two families never define
 with different code, whichever process compiled them and in whichever order
 (docs/CHOICES.md, "compiled closures"). The decorators refuse a closure without a family.
 
+``ARM_SELFORG_COMPILE_LOG=FILE`` appends a line to FILE for each function numba compiles (a
+cache miss) in any process that imports the core: where a cold run's time goes.
+
 ``NUMBA_DISABLE_JIT=1`` runs all of it as plain Python (the transcendentals of
 :mod:`.mathfn` included), bit for bit the same arithmetic except that subnormals are not
 flushed to zero there (no FTZ/DAZ), only slower; caching is then off.
@@ -30,8 +33,13 @@ import glob
 import hashlib
 import os
 import re
+import sys
+import threading
+import time
 
 import numba
+import numba.core.event
+from numba.core import types
 from numba.core.caching import FunctionCache, IndexDataCacheFile
 
 OPTIONS = dict(error_model='numpy')
@@ -130,12 +138,31 @@ def equation(fn):
     return numba.njit(inline='always', **OPTIONS)(fn)
 
 
-def helper(fn):
+def helper(fn=None, *, literals: bool = True):
     """Decorator: a compiled piece of a kernel's loops, compiled once and called (LLVM
     inlines the small ones); inlining these at numba's IR level multiplied compile times
-    by ten (each RK4 stage copies the right-hand side)."""
-    _refuse_unnamed(fn)
-    return numba.njit(**OPTIONS)(fn)
+    by ten (each RK4 stage copies the right-hand side).
+
+    ``literals``: numba compiles a helper once per constant value its callers pass (a
+    block's row offsets are constants of the closure, typed as literals): that is what lets
+    LLVM vectorise the loops over a block's lanes (the offsets of the rows it reads and
+    writes known, no alias checks: without them the block loop ran at a quarter of the
+    speed), at one compile per call site (the right-hand side four times, once per RK4
+    stage). ``literals=False`` types the calls with the constants' plain types (int64,
+    bool): one compile per argument types, for code without vector loops (a block of one
+    lane, where it runs as fast)."""
+    def wrap(f):
+        _refuse_unnamed(f)
+        disp = numba.njit(**OPTIONS)(f)
+        if not literals and not DISABLED:
+            typed = disp.get_call_template
+
+            def get_call_template(args, kws):
+                return typed(tuple(types.unliteral(a) for a in args),
+                             {k: types.unliteral(v) for k, v in kws.items()})
+            disp.get_call_template = get_call_template
+        return disp
+    return wrap(fn) if fn is not None else wrap
 
 
 def entry(fn=None, *, parallel: bool = False, key: str = CORE_KEY):
@@ -163,10 +190,11 @@ class Family:
     equations). So every closure of a family gets ``__<label>_<digest of key>`` appended to
     its qualified name before it is compiled: a symbol is then unique to the code it holds
     whenever ``key`` is (``Variant.key``: the core's source and the variant module's).
-    The decorators mirror the module's: ``fam.equation``, ``fam.helper``, ``fam.entry``."""
+    The decorators mirror the module's: ``fam.equation``, ``fam.helper``, ``fam.entry``;
+    ``literals`` is the family's helpers' (:func:`helper`)."""
 
-    def __init__(self, label: str, key: str):
-        self.key = key
+    def __init__(self, label: str, key: str, literals: bool = True):
+        self.key, self.literals = key, literals
         self.mark = digest(key)
         self.suffix = f"__{re.sub(r'[^0-9A-Za-z]', '_', label)}_{self.mark}"
 
@@ -182,9 +210,46 @@ class Family:
         return equation(self.name(fn))
 
     def helper(self, fn):
-        return helper(self.name(fn))
+        return helper(self.name(fn), literals=self.literals)
 
     def entry(self, fn=None, *, parallel: bool = False):
         def wrap(f):
             return entry(self.name(f), parallel=parallel, key=self.key)
         return wrap(fn) if fn is not None else wrap
+
+
+class CompileLog(numba.core.event.Listener):
+    """Appends one tab-separated line per function numba compiles to ``path``: the wall time
+    at its end (s since the epoch), the process id, its compile time (s, including the
+    functions it compiled on the way), its nesting depth (0: compiled for a call from Python),
+    its qualified name and the process's command. One write per line to a file opened for
+    appending, so that the processes of a run can share one file."""
+
+    def __init__(self, path: str):
+        self.path = path
+        self._open = threading.local()
+        self.command = ' '.join(os.path.basename(a) for a in sys.argv[:3])[:120]
+
+    def on_start(self, event):
+        stack = self._open.__dict__.setdefault('stack', [])
+        stack.append(time.perf_counter())
+
+    def on_end(self, event):
+        stack = self._open.__dict__.setdefault('stack', [])
+        if not stack:
+            return
+        seconds = time.perf_counter() - stack.pop()
+        name = getattr(getattr(event.data.get('dispatcher'), 'py_func', None), '__qualname__',
+                       '?')
+        line = f'{time.time():.3f}\t{os.getpid()}\t{seconds:.2f}\t{len(stack)}\t{name}\t' \
+               f'{self.command}\n'
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            os.write(fd, line.encode())
+        finally:
+            os.close(fd)
+
+
+if os.environ.get('ARM_SELFORG_COMPILE_LOG') and not DISABLED:
+    numba.core.event.register('numba:compile',
+                              CompileLog(os.environ['ARM_SELFORG_COMPILE_LOG']))

@@ -173,8 +173,9 @@ def _build(variant, arm) -> Kernels:
 
     def blocks(W: int):
         """The loops over a block of W lanes, compiled into their own family (a width's
-        closures are other code than another width's)."""
-        sub = Family(f'{variant.name}_{arm.name}_w{W}', fam.key)
+        closures are other code than another width's); a block of one lane has no vector
+        loops, so its helpers are compiled once per argument types (:func:`.jit.helper`)."""
+        sub = Family(f'{variant.name}_{arm.name}_w{W}', fam.key, literals=W > 1)
         L = Layout(W, NP, NX, NQ, DIM)
         PB, MOV, FOL, X, KIN, DU, K1, OBS, FL, RA, RB, CT = (
             L.PB, L.MOV, L.FOL, L.X, L.KIN, L.DU, L.K1, L.OBS, L.FL, L.RA, L.RB, L.CT)
