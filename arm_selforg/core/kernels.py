@@ -510,8 +510,9 @@ def _build(variant, arm) -> Kernels:
         """The arms one by one, spread over the cores (numba's parallel loop; for a single
         arm too: its outlined body, whose arrays numba marks as not aliased, runs faster
         than the same loop on the calling thread, benchmarks/bench_core.py)."""
-        for k in prange(arm_.shape[0]):
+        for i in prange(arm_.shape[0]):
             csr = flush_subnormals_on()      # on the thread that runs the arm
+            k = np.int64(i)     # the parallel body types i as uint64: one compile of both
             advance_one(k, 1, target, done, motion, method, P, arm_, S, tx, ty, vx, vy, left,
                         bias, weights, rand, cursor, stats, counts, episodes, hist, trace,
                         every)
