@@ -173,3 +173,21 @@ def test_the_compile_log_names_what_a_cold_process_compiles_and_a_warm_one_does_
     assert set(top) == {'flush_subnormals_on', 'restore'}, rows
     assert all(s > 0 for s in top.values())
     assert len({r[1] for r in rows}) == 1, 'the second process compiled nothing'
+
+
+def test_processes_that_want_one_entry_at_once_compile_it_once(tmp_path):
+    """An entry's compile holds its lock file (core/jit.py: _compiled_once): two processes
+    started together on an empty cache both want ED's right-hand side; one compiles it, the
+    other waits and loads it from the cache, and both give the same bits."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'cache'))
+    env.pop('NUMBA_DISABLE_JIT', None)
+    procs = [subprocess.Popen([sys.executable, PROBE, 'run', 'rhs', 'ED'], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    outs = []
+    for p in procs:
+        out, err = p.communicate(timeout=900)
+        assert p.returncode == 0, err[-3000:]
+        outs.append(json.loads(out.strip().splitlines()[-1]))
+    assert sorted(o['cache_misses'] for o in outs) == [0, 1], outs
+    assert outs[0]['results'] == outs[1]['results']

@@ -29,6 +29,7 @@ flushed to zero there (no FTZ/DAZ), only slower; caching is then off.
 """
 from __future__ import annotations
 
+import fcntl
 import glob
 import hashlib
 import os
@@ -41,6 +42,7 @@ import numba
 import numba.core.event
 from numba.core import types
 from numba.core.caching import FunctionCache, IndexDataCacheFile
+from numba.core.compiler_lock import global_compiler_lock
 
 OPTIONS = dict(error_model='numpy')
 """IEEE semantics for division (inf/nan instead of ZeroDivisionError checks), as numpy."""
@@ -88,6 +90,7 @@ class _KeyedCache(FunctionCache):
         self._cache_file = IndexDataCacheFile(cache_path=self._cache_path,
                                               filename_base=f'{self._prefix}-{self._digest}',
                                               source_stamp=key)
+        self.lock_path = os.path.join(self._cache_path, f'{self._prefix}-{self._digest}.lock')
 
     def _index_key(self, sig, codegen):
         return (sig, codegen.magic_tuple(), self._key)
@@ -174,8 +177,30 @@ def entry(fn=None, *, parallel: bool = False, key: str = CORE_KEY):
         if not DISABLED:
             fam = getattr(f, '_family', None)
             disp._cache = _KeyedCache(disp.py_func, key, fam.mark if fam else '')
+            disp.compile = _compiled_once(disp.compile, disp._cache.lock_path)
         return disp
     return wrap(fn) if fn is not None else wrap
+
+
+def _compiled_once(compile_, lock_path: str):
+    """An entry's ``compile`` run holding ``lock_path`` (an exclusive ``flock``, which the
+    system releases when a process dies): of the processes that share a cache and want the
+    entry at once, one compiles it and the others wait, then load it from the cache (numba's
+    compile looks there first). Taken inside numba's compiler lock (re-entrant), so that a
+    thread never holds the file while it waits for numba's lock; entries call entries only
+    down the call graph, so two processes never wait for each other's files."""
+    def compile(sig):
+        with global_compiler_lock:
+            try:
+                fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError:         # a cache folder we cannot write: compile unlocked
+                return compile_(sig)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+                return compile_(sig)
+            finally:
+                os.close(fd)
+    return compile
 
 
 class Family:

@@ -30,8 +30,11 @@ def cache_dir() -> str:
 
 
 def cache_files(folder: str) -> list[str]:
-    """The cache's files (``.nbi`` indexes, ``.nbc`` libraries) in ``folder``."""
-    return sorted(glob.glob(os.path.join(glob.escape(folder), '*.nb[ic]')))
+    """The cache's files in ``folder``: ``.nbi`` indexes, ``.nbc`` libraries and the empty
+    ``.lock`` files an entry's compile holds (:mod:`.jit`)."""
+    folder = glob.escape(folder)
+    return sorted(glob.glob(os.path.join(folder, '*.nb[ic]')) +
+                  glob.glob(os.path.join(folder, '*.lock')))
 
 
 def clear(folder: str) -> tuple[int, int]:
