@@ -157,20 +157,22 @@ def test_the_cache_command_checks_and_clears(filled, tmp_path):
 
 def test_the_compile_log_names_what_a_cold_process_compiles_and_a_warm_one_does_not(tmp_path):
     """ARM_SELFORG_COMPILE_LOG: a process with an empty cache logs each entry it compiles
-    (depth 0, its seconds); a second one on the filled cache loads it and logs nothing."""
+    (depth 0, its seconds); a second one on the filled cache loads them and logs nothing,
+    the equation called from Python (``sqrt``, cached on disk as the entries are) too."""
     log = tmp_path / 'compile.log'
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'cache'),
                ARM_SELFORG_COMPILE_LOG=str(log))
     env.pop('NUMBA_DISABLE_JIT', None)
-    code = ('from arm_selforg.core.mathfn import flush_subnormals_on, restore\n'
-            'restore(flush_subnormals_on())\n')
+    code = ('from arm_selforg.core.mathfn import flush_subnormals_on, restore, sqrt\n'
+            'restore(flush_subnormals_on())\n'
+            'assert sqrt(2.25) == 1.5\n')
     for _ in range(2):
         res = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
                              text=True, timeout=300)
         assert res.returncode == 0, res.stderr[-3000:]
     rows = [line.split('\t') for line in log.read_text().splitlines()]
     top = {r[4]: float(r[2]) for r in rows if r[3] == '0'}
-    assert set(top) == {'flush_subnormals_on', 'restore'}, rows
+    assert set(top) == {'flush_subnormals_on', 'restore', 'sqrt'}, rows
     assert all(s > 0 for s in top.values())
     assert len({r[1] for r in rows}) == 1, 'the second process compiled nothing'
 

@@ -135,10 +135,19 @@ def _refuse_unnamed(fn):
             'template would share a symbol in the cache)')
 
 
-def equation(fn):
-    """Decorator: a scalar equation, inlined into its callers (numba IR)."""
+def equation(fn, *, key: str | None = None):
+    """Decorator: a scalar equation, inlined into its callers (numba IR). Called from Python
+    (a node's checks at start, a test) it is compiled on its own: when its source is a file
+    of the core, cached on disk under ``key`` (a family's; default the core's hash), so that
+    a process loads it instead of compiling it (0.5-1 s each). Not cached: one made by exec
+    (numba caches only functions of a file) or defined outside the core (a variant outside
+    the package: its file is not in the core's hash)."""
     _refuse_unnamed(fn)
-    return numba.njit(inline='always', **OPTIONS)(fn)
+    disp = numba.njit(inline='always', **OPTIONS)(fn)
+    path = fn.__code__.co_filename
+    if os.path.isfile(path) and os.path.abspath(path).startswith(CORE_DIR + os.sep):
+        _on_disk(disp, key or CORE_KEY)
+    return disp
 
 
 def helper(fn=None, *, literals: bool = True):
@@ -173,13 +182,18 @@ def entry(fn=None, *, parallel: bool = False, key: str = CORE_KEY):
     releases the GIL, so serial entries can run side by side in Python threads."""
     def wrap(f):
         _refuse_unnamed(f)
-        disp = numba.njit(parallel=parallel, nogil=True, **OPTIONS)(f)
-        if not DISABLED:
-            fam = getattr(f, '_family', None)
-            disp._cache = _KeyedCache(disp.py_func, key, fam.mark if fam else '')
-            disp.compile = _compiled_once(disp.compile, disp._cache.lock_path)
-        return disp
+        return _on_disk(numba.njit(parallel=parallel, nogil=True, **OPTIONS)(f), key)
     return wrap(fn) if fn is not None else wrap
+
+
+def _on_disk(disp, key: str):
+    """``disp`` cached under ``key`` (:class:`_KeyedCache`), its compile run holding the
+    lock of :func:`_compiled_once`."""
+    if not DISABLED:
+        fam = getattr(disp.py_func, '_family', None)
+        disp._cache = _KeyedCache(disp.py_func, key, fam.mark if fam else '')
+        disp.compile = _compiled_once(disp.compile, disp._cache.lock_path)
+    return disp
 
 
 def _compiled_once(compile_, lock_path: str):
@@ -232,7 +246,7 @@ class Family:
         return fn
 
     def equation(self, fn):
-        return equation(self.name(fn))
+        return equation(self.name(fn), key=self.key)
 
     def helper(self, fn):
         return helper(self.name(fn), literals=self.literals)
