@@ -150,7 +150,7 @@ def equation(fn, *, key: str | None = None):
     return disp
 
 
-def helper(fn=None, *, literals: bool = True):
+def helper(fn, *, literals: bool = True):
     """Decorator: a compiled piece of a kernel's loops, compiled once and called (LLVM
     inlines the small ones); inlining these at numba's IR level multiplied compile times
     by ten (each RK4 stage copies the right-hand side).
@@ -159,22 +159,20 @@ def helper(fn=None, *, literals: bool = True):
     block's row offsets are constants of the closure, typed as literals): that is what lets
     LLVM vectorise the loops over a block's lanes (the offsets of the rows it reads and
     writes known, no alias checks: without them the block loop ran at a quarter of the
-    speed), at one compile per call site (the right-hand side four times, once per RK4
-    stage). ``literals=False`` types the calls with the constants' plain types (int64,
-    bool): one compile per argument types, for code without vector loops (a block of one
-    lane, where it runs as fast)."""
-    def wrap(f):
-        _refuse_unnamed(f)
-        disp = numba.njit(**OPTIONS)(f)
-        if not literals and not DISABLED:
-            typed = disp.get_call_template
+    speed), at one compile per distinct set of constants (so RK4's later stages share one
+    row set, :mod:`.integrators`). ``literals=False`` types the calls with the constants'
+    plain types (int64, bool): one compile per argument types, for code without vector
+    loops (a block of one lane, where it runs as fast)."""
+    _refuse_unnamed(fn)
+    disp = numba.njit(**OPTIONS)(fn)
+    if not literals and not DISABLED:
+        typed = disp.get_call_template
 
-            def get_call_template(args, kws):
-                return typed(tuple(types.unliteral(a) for a in args),
-                             {k: types.unliteral(v) for k, v in kws.items()})
-            disp.get_call_template = get_call_template
-        return disp
-    return wrap(fn) if fn is not None else wrap
+        def get_call_template(args, kws):
+            return typed(tuple(types.unliteral(a) for a in args),
+                         {k: types.unliteral(v) for k, v in kws.items()})
+        disp.get_call_template = get_call_template
+    return disp
 
 
 def entry(fn=None, *, parallel: bool = False, key: str = CORE_KEY):
@@ -197,12 +195,13 @@ def _on_disk(disp, key: str):
 
 
 def _compiled_once(compile_, lock_path: str):
-    """An entry's ``compile`` run holding ``lock_path`` (an exclusive ``flock``, which the
-    system releases when a process dies): of the processes that share a cache and want the
-    entry at once, one compiles it and the others wait, then load it from the cache (numba's
-    compile looks there first). Taken inside numba's compiler lock (re-entrant), so that a
-    thread never holds the file while it waits for numba's lock; entries call entries only
-    down the call graph, so two processes never wait for each other's files."""
+    """A cached function's ``compile`` run holding ``lock_path`` (an exclusive ``flock``,
+    which the system releases when a process dies): of the processes that share a cache and
+    want the function at once, one compiles it and the others wait, then load it from the
+    cache (numba's compile looks there first). Taken inside numba's compiler lock
+    (re-entrant), so that a thread never holds the file while it waits for numba's lock;
+    entries call entries only down the call graph, so two processes never wait for each
+    other's files."""
     def compile(sig):
         with global_compiler_lock:
             try:
@@ -266,15 +265,15 @@ class CompileLog(numba.core.event.Listener):
 
     def __init__(self, path: str):
         self.path = path
-        self._open = threading.local()
+        self._starts = threading.local()
         self.command = ' '.join(os.path.basename(a) for a in sys.argv[:3])[:120]
 
     def on_start(self, event):
-        stack = self._open.__dict__.setdefault('stack', [])
+        stack = self._starts.__dict__.setdefault('stack', [])
         stack.append(time.perf_counter())
 
     def on_end(self, event):
-        stack = self._open.__dict__.setdefault('stack', [])
+        stack = self._starts.__dict__.setdefault('stack', [])
         if not stack:
             return
         seconds = time.perf_counter() - stack.pop()
