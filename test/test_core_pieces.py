@@ -140,7 +140,7 @@ ROW_A, ROW_B = 0, 2
 def test_a_helper_compiles_once_per_constant_unless_told_not_to():
     """jit.helper: called with two constant offsets, the default compiles twice (the
     offsets as literals, what the 8-lane block loops need to vectorise), literals=False once
-    (int64): what halves the one-lane family's compiles. The sums agree."""
+    (int64): what the one-lane family takes (its compiles cut to 0.6x). The sums agree."""
     import numba
 
     from arm_selforg.core.jit import helper
