@@ -55,12 +55,11 @@ def _orders(cache: str, orders) -> list[dict]:
         return list(pool.map(lambda o: _probe(cache, 'run', 'rhs', *o), orders))
 
 
-def _folder(cache: str) -> str:
-    """The one folder of the cache that holds files: the core's (numba makes a folder per
-    source folder with an entry, also for core/arms, where the probe compiles nothing)."""
-    (sub,) = [os.path.join(cache, d) for d in os.listdir(cache)
-              if os.listdir(os.path.join(cache, d))]
-    return sub
+def _folders(cache: str) -> list[str]:
+    """The folders of the cache that hold files (numba keeps a function's cache by the folder
+    of its source: core, core/arms, core/variants)."""
+    return sorted(os.path.join(cache, d) for d in os.listdir(cache)
+                  if os.listdir(os.path.join(cache, d)))
 
 
 @pytest.fixture(scope='module')
@@ -82,17 +81,17 @@ def test_every_order_of_the_variants_in_one_process_gives_each_alone_bits(filled
 
 def test_no_symbol_of_the_filled_cache_is_defined_from_two_sources(filled):
     cache, _ = filled
-    folder = _folder(cache)
-    libs = jitcache.libraries(folder)
+    folders = _folders(cache)
+    libs = jitcache.libraries(*folders)
     closures = {lib.key for lib in libs for s in lib.symbols if jitcache.from_template(s)}
     assert len(closures) == len(VARIANTS), 'each variant\'s library holds its closures'
-    assert jitcache.conflicts(folder) == {}
+    assert jitcache.conflicts(*folders) == {}
 
 
 def test_the_helpers_named_as_before_the_fix_fail_both_checks(tmp_path):
     cache = str(tmp_path / 'numba_cache')
     alone = _fill(cache, ('ED', 'TP'), '--unnamed')
-    assert jitcache.conflicts(_folder(cache)), 'the check must see the shared symbols'
+    assert jitcache.conflicts(*_folders(cache)), 'the check must see the shared symbols'
     wrong = []
     for order, out in zip([('ED', 'TP'), ('TP', 'ED')],
                           _orders(cache, [('ED', 'TP'), ('TP', 'ED')])):
@@ -111,8 +110,7 @@ def test_robots_and_variants_from_one_cache_keep_their_own_code(tmp_path):
         outs = list(pool.map(lambda v: _probe(cache, 'fill', 'rhs', v), names))
     alone = {k: v for o in outs for k, v in o['results'].items()}
     assert len(set(map(tuple, alone.values()))) == 3
-    for folder in (os.path.join(cache, d) for d in os.listdir(cache)):
-        assert jitcache.conflicts(folder) == {}, folder
+    assert jitcache.conflicts(*_folders(cache)) == {}
     for order in (names, names[::-1]):
         out = _probe(cache, 'run', 'rhs', *order)
         assert out['cache_misses'] == 0 and out['cache_hits'] == len(names), order
@@ -137,22 +135,25 @@ def test_the_cache_command_checks_and_clears(filled, tmp_path):
     cache, _ = filled
     copy = tmp_path / 'copy'
     copy.mkdir()
-    folder = _folder(cache)
-    sub = copy / os.path.basename(folder)
-    sub.mkdir()
-    for name in os.listdir(folder):
-        with open(os.path.join(folder, name), 'rb') as src, open(sub / name, 'wb') as dst:
-            dst.write(src.read())
-    (sub / 'keep.txt').write_text('not ours')
+    subs = []
+    for folder in _folders(cache):
+        sub = copy / os.path.basename(folder)
+        sub.mkdir()
+        for name in os.listdir(folder):
+            with open(os.path.join(folder, name), 'rb') as src, open(sub / name, 'wb') as dst:
+                dst.write(src.read())
+        (sub / 'keep.txt').write_text('not ours')
+        subs.append(sub)
+    assert len(subs) > 1, 'the equations of core/variants are cached in their own folder'
     env = dict(os.environ, NUMBA_CACHE_DIR=str(copy))
     cmd = [sys.executable, '-m', 'arm_selforg', 'cache']
     res = subprocess.run(cmd + ['--check'], env=env, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
-    n_libraries = sum(name.endswith('.nbc') for name in os.listdir(sub))
+    n_libraries = sum(name.endswith('.nbc') for sub in subs for name in os.listdir(sub))
     assert f'{n_libraries} libraries' in res.stdout and 'check: 0 conflicting' in res.stdout
     res = subprocess.run(cmd + ['--clear'], env=env, capture_output=True, text=True)
     assert res.returncode == 0 and 'cleared:' in res.stdout
-    assert sorted(os.listdir(sub)) == ['keep.txt']
+    assert all(sorted(os.listdir(sub)) == ['keep.txt'] for sub in subs)
 
 
 def test_the_compile_log_names_what_a_cold_process_compiles_and_a_warm_one_does_not(tmp_path):

@@ -18,22 +18,22 @@ def run(args) -> int:
     from ..cli import UserError
     from ..core import jitcache
     try:
-        folder = jitcache.cache_dir()
+        folders = jitcache.cache_dirs()
     except RuntimeError as exc:
         raise UserError(str(exc)) from None
-    files = jitcache.cache_files(folder)
+    files = jitcache.cache_files(*folders)
     size = sum(os.path.getsize(f) for f in files if os.path.exists(f))
-    print(f'compiled cache: {folder}: {sum(f.endswith(".nbc") for f in files)} libraries, '
-          f'{size / 1e6:.1f} MB')
+    print(f'compiled cache: {", ".join(folders)}: {sum(f.endswith(".nbc") for f in files)} '
+          f'libraries, {size / 1e6:.1f} MB')
     status = 0
     if args.check:
-        bad = jitcache.conflicts(folder)
+        bad = jitcache.conflicts(*folders)
         for symbol, where in bad.items():
             print(f'conflict: {symbol} defined from different sources in {", ".join(where)}')
         print(f'check: {len(bad)} conflicting symbols in '
-              f'{len(jitcache.libraries(folder))} libraries')
+              f'{len(jitcache.libraries(*folders))} libraries')
         status = 1 if bad else 0
     if args.clear:
-        count, removed = jitcache.clear(folder)
+        count, removed = jitcache.clear(*folders)
         print(f'cleared: {count} files ({removed / 1e6:.1f} MB) removed')
     return status

@@ -10,8 +10,8 @@ Two implementations of the same equations: :func:`fk_jacobian`, numpy over a bat
 configurations (the baseline and the reference for the tests), and :func:`kinematics_source` /
 :func:`compiled_kinematics`, one straight-line scalar function ``kin(q)`` generated per chain
 with its constants as float literals and every multiplication by an exact 0 or 1 left out,
-compiled as an :func:`.jit.equation` of a :class:`.jit.Family` (inlined into the caller's
-loop, the suite's own :func:`.mathfn.sincos`). :func:`reach` bounds |r - base| from the chain's
+compiled as a :func:`.jit.helper` of a :class:`.jit.Family` (with the suite's own
+:func:`.mathfn.sincos`). :func:`reach` bounds |r - base| from the chain's
 constants, :func:`reachable` tells by numerical inverse kinematics whether the hand can get to
 given points within the joint limits.
 """
@@ -215,8 +215,8 @@ def kinematics_source(chain: Chain, name: str = 'kin') -> str:
 def compiled_kinematics(chain: Chain, family):
     """``kin(q)`` of :func:`kinematics_source` compiled as a helper of ``family`` (a
     :class:`.jit.Family` whose key covers ``chain.key``; callable from Python too). A helper,
-    not an equation: inlining its straight-line code at numba's IR level into every caller
-    (the right-hand side, the trace, the distances) took most of a chain's compile time."""
+    not an equation: inlining its straight-line code into every caller (the right-hand side,
+    the trace, the distances) took most of a chain's compile time."""
     from .mathfn import sincos
     src = kinematics_source(chain)
     scope = {'sincos': sincos, '__name__': __name__}

@@ -2,10 +2,10 @@
 
 Three kinds of compiled functions:
 
-* :func:`equation` -- a small scalar function (one equation of the paper). Inlined into every
-  caller at numba's IR level, so the readable per-arm loop and the SIMD loop over the lanes of
-  a block run the very same operations; never called from Python in the hot path, never cached
-  on its own.
+* :func:`equation` -- a small scalar function (one equation of the paper). Compiled once per
+  argument types and inlined into every caller by LLVM (numba's ``forceinline``: LLVM's
+  ``alwaysinline``), so the readable per-arm loop and the SIMD loop over the lanes of a block
+  run the very same operations; never called from Python in the hot path.
 * :func:`helper` -- a piece of a kernel's loops (a stage, a step of one arm): compiled once
   per kernel and called;
 * :func:`entry` -- a loop called from Python (a kernel, a single step for the nodes). Cached
@@ -136,14 +136,19 @@ def _refuse_unnamed(fn):
 
 
 def equation(fn, *, key: str | None = None):
-    """Decorator: a scalar equation, inlined into its callers (numba IR). Called from Python
-    (a node's checks at start, a test) it is compiled on its own: when its source is a file
-    of the core, cached on disk under ``key`` (a family's; default the core's hash), so that
-    a process loads it instead of compiling it (0.5-1 s each). Not cached: one made by exec
-    (numba caches only functions of a file) or defined outside the core (a variant outside
-    the package: its file is not in the core's hash)."""
+    """Decorator: a scalar equation, compiled once per argument types (constants typed as
+    plain int64/bool, as :func:`helper` with ``literals=False``) and always inlined into its
+    callers by LLVM, which then vectorises the lane loops around it as if it were written
+    there. numba's own inlining (``inline='always'``) copies and retypes the equation's IR at
+    every call site: a kernel family took a third longer to compile (docs/CHOICES.md,
+    "compiled kernel"). Called from Python (a node's checks at start, a test) it is compiled
+    on its own: when its source is a file of the core, cached on disk under ``key`` (a
+    family's; default the core's hash), so that a process loads it instead of compiling it
+    (0.5-1 s each). Not cached: one made by exec (numba caches only functions of a file) or
+    defined outside the core (a variant outside the package: its file is not in the core's
+    hash)."""
     _refuse_unnamed(fn)
-    disp = numba.njit(inline='always', **OPTIONS)(fn)
+    disp = _unliteral(numba.njit(forceinline=True, **OPTIONS)(fn))
     path = fn.__code__.co_filename
     if os.path.isfile(path) and os.path.abspath(path).startswith(CORE_DIR + os.sep):
         _on_disk(disp, key or CORE_KEY)
@@ -165,7 +170,13 @@ def helper(fn, *, literals: bool = True):
     loops (a block of one lane, where it runs as fast)."""
     _refuse_unnamed(fn)
     disp = numba.njit(**OPTIONS)(fn)
-    if not literals and not DISABLED:
+    return disp if literals else _unliteral(disp)
+
+
+def _unliteral(disp):
+    """``disp`` typed at its calls with the plain types of constant arguments (int64, bool),
+    not their values: one compile per argument types."""
+    if not DISABLED:
         typed = disp.get_call_template
 
         def get_call_template(args, kws):

@@ -1,7 +1,9 @@
 """The compiled cache on disk: where it is, what it holds, a check of its symbols, clearing it.
 
-Each cached entry point is one numba library (``<entry>-<key digest>.<n>.nbc`` beside its
-``.nbi`` index) holding the object code of the entry and of every compiled function it calls,
+Each cached entry point and equation (:mod:`.jit`) is one numba library
+(``<function>-<key digest>.<n>.nbc`` beside its ``.nbi`` index, in the cache folder of its
+source folder: :func:`cache_dirs`) holding the object code of the function and of every
+compiled function it calls,
 with the LLVM bitcode numba keeps for linking. Loaded into one process, libraries that define
 one symbol share one definition: the JIT links every call to the first one loaded. That is
 harmless only when the symbol names one code (docs/CHOICES.md, "compiled closures"), which
@@ -29,18 +31,38 @@ def cache_dir() -> str:
     return path
 
 
-def cache_files(folder: str) -> list[str]:
-    """The cache's files in ``folder``: ``.nbi`` indexes, ``.nbc`` libraries and the empty
+def cache_dirs() -> list[str]:
+    """The folders numba writes the core's compiled code to, one per source folder of the
+    core (``core``, ``core/arms``, ``core/variants``: numba keeps a function's cache by the
+    folder of its file), as :func:`cache_dir` is the core's."""
+    from . import jit
+    from .mathfn import restore
+    cache_dir()                                         # the error when there is none
+    locator = type(restore._cache._impl.locator)
+    out = []
+    for folder, dirs, files in sorted(os.walk(jit.CORE_DIR)):
+        dirs[:] = [d for d in dirs if d != '__pycache__']
+        if any(f.endswith('.py') for f in files):
+            path = locator(restore.py_func, os.path.join(folder, '__init__.py'))
+            out.append(path.get_cache_path())
+    return out
+
+
+def cache_files(*folders: str) -> list[str]:
+    """The cache's files in ``folders``: ``.nbi`` indexes, ``.nbc`` libraries and the empty
     ``.lock`` files an entry's compile holds (:mod:`.jit`)."""
-    folder = glob.escape(folder)
-    return sorted(glob.glob(os.path.join(folder, '*.nb[ic]')) +
-                  glob.glob(os.path.join(folder, '*.lock')))
+    out = []
+    for folder in folders:
+        folder = glob.escape(folder)
+        out += glob.glob(os.path.join(folder, '*.nb[ic]')) + \
+            glob.glob(os.path.join(folder, '*.lock'))
+    return sorted(out)
 
 
-def clear(folder: str) -> tuple[int, int]:
-    """Remove the cache's files from ``folder`` (nothing else): (files, bytes) removed."""
+def clear(*folders: str) -> tuple[int, int]:
+    """Remove the cache's files from ``folders`` (nothing else): (files, bytes) removed."""
     count = size = 0
-    for path in cache_files(folder):
+    for path in cache_files(*folders):
         try:
             n = os.path.getsize(path)
             os.remove(path)
@@ -84,11 +106,11 @@ class Library:
     symbols: frozenset
 
 
-def libraries(folder: str) -> list[Library]:
-    """Every cached library in ``folder`` (files of other numba versions are skipped)."""
+def libraries(*folders: str) -> list[Library]:
+    """Every cached library in ``folders`` (files of other numba versions are skipped)."""
     import llvmlite.binding as llvm
     out = []
-    for path in cache_files(folder):
+    for path in cache_files(*folders):
         m = _FILE.match(os.path.basename(path))
         if not m:
             continue
@@ -106,14 +128,14 @@ def libraries(folder: str) -> list[Library]:
     return out
 
 
-def conflicts(folder: str) -> dict[str, list[str]]:
+def conflicts(*folders: str) -> dict[str, list[str]]:
     """Symbols whose definitions in the cache can hold different code: a function built from
     a template (:func:`from_template`) defined by libraries compiled under different keys, i.e. from
     different sources. symbol -> the files defining it. (A module-level function of the core
     appears in many libraries, each under a key that contains the core's source hash: one
     source, optimised per library.)"""
     by_symbol: dict[str, list[Library]] = {}
-    for lib in libraries(folder):
+    for lib in libraries(*folders):
         for s in lib.symbols:
             by_symbol.setdefault(s, []).append(lib)
     return {s: sorted(os.path.basename(lib.path) for lib in libs)

@@ -260,8 +260,8 @@ class _Source:
         self.SPEEDS = tuple(f'v_{n}' for n in chain.names)
         kin = compiled_kinematics(chain, fam)
         vmax = [j.velocity if j.velocity is not None else math.inf for j in chain.joints]
-        # squash as a helper: inlined at numba's IR level once per joint, its tanh's copies
-        # were most of the rest (UR5 ED: 88 s to compile, 32 s so; runs within noise)
+        # squash as a helper, compiled once and called: inlined once per joint (numba's IR
+        # then), its tanh's copies were most of a compile (UR5 ED: 88 s, 32 s so)
         scope = {'squash': fam.helper(squash.py_func), 'joint_gate': joint_gate,
                  'floor_gate': floor_gate, 'inf': math.inf, '__name__': __name__}
         exec(_rates_source(chain, vmax), scope)        # noqa: S102 -- the chain's numbers
