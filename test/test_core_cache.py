@@ -158,8 +158,9 @@ def test_the_cache_command_checks_and_clears(filled, tmp_path):
 
 def test_the_compile_log_names_what_a_cold_process_compiles_and_a_warm_one_does_not(tmp_path):
     """ARM_SELFORG_COMPILE_LOG: a process with an empty cache logs each entry it compiles
-    (depth 0, its seconds); a second one on the filled cache loads them and logs nothing,
-    the equation called from Python (``sqrt``, cached on disk as the entries are) too."""
+    (depth 0, its seconds, the test it compiled for); a second one on the filled cache loads
+    them and logs nothing, the equation called from Python (``sqrt``, cached on disk as the
+    entries are) too."""
     log = tmp_path / 'compile.log'
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'cache'),
                ARM_SELFORG_COMPILE_LOG=str(log))
@@ -176,6 +177,8 @@ def test_the_compile_log_names_what_a_cold_process_compiles_and_a_warm_one_does_
     assert set(top) == {'flush_subnormals_on', 'restore', 'sqrt'}, rows
     assert all(s > 0 for s in top.values())
     assert len({r[1] for r in rows}) == 1, 'the second process compiled nothing'
+    here = os.environ['PYTEST_CURRENT_TEST'].rsplit(' ', 1)[0]      # this test, by its id
+    assert {r[6] for r in rows} == {here}, rows
 
 
 def test_processes_that_want_one_entry_at_once_compile_it_once(tmp_path):

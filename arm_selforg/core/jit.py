@@ -271,8 +271,10 @@ class CompileLog(numba.core.event.Listener):
     """Appends one tab-separated line per function numba compiles to ``path``: the wall time
     at its end (s since the epoch), the process id, its compile time (s, including the
     functions it compiled on the way), its nesting depth (0: compiled for a call from Python),
-    its qualified name and the process's command. One write per line to a file opened for
-    appending, so that the processes of a run can share one file."""
+    its qualified name, the process's command and the test it compiled for (pytest's
+    ``PYTEST_CURRENT_TEST``, which the processes a test starts inherit; empty outside
+    pytest). One write per line to a file opened for appending, so that the processes of a
+    run can share one file."""
 
     def __init__(self, path: str):
         self.path = path
@@ -290,8 +292,9 @@ class CompileLog(numba.core.event.Listener):
         seconds = time.perf_counter() - stack.pop()
         name = getattr(getattr(event.data.get('dispatcher'), 'py_func', None), '__qualname__',
                        '?')
+        test = os.environ.get('PYTEST_CURRENT_TEST', '').rsplit(' ', 1)[0]
         line = f'{time.time():.3f}\t{os.getpid()}\t{seconds:.2f}\t{len(stack)}\t{name}\t' \
-               f'{self.command}\n'
+               f'{self.command}\t{test}\n'
         fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         try:
             os.write(fd, line.encode())
