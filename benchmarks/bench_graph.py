@@ -7,7 +7,9 @@
 2. the controller at 100 Hz real time, in this process (targets and metrics as processes):
    its CPU time per wall second (% of one core) and the loop jitter |t_k+1 - t_k - dt| of
    its timer ticks (median, p99, max);
-   and the steps its pacer skipped (a stall: "cannot keep up with real time");
+   and the steps its pacer skipped (a stall: "cannot keep up with real time"); beside it
+   the floor (a bare node with the same traffic) and the floor's parts (:func:`floor_part`:
+   the node alone, an empty timer, a publish, and the same paced by a sleeping thread);
 for the EventsExecutor (the nodes' default) and the SingleThreadedExecutor, and the
 EventsExecutor with the controller's ``sched_priority: 50`` (SCHED_FIFO).
 Goals (issue 24): lockstep > 3000 steps/s, no skipped steps; the controller at 100 Hz under
@@ -212,12 +214,83 @@ def floor(traffic, dt: float, seconds: float, ros_executor, spin) -> float:
         node.destroy_node()
 
 
+PARTS = ('idle', 'timer', 'timer+publish', 'thread', 'thread+publish')
+"""The floor's parts (:func:`floor_part`), each alone in its own process."""
+
+
+def floor_part(part: str, dt: float, seconds: float) -> float:
+    """What a bare rclpy node costs with no readers and no messages in, % of a core:
+    ``idle`` (the node and the EventsExecutor only), ``timer`` (an empty steady ``dt`` timer),
+    ``timer+publish`` (a /clock-sized message published on it), ``thread`` and
+    ``thread+publish`` (the same paced by a Python thread sleeping to each deadline instead
+    of the executor's timer). What the middleware and rclpy's timer cost at a rate before
+    any model or reader."""
+    import threading
+
+    import rclpy
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+
+    from arm_selforg.nodes import executor as exe
+    rclpy.init()
+    node = Node('floor_part')
+    pub, msg = node.create_publisher(Clock, '/floor_part', 10), Clock()
+    send = part.endswith('+publish')
+    done = threading.Event()
+
+    def paced():
+        t = time.monotonic()
+        while not done.is_set():
+            t += dt
+            time.sleep(max(0.0, t - time.monotonic()))
+            if send:
+                pub.publish(msg)
+    if part.startswith('timer'):
+        node.create_timer(dt, (lambda: pub.publish(msg)) if send else (lambda: None),
+                          clock=rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME))
+    thread = threading.Thread(target=paced, daemon=True) if part.startswith('thread') else None
+    if thread:
+        thread.start()
+    ex = exe.ros_executor('events')
+    ex.add_node(node)
+    try:
+        warm = time.monotonic() + 2.0
+        while time.monotonic() < warm:
+            exe.spin_for(ex, 0.1)
+        cpu0, wall0 = time.process_time(), time.monotonic()
+        while time.monotonic() < wall0 + seconds:
+            exe.spin_for(ex, 0.1)
+        return 100.0 * (time.process_time() - cpu0) / (time.monotonic() - wall0)
+    finally:
+        done.set()
+        if thread:
+            thread.join()
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def floor_parts(env, seconds: float) -> dict:
+    """:func:`floor_part` of each of :data:`PARTS` at 100 Hz, each in a process of its own."""
+    out = {}
+    for part in PARTS:
+        res = subprocess.run([sys.executable, os.path.abspath(__file__), '--floor-part', part,
+                              '--seconds', str(seconds)], env=env, capture_output=True,
+                             text=True, timeout=seconds + 120)
+        out[part] = float(res.stdout.split()[-1]) if res.returncode == 0 else float('nan')
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true', help='shorter runs')
     ap.add_argument('--steps', type=int, default=20000, help='lockstep steps (default 20000)')
     ap.add_argument('--seconds', type=float, default=20.0, help='real-time window (s)')
+    ap.add_argument('--floor-part', choices=PARTS, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.floor_part:
+        print(f'{floor_part(args.floor_part, 0.01, args.seconds):.3f}')
+        return 0
     if args.quick:
         args.steps, args.seconds = 5000, 8.0
     env = dict(os.environ)
@@ -249,6 +322,9 @@ def main() -> int:
                   f'{r["floor_pct"]:.1f} % of a core', flush=True)
         if tag in BEFORE:
             print(f'    before (91a718a): {BEFORE[tag]}')
+    parts = floor_parts(env, args.seconds)
+    print('the floor\'s parts at 100 Hz, a bare node, no readers, nothing in (% of a core): ' +
+          ', '.join(f'{k} {v:.1f}' for k, v in parts.items()), flush=True)
     print(f'load average at the end {os.getloadavg()[0]:.2f}')
     return 0
 

@@ -140,7 +140,7 @@ def equation(fn, *, key: str | None = None):
     plain int64/bool, as :func:`helper` with ``literals=False``) and always inlined into its
     callers by LLVM, which then vectorises the lane loops around it as if it were written
     there. numba's own inlining (``inline='always'``) copies and retypes the equation's IR at
-    every call site: a kernel family took a third longer to compile (docs/CHOICES.md,
+    every call site: a kernel family took 1.2-1.4x as long to compile (docs/CHOICES.md,
     "compiled kernel"). Called from Python (a node's checks at start, a test) it is compiled
     on its own: when its source is a file of the core, cached on disk under ``key`` (a
     family's; default the core's hash), so that a process loads it instead of compiling it
