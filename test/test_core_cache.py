@@ -88,6 +88,19 @@ def test_no_symbol_of_the_filled_cache_is_defined_from_two_sources(filled):
     assert jitcache.conflicts(*folders) == {}
 
 
+def test_the_check_counts_our_closures_and_not_numbas():
+    """numba's own closures (np.zeros's implementation, in every family's step entry) are
+    named by the argument types their symbol carries: one code under any key, so no conflict
+    (a fresh clone's test run left one under two keys, and the check failed on it)."""
+    ours = ('_ZN11arm_selforg4core7kernels6_build12_3clocals_3e6blocks12_3clocals_3e'
+            '42rates_block__AT_planar_w1_8d31730bd97f995dB3v22')
+    numbas = ('_ZN5numba2np8arrayobj11ol_np_zeros12_3clocals_3e4implB3v16B54c8tJTIeFIjxB2'
+              'IKSgI4CrvQCk0Z4yRYcWsBAw4hWqFpgsIBZmgA_3dE8UniTupleIxLi2EE')
+    assert jitcache.symbol_path(ours)[-1] == 'rates_block__AT_planar_w1_8d31730bd97f995d'
+    assert jitcache.symbol_path(numbas)[:4] == ('numba', 'np', 'arrayobj', 'ol_np_zeros')
+    assert jitcache.from_template(ours) and not jitcache.from_template(numbas)
+
+
 def test_the_helpers_named_as_before_the_fix_fail_both_checks(tmp_path):
     cache = str(tmp_path / 'numba_cache')
     alone = _fill(cache, ('ED', 'TP'), '--unnamed')

@@ -91,9 +91,13 @@ def symbol_path(symbol: str) -> tuple[str, ...]:
 
 
 def from_template(symbol: str) -> bool:
-    """A function numba names only by the code that built it: a closure (``<locals>``) or a
-    function made by exec (``<dynamic>``)."""
-    return bool({'_3clocals_3e', '_3cdynamic_3e'} & set(symbol_path(symbol)))
+    """A function of ours numba names only by the code that built it: a closure
+    (``<locals>``) or a function made by exec (``<dynamic>``). Not numba's own closures (the
+    implementation of ``np.zeros``, ``numba.np.arrayobj.ol_np_zeros.<locals>.impl``): their
+    code is set by the argument types the symbol carries, the same in every library that
+    defines it (a cache of the step entries of two families held one under two keys)."""
+    path = symbol_path(symbol)
+    return path[:1] != ('numba',) and bool({'_3clocals_3e', '_3cdynamic_3e'} & set(path))
 
 
 @dataclass
