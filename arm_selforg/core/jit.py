@@ -141,12 +141,12 @@ def equation(fn, *, key: str | None = None):
     callers by LLVM, which then vectorises the lane loops around it as if it were written
     there. numba's own inlining (``inline='always'``) copies and retypes the equation's IR at
     every call site: a kernel family took 1.2-1.4x as long to compile (docs/CHOICES.md,
-    "compiled kernel"). Called from Python (a node's checks at start, a test) it is compiled
-    on its own: when its source is a file of the core, cached on disk under ``key`` (a
-    family's; default the core's hash), so that a process loads it instead of compiling it
-    (0.5-1 s each). Not cached: one made by exec (numba caches only functions of a file) or
-    defined outside the core (a variant outside the package: its file is not in the core's
-    hash)."""
+    "compiled kernel"). Whether for a caller or for a call from Python (a node's checks at
+    start, a test), it is compiled on its own and, when its source is a file of the core,
+    cached on disk under ``key`` (a family's; default the core's hash), so that a process
+    loads it instead of compiling it (0.5-1 s each). Not cached: one made by exec (numba
+    caches only functions of a file) or defined outside the core (a variant outside the
+    package: its file is not in the core's hash)."""
     _refuse_unnamed(fn)
     disp = _unliteral(numba.njit(forceinline=True, **OPTIONS)(fn))
     path = fn.__code__.co_filename

@@ -40,9 +40,8 @@ def cache_dirs() -> list[str]:
     cache_dir()                                         # the error when there is none
     locator = type(restore._cache._impl.locator)
     out = []
-    for folder, dirs, files in sorted(os.walk(jit.CORE_DIR)):
-        dirs[:] = [d for d in dirs if d != '__pycache__']
-        if any(f.endswith('.py') for f in files):
+    for folder, _dirs, files in sorted(os.walk(jit.CORE_DIR)):
+        if any(f.endswith('.py') for f in files):       # not the __pycache__ folders
             path = locator(restore.py_func, os.path.join(folder, '__init__.py'))
             out.append(path.get_cache_path())
     return out
