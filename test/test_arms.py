@@ -163,8 +163,11 @@ def test_the_papers_arm_through_the_chain_path_reproduces_the_planar_path(integr
     from arm_selforg.experiments.arms import papers_arm_as_chain
     base = config.preset('ED', integrator=integrator, seed=3)
     chain = papers_arm_as_chain('ED', integrator=integrator, seed=3)
-    a = Ensemble([base], trace_every=1, trace_rows=1000)
-    b = Ensemble([chain], trace_every=1, trace_rows=1000)
+    # the block loop, which other tests compile for both arms too (one arm alone would take
+    # the per-arm loop, compiled for the chain by this test only); both loops give the same
+    # bits (test_both_loops_give_the_same_bits_on_a_chain)
+    a = Ensemble([base], trace_every=1, trace_rows=1000, kernel='fast')
+    b = Ensemble([chain], trace_every=1, trace_rows=1000, kernel='fast')
     a.advance(1000)
     b.advance(1000)
     ta, tb = a.results()[0].trace, b.results()[0].trace

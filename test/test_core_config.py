@@ -229,16 +229,19 @@ def test_simulate_reports_a_runaway_run(tmp_path):
 
 
 def test_simulate_variant_switch_takes_its_table_1_row(tmp_path):
+    # two runs: the block loop, which other tests compile for AT and DT too (one run would
+    # take the per-arm loop, compiled for these two variants by this test only)
     out_file = tmp_path / 'at.json'
     out = _simulate('--config', preset_file('ED'), '--variant', 'AT', '--steps', '1000',
-                    '--json', str(out_file))
+                    '--runs', '2', '--json', str(out_file))
     assert out.returncode == 0, out.stderr
     params = json.loads(out_file.read_text())['params']
     assert params['variant'] == 'AT'
     assert {k: params[k] for k in TABLE_1['AT']} == TABLE_1['AT']
     assert 'note: ' in out.stderr and 'written for variant ED' in out.stderr
     dt_file = tmp_path / 'dt.json'      # --variant alone loads that variant's own preset
-    out = _simulate('--variant', 'DT', '--steps', '1000', '--json', str(dt_file))
+    out = _simulate('--variant', 'DT', '--steps', '1000', '--runs', '2', '--json',
+                    str(dt_file))
     assert out.returncode == 0, out.stderr
     params = json.loads(dt_file.read_text())['params']
     assert params['variant'] == 'DT' and params['f_0'] == preset('DT').f_0 < 0   # dissipative
