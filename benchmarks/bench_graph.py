@@ -11,7 +11,8 @@
    the floor (a bare node with the same traffic) and the floor's parts (:func:`floor_part`:
    the node alone, an empty timer, a publish, and the same paced by a sleeping thread);
 for the EventsExecutor (the nodes' default) and the SingleThreadedExecutor, and the
-EventsExecutor with the controller's ``sched_priority: 50`` (SCHED_FIFO).
+EventsExecutor with the controller's ``sched_priority: 50`` (SCHED_FIFO); and the
+EventsExecutor with every node on wall time (``publish_clock: false``: no /clock to send).
 Goals (issue 24): lockstep > 3000 steps/s, no skipped steps; the controller at 100 Hz under
 5 % of a core with p99 jitter < 1 ms (EventsExecutor). ``BEFORE`` holds the figures of the
 branch point (91a718a) measured side by side with this code (README, "Tests and
@@ -105,8 +106,10 @@ def lockstep(env, steps: int) -> tuple[float, dict]:
         return steps / (t1 - t0), cpu
 
 
-def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
-    """The controller in this process at 100 Hz; targets and metrics as processes."""
+def realtime(env, seconds: float, executor: str, priority: int = 0, clock: bool = True) -> dict:
+    """The controller in this process at 100 Hz; targets and metrics as processes.
+    ``clock``: the controller publishes /clock and the others run on it (ed.yaml); else every
+    node on wall time (``publish_clock: false``, as config/external.yaml runs a real arm)."""
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     import rclpy
 
@@ -119,10 +122,11 @@ def realtime(env, seconds: float, executor: str, priority: int = 0) -> dict:
         ex.spin_once(timeout_sec=timeout)
     ros_executor = exe.ros_executor
     with tempfile.TemporaryDirectory() as d:
-        procs = [spawn('metrics', env, d, 'use_sim_time:=true'),
-                 spawn('targets', env, d, 'use_sim_time:=true')]
+        sim = f'use_sim_time:={str(clock).lower()}'
+        procs = [spawn('metrics', env, d, sim), spawn('targets', env, d, sim)]
         rclpy.init(args=['bench', '--ros-args', '--params-file', CONFIG, '-p',
-                         f'sched_priority:={priority}'])
+                         f'sched_priority:={priority}', '-p',
+                         f'publish_clock:={str(clock).lower()}'])
         os.environ['ARM_SELFORG_EXECUTOR'] = executor
         node = Controller()
         ex = ros_executor()
@@ -307,10 +311,12 @@ def main() -> int:
               f'({args.steps} steps; goal > 3000); CPU us per step: {per}', flush=True)
         if f'lockstep {executor}' in BEFORE:
             print(f'    before (91a718a): {BEFORE[f"lockstep {executor}"]}')
-    for executor, priority in (('events', 0), ('single', 0), ('events', 50)):
+    for executor, priority, clock in (('events', 0, True), ('events', 0, False),
+                                      ('single', 0, True), ('events', 50, True)):
         env['ARM_SELFORG_EXECUTOR'] = executor
-        r = realtime(env, args.seconds, executor, priority)
-        tag = executor + (f' + SCHED_FIFO {priority}' if priority else '')
+        r = realtime(env, args.seconds, executor, priority, clock)
+        tag = executor + (f' + SCHED_FIFO {priority}' if priority else '') + \
+            ('' if clock else ', wall time (publish_clock false)')
         print(f'[{tag}] 100 Hz real time: controller {r["cpu_pct"]:.1f} % of a core '
               f'(goal < 5), {r["steps_per_s"]:.1f} steps/s, jitter median '
               f'{r["jitter_median_ms"]:.3f} ms, p99 {r["jitter_p99_ms"]:.3f} ms (goal < 1), '
