@@ -81,13 +81,13 @@ def test_a_node_warns_when_its_given_use_sim_time_mixes_time_bases(ros_env, tmp_
     external = f'{CONFIG}/external.yaml'
     procs = [start_node('targets', ros_env, tmp_path, params={'use_sim_time': 'false'}),
              start_node('mock_arm_driver', ros_env, tmp_path, extra_files=[external],
-                        params={'use_sim_time': 'true'})]
+                        params={'use_sim_time': 'true', 'clock_timeout': 3.0})]
     try:
         said = wait_for(lambda: 'wall time' in log_text(procs[0]) and
                         'nothing publishes /clock' in log_text(procs[1]), timeout=60)
-        # and at run time: still no /clock after CLOCK_WAIT_S (30 s), its stamps are 0
-        late = said and wait_for(lambda: 'no /clock came in 30 s' in log_text(procs[1]),
-                                 timeout=60)
+        # and at run time: still no /clock after its clock_timeout, its stamps are 0
+        late = said and wait_for(
+            lambda: 'no /clock came in 3 s (clock_timeout)' in log_text(procs[1]), timeout=60)
     finally:
         codes = stop(*procs)
     assert said and late, [log_text(p)[-1500:] for p in procs]

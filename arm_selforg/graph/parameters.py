@@ -31,9 +31,12 @@ _TIME_MODE = _s('time_mode', '', 'lockstep: the controller owns /clock and steps
                 'second times real_time_factor', 'str', 'realtime', choices=TIME_MODES)
 _RTF = _s('real_time_factor', '1', 'realtime: simulated seconds per wall second', 'float', 1.0,
           lo=0.0, hi=1000.0, lo_open=True)
+_CLOCK_TIMEOUT = _s('clock_timeout', 's', 'use_sim_time: warn when no /clock came within this '
+                    'long of the start (a simulator that owns /clock may take a while to come '
+                    'up)', 'float', 30.0, lo=0.0, hi=3600.0, lo_open=True)
 
 CONTROLLER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
-    _TIME_MODE, _RTF,
+    _TIME_MODE, _RTF, _CLOCK_TIMEOUT,
     _s('arm_interface', '', "simulated: integrate the joints and publish joint_states; "
        "external: read a driver's joint_states and command joint velocities on "
        'forward_velocity_controller/commands', 'str', 'simulated', choices=ARM_INTERFACES),
@@ -55,7 +58,7 @@ CONTROLLER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
 ]}
 
 TARGETS_SETTINGS: dict[str, Spec] = {s.name: s for s in [
-    _TIME_MODE, _RTF,
+    _TIME_MODE, _RTF, _CLOCK_TIMEOUT,
     _s('lockstep_window', '', 'lockstep: publish the objects up to this many steps ahead of '
        '/clock (they do not depend on the arm)', 'int', 100, lo=1, hi=10_000),
     _s('marker_rate', 'Hz', 'rate of targets/markers in simulated time (0: off)', 'float', 10.0,
@@ -63,6 +66,7 @@ TARGETS_SETTINGS: dict[str, Spec] = {s.name: s for s in [
 ]}
 
 METRICS_SETTINGS: dict[str, Spec] = {s.name: s for s in [
+    _CLOCK_TIMEOUT,
     _s('publish_rate', 'Hz', 'rate (wall time) of metrics/p_close and metrics/p_new', 'float',
        10.0, lo=0.0, hi=1000.0, lo_open=True),
     _s('summary_file', '', 'write the summary as JSON to this file, each second and on '
@@ -71,6 +75,7 @@ METRICS_SETTINGS: dict[str, Spec] = {s.name: s for s in [
 
 
 DRIVER_SETTINGS: dict[str, Spec] = {s.name: s for s in [
+    _CLOCK_TIMEOUT,
     _s('joints', '', 'joint names, also the order of the command array (forward_command_'
        'controller "joints"); empty: the arm\'s own joints in its order', 'names', [],
        source=DRIVER_SOURCE),
@@ -129,7 +134,7 @@ plant's (simulate --set plant=mujoco)."""
 
 MUJOCO_DRIVER_SETTINGS: dict[str, Spec] = {
     'time_mode': _TIME_MODE,
-    **{k: DRIVER_SETTINGS[k] for k in ('joints', 'rate', 'initial_positions')},
+    **{k: DRIVER_SETTINGS[k] for k in ('clock_timeout', 'joints', 'rate', 'initial_positions')},
     'command_timeout': _s('command_timeout', 's', 'hold zero velocity when no command came '
                           'for this long, as a safe driver does (0: hold the last command)',
                           'float', 0.1, lo=0.0, hi=60.0, source=PLANT_SOURCE),

@@ -19,8 +19,6 @@ from .entry import node_argv
 from .parameter_bridge import ParameterBridge
 
 RCLError = _rclpy.RCLError
-CLOCK_WAIT_S = 30.0
-"""A node on sim time warns when no /clock came within this many seconds of its start."""
 
 
 class QuietNode(Node):
@@ -75,7 +73,7 @@ class SuiteNode(ParameterBridge, QuietNode):
     def _time_base(self, name: str, suite: dict) -> None:
         """use_sim_time as the suite's one time base (graph.parameters.use_sim_time) unless
         given; a given one that mixes time bases is a warning, and so is sim time without any
-        /clock after CLOCK_WAIT_S."""
+        /clock after the node's ``clock_timeout`` (s)."""
         given = self._parameter_overrides.get('use_sim_time')
         if given is None:
             if gp.use_sim_time(name, suite):
@@ -87,15 +85,17 @@ class SuiteNode(ParameterBridge, QuietNode):
             if problem:
                 self.get_logger().warning('parameter ' + problem)
         if self.get_parameter('use_sim_time').value:
+            wait = self.cfg['clock_timeout']
+
             def check():
                 timer.cancel()
                 if self.get_clock().now().nanoseconds == 0 and \
                         self.count_publishers(self._clock_topic) == 0:
                     self.get_logger().warning(
                         f'use_sim_time is true but no {self._clock_topic} came in '
-                        f'{CLOCK_WAIT_S:g} s: stamps are 0 (publish_clock true on the '
-                        'controller, or use_sim_time false for wall time)')
-            timer = self.create_timer(CLOCK_WAIT_S, check, clock=steady_clock())
+                        f'{wait:g} s (clock_timeout): stamps are 0 (publish_clock true on '
+                        'the controller, or use_sim_time false for wall time)')
+            timer = self.create_timer(wait, check, clock=steady_clock())
 
     def warn(self, key: str, text: str, period: float = 2.0) -> None:
         """A warning at most every ``period`` s per ``key`` (rclpy throttles per call site,
