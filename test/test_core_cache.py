@@ -69,9 +69,15 @@ def filled(tmp_path_factory):
 
 
 def test_every_order_of_the_variants_in_one_process_gives_each_alone_bits(filled):
+    """A process that loads two variants whose code shares a symbol gives the later one the
+    earlier one's code (test_the_helpers_named_as_before_the_fix_fail_both_checks): so every
+    ordered pair of variants is loaded, and each variant first once. The rotations of
+    VARIANTS do both (4 processes; every permutation, 24, adds no pair)."""
     cache, alone = filled
     assert len(set(map(tuple, alone.values()))) == len(VARIANTS), 'a swap must show'
-    orders = list(itertools.permutations(VARIANTS))
+    orders = [VARIANTS[k:] + VARIANTS[:k] for k in range(len(VARIANTS))]
+    assert {(a, b) for o in orders for i, a in enumerate(o) for b in o[i + 1:]} == \
+        set(itertools.permutations(VARIANTS, 2))
     for order, out in zip(orders, _orders(cache, orders)):
         assert out['cache_misses'] == 0 and out['cache_hits'] == len(VARIANTS), \
             f'{order}: every kernel must come from the cache'
