@@ -52,13 +52,16 @@ def log_text(proc) -> str:
 
 
 def stop(*procs, timeout: float = 15.0) -> list[int]:
-    """SIGINT each, wait (bounded), SIGKILL what is left; returns the exit codes."""
-    for p in procs:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGINT)
+    """SIGINT each in turn, waiting for it to exit before the next (all within ``timeout``),
+    SIGKILL what is left; returns the exit codes. In turn, not at once: a node whose DDS
+    participant goes while Fast DDS takes in another node's leaving can spin there past the
+    node's 5 s bound (docs/CHOICES.md, "a node's exit"): Fast DDS's to fix, not what these
+    tests test."""
     end = time.monotonic() + timeout
     for p in procs:
         try:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
             p.wait(max(0.1, end - time.monotonic()))
         except subprocess.TimeoutExpired:
             os.kill(p.pid, signal.SIGUSR1)     # the node prints its stacks into its log
