@@ -8,9 +8,7 @@ if [ ! -x .venv/bin/python ]; then
 fi
 if [ ! -f .venv/.deps-installed ] || [ requirements.txt -nt .venv/.deps-installed ] \
     || [ requirements-python.txt -nt .venv/.deps-installed ]; then
-  # --no-compile: no .pyc for every module of every package up front (a fresh set-up here 64
-  # and 60 s -> 50 and 44 s); Python writes one for each module the first time it is imported
-  .venv/bin/pip install --disable-pip-version-check -q --no-compile -r requirements.txt
+  .venv/bin/pip install --disable-pip-version-check -q -r requirements.txt
   touch .venv/.deps-installed
 fi
 .venv/bin/pip install --disable-pip-version-check -q --no-deps -e .
