@@ -122,11 +122,11 @@ def realtime(env, seconds: float, executor: str, priority: int = 0, clock: bool 
         ex.spin_once(timeout_sec=timeout)
     ros_executor = exe.ros_executor
     with tempfile.TemporaryDirectory() as d:
-        sim = f'use_sim_time:={str(clock).lower()}'
-        procs = [spawn('metrics', env, d, sim), spawn('targets', env, d, sim)]
+        on_clock = str(clock).lower()       # the others on sim time exactly when it is sent
+        procs = [spawn(name, env, d, f'use_sim_time:={on_clock}')
+                 for name in ('metrics', 'targets')]
         rclpy.init(args=['bench', '--ros-args', '--params-file', CONFIG, '-p',
-                         f'sched_priority:={priority}', '-p',
-                         f'publish_clock:={str(clock).lower()}'])
+                         f'sched_priority:={priority}', '-p', f'publish_clock:={on_clock}'])
         os.environ['ARM_SELFORG_EXECUTOR'] = executor
         node = Controller()
         ex = ros_executor()
