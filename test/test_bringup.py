@@ -153,6 +153,58 @@ def test_up_bad_configuration_is_one_line_before_start(tmp_path):
     assert res.returncode == 2 and 'time_mode' in res.stderr
 
 
+CHILD = """
+import faulthandler, signal, sys, time
+faulthandler.register(signal.SIGUSR1)    # as the nodes: SIGUSR1 prints the stacks
+log = sys.argv[1]
+def note(what):
+    with open(log, 'a') as fh:
+        fh.write(f'{what} {time.monotonic()}\\n')
+def on_int(*_):
+    note('int')
+    time.sleep(0.4)             # a node's summary and destroy take about this long
+    note('exit')
+    sys.exit(0)
+signal.signal(signal.SIGINT, signal.SIG_IGN if sys.argv[2] == 'deaf' else on_int)
+note('ready')
+while True:
+    time.sleep(0.01)
+"""
+
+
+def start_child(path, kind='node'):
+    proc = subprocess.Popen([sys.executable, '-c', CHILD, str(path), kind],
+                            start_new_session=True)
+    assert wait_for(lambda: path.exists() and 'ready' in path.read_text(), timeout=30)
+    return proc
+
+
+def events(path) -> dict:
+    return {w: float(t) for w, t in (line.split() for line in path.read_text().splitlines())}
+
+
+def test_up_stops_its_nodes_one_after_another(tmp_path):
+    """Each node gets its SIGINT once the one before it has exited (Fast DDS can hang in the
+    destroy of participants that leave together: docs/CHOICES.md, "a node's exit")."""
+    from arm_selforg.commands.up import stop_in_order
+    logs = [tmp_path / f'{i}.log' for i in range(3)]
+    procs = [start_child(path) for path in logs]
+    stop_in_order(procs)
+    assert [p.returncode for p in procs] == [0, 0, 0]
+    got = [events(path) for path in logs]
+    for before, after in zip(got, got[1:]):
+        assert after['int'] >= before['exit'], got
+
+
+def test_up_escalates_to_sigterm_for_a_node_deaf_to_sigint(tmp_path, monkeypatch, capsys):
+    from arm_selforg.commands import up
+    monkeypatch.setattr(up, 'GRACE_S', 0.5)
+    deaf = start_child(tmp_path / 'deaf.log', 'deaf')
+    up.stop(deaf)
+    assert deaf.returncode == -signal.SIGTERM
+    assert 'did not stop in time: SIGTERM' in capsys.readouterr().err
+
+
 def test_the_watchdog_calls_a_run_stuck_once_no_step_arrives_for_its_limit():
     from arm_selforg.commands.up import Watchdog
     dog = Watchdog(limit=5.0)

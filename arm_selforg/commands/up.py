@@ -4,12 +4,12 @@ The nodes (targets, controller, metrics, and mock_arm_driver with ``--mock-drive
 as ``python -m arm_selforg.nodes.<name> --ros-args --params-file <config>``, in their own
 process group, with the parent-death signal set so that none outlives this command. Ctrl-C /
 SIGTERM (or the end of ``--duration``, or the controller's ``max_steps`` seen by metrics)
-stops them in order: producers first (controller, driver,
-targets: SIGINT, then SIGTERM, then SIGKILL after a grace period), the metrics node last so that
-it has seen every step; then the metrics summary is printed. Node output goes to stderr (or
-``--log-dir``), the summary to stdout. A node that exits without closing its DDS participant
-(killed, or cut while rclpy destroyed it) leaves its Fast DDS shared-memory segment; ``up``
-removes it once its lock is free and says which node left it.
+stops them one after another, each once the one before has exited: producers first
+(controller, driver, targets: SIGINT, then SIGTERM, then SIGKILL after a grace period), the
+metrics node last so that it has seen every step; then the metrics summary is printed. Node
+output goes to stderr (or ``--log-dir``), the summary to stdout. A node that exits without
+closing its DDS participant (killed, or cut while rclpy destroyed it) leaves its Fast DDS
+shared-memory segment; ``up`` removes it once its lock is free and says which node left it.
 """
 from __future__ import annotations
 
@@ -288,8 +288,8 @@ def _run(args, names, settings, params_text, variant, bag, tmp) -> int:
             time.sleep(0.05)
     finally:
         scan_segments(procs, segments)
-        _stop([procs[n] for n in PRODUCERS if n in procs])
-        _stop([procs[n] for n in procs if n not in PRODUCERS])
+        stop_in_order([procs[n] for n in PRODUCERS if n in procs]
+                      + [procs[n] for n in procs if n not in PRODUCERS])
         for n, p in procs.items():
             removed = remove_abandoned(sorted(segments.get(n, ())))
             if p.returncode not in (0, None) or removed:
@@ -410,38 +410,41 @@ def remove_abandoned(segments: list[str]) -> list[str]:
     return removed
 
 
-def _stop(procs: list) -> None:
-    """SIGINT, then SIGTERM, then SIGKILL, each after a grace period; reaps every process and
-    says which needed more than SIGINT (the shared memory it leaves then is removed by
-    :func:`remove_abandoned` afterwards). SIGCONT first: a stopped process would hold SIGINT
-    pending."""
+def stop_in_order(procs: list) -> None:
+    """Stop each process once the one before it has exited (:func:`stop`): nodes whose DDS
+    participants leave at the same moment can hang Fast DDS's participant destroy
+    (docs/CHOICES.md, "a node's exit")."""
     for p in procs:
-        if p.poll() is None:
-            try:
-                os.killpg(p.pid, signal.SIGCONT)
-            except ProcessLookupError:
-                pass
+        stop(p)
+
+
+def stop(p) -> None:
+    """SIGINT, then SIGTERM, then SIGKILL to the process group of ``p``, each after a grace
+    period; reaps it and says when it needed more than SIGINT (the shared memory it leaves
+    then is removed by :func:`remove_abandoned` afterwards). SIGCONT first: a stopped process
+    would hold SIGINT pending."""
+    if p.poll() is None:
+        try:
+            os.killpg(p.pid, signal.SIGCONT)
+        except ProcessLookupError:
+            pass
     for sig, wait in ((signal.SIGINT, GRACE_S), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
-        alive = [p for p in procs if p.poll() is None]
-        if not alive:
+        if p.poll() is not None:
             return
         if sig != signal.SIGINT:
-            print(f'arm_selforg up: {", ".join(" ".join(p.args[2:3]) for p in alive)} did not '
-                  f'stop in time: {signal.Signals(sig).name} (their stacks: SIGUSR1, in '
-                  'their output)', file=sys.stderr)
-            for p in alive:
-                try:
-                    os.kill(p.pid, signal.SIGUSR1)
-                except ProcessLookupError:
-                    pass
-            time.sleep(0.2)
-        for p in alive:
+            print(f'arm_selforg up: {" ".join(p.args[2:3])} did not stop in time: '
+                  f'{signal.Signals(sig).name} (its stacks: SIGUSR1, in its output)',
+                  file=sys.stderr)
             try:
-                os.killpg(p.pid, sig)
+                os.kill(p.pid, signal.SIGUSR1)
             except ProcessLookupError:
                 pass
+            time.sleep(0.2)
+        try:
+            os.killpg(p.pid, sig)
+        except ProcessLookupError:
+            pass
         end = time.monotonic() + wait
-        while time.monotonic() < end and any(p.poll() is None for p in alive):
+        while time.monotonic() < end and p.poll() is None:
             time.sleep(0.02)
-    for p in procs:
-        p.wait()
+    p.wait()
