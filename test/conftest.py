@@ -17,6 +17,8 @@ if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
 
 _next = itertools.count(0)
 _held: dict[int, socket.socket] = {}
+_refused: set[int] = set()
+"""Domains another session holds or a foreign graph uses, as found on first use."""
 LOCK_PORT = 22119
 """Domain d is held by binding TCP 127.0.0.1:(LOCK_PORT + d) for the session, the scheme of
 ROS 2's own domain_coordinator, so that parallel test sessions never share a domain."""
@@ -44,58 +46,73 @@ def _domain_range() -> range:
     return domains[worker * share:(worker + 1) * share]
 
 
-def _graph_on(domain: int, seconds: float = 1.5) -> list[str]:
-    """The ROS nodes a loopback participant on ``domain`` discovers within ``seconds``."""
+def _graphs_on(domains, seconds: float = 1.5) -> dict[int, list[str]]:
+    """The ROS nodes a loopback participant on each of ``domains`` discovers within
+    ``seconds``, watched all at once (domain -> node names; a domain with none is left out)."""
     import rclpy
     from rclpy.context import Context
     from rclpy.signals import SignalHandlerOptions
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.pop('ROS_LOCALHOST_ONLY', None)
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('arm_selforg_domain_check', context=ctx)
+    checks = []
+    found = {}
     try:
+        for domain in domains:
+            ctx = Context()
+            rclpy.init(context=ctx, domain_id=domain,
+                       signal_handler_options=SignalHandlerOptions.NO)
+            checks.append((domain, ctx, rclpy.create_node('arm_selforg_domain_check',
+                                                          context=ctx)))
         end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            others = [n for n, _ in node.get_node_names_and_namespaces()
-                      if n != 'arm_selforg_domain_check']
-            if others:
-                return others
+        while time.monotonic() < end and len(found) < len(checks):
+            for domain, _, node in checks:
+                others = [n for n, _ in node.get_node_names_and_namespaces()
+                          if n != 'arm_selforg_domain_check']
+                if others:
+                    found[domain] = others
             time.sleep(0.1)
-        return []
+        return found
     finally:
-        node.destroy_node()
-        ctx.try_shutdown()
+        for _, ctx, node in checks:
+            node.destroy_node()
+            ctx.try_shutdown()
 
 
-def _take(domain: int) -> bool:
-    """Hold ``domain`` for this session if no other session holds it and no ROS graph of
-    anyone else runs on it (a user's robot, RViz, another test run)."""
-    if domain in _held:
-        return True
-    lock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    try:
-        lock.bind(('127.0.0.1', LOCK_PORT + domain))
-    except OSError:
-        lock.close()
-        return False
-    if _graph_on(domain):
-        lock.close()
-        return False
-    _held[domain] = lock
-    return True
+def _take(domains) -> None:
+    """Hold for this session each of ``domains`` that no other session holds and on which no
+    ROS graph of anyone else runs (a user's robot, RViz, another test run); checked together
+    on first use, 1.5 s for all of them."""
+    locks = {}
+    for domain in domains:
+        if domain in _held or domain in _refused:
+            continue
+        lock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        try:
+            lock.bind(('127.0.0.1', LOCK_PORT + domain))
+        except OSError:
+            lock.close()
+            _refused.add(domain)
+            continue
+        locks[domain] = lock
+    busy = _graphs_on(list(locks)) if locks else {}
+    for domain, lock in locks.items():
+        if domain in busy:
+            lock.close()
+            _refused.add(domain)
+        else:
+            _held[domain] = lock
 
 
 def free_domain() -> int:
     """The next domain of the range this session holds (taken on first use, in turn)."""
     domains = _domain_range()
-    for _ in range(2 * len(domains)):
-        d = domains[next(_next) % len(domains)]
-        if _take(d):
-            return d
-    pytest.fail(f'no free ROS_DOMAIN_ID in {domains.start}..{domains.stop - 1}: every one is '
-                'held by another test session or has a ROS graph on it (set '
-                'ARM_SELFORG_TEST_DOMAINS=first:count)')
+    _take(domains)
+    mine = [d for d in domains if d in _held]
+    if not mine:
+        pytest.fail(f'no free ROS_DOMAIN_ID in {domains.start}..{domains.stop - 1}: every one '
+                    'is held by another test session or has a ROS graph on it (set '
+                    'ARM_SELFORG_TEST_DOMAINS=first:count)')
+    return mine[next(_next) % len(mine)]
 
 
 @pytest.fixture
