@@ -258,14 +258,23 @@ def test_ctrl_c_stops_every_node_without_a_traceback(ros_env, tmp_path):
                           str(tmp_path / 'played'), '--duration', '3'], env=ros_env,
                          capture_output=True, text=True, timeout=240)
     assert rec.returncode == 0 and not quiet_stop_violations(rec.stderr), rec.stderr[-3000:]
-    play = subprocess.Popen([sys.executable, '-m', 'arm_selforg', 'play', str(tmp_path / 'played'),
-                             '--rate', '0.2'], env=ros_env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-    import time
-    time.sleep(8.0)
-    assert play.poll() is None, play.communicate()[0][-3000:]
-    play.send_signal(signal.SIGINT)
-    out, _ = play.communicate(timeout=60)
+    from sensor_msgs.msg import JointState
+    from arm_selforg.graph.topics import TOPIC_JOINT_STATES
+    from nodes_helpers import Probe
+    probe = Probe(ros_env)
+    probe.subscribe(JointState, TOPIC_JOINT_STATES)
+    try:
+        play = subprocess.Popen([sys.executable, '-m', 'arm_selforg', 'play',
+                                 str(tmp_path / 'played'), '--rate', '0.2'], env=ros_env,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        # stopped once it publishes (the bag's 3 s take 15 s at --rate 0.2)
+        assert wait_for(lambda: len(probe.messages(TOPIC_JOINT_STATES)) >= 5
+                        or play.poll() is not None, timeout=60)
+        assert play.poll() is None, play.communicate()[0][-3000:]
+        play.send_signal(signal.SIGINT)
+        out, _ = play.communicate(timeout=60)
+    finally:
+        probe.close()
     # 130: playback interrupted before the end (128 + SIGINT, as a shell reports it)
     assert play.returncode == 130 and not quiet_stop_violations(out), out[-3000:]
 
