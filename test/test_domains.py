@@ -1,8 +1,31 @@
 """The tests' ROS domains (conftest.py): a domain with someone else's graph on it is never
 taken, a free one is held for the session."""
+import os
+import socket
+
 import pytest
 
 import conftest
+
+
+def unlocked_outside_the_range(count: int) -> list[int]:
+    """``count`` domains outside every test session's range (ARM_SELFORG_TEST_DOMAINS) whose
+    lock no session holds now (another session may run this test at the same time)."""
+    first, _, n = os.environ.get('ARM_SELFORG_TEST_DOMAINS', '50:40').partition(':')
+    ours = range(int(first), int(first) + int(n or 1))
+    out = []
+    for domain in range(101, 0, -1):
+        if domain in ours or domain in conftest._held or domain in conftest._refused:
+            continue
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            try:
+                s.bind(('127.0.0.1', conftest.LOCK_PORT + domain))
+            except OSError:
+                continue
+        out.append(domain)
+        if len(out) == count:
+            return out
+    pytest.skip('no two domains outside the tests\' range are free')
 
 
 @pytest.mark.ros
@@ -10,7 +33,7 @@ def test_a_domain_with_a_foreign_graph_is_refused_and_a_free_one_held():
     import rclpy
     from rclpy.context import Context
     from rclpy.signals import SignalHandlerOptions
-    busy, free = 99, 100                      # outside the tests' range (50:40 by default)
+    busy, free = unlocked_outside_the_range(2)
     ctx = Context()
     rclpy.init(context=ctx, domain_id=busy, signal_handler_options=SignalHandlerOptions.NO)
     robot = rclpy.create_node('someones_robot', context=ctx)
