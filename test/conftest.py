@@ -30,19 +30,24 @@ def pytest_configure(config):
     config.addinivalue_line('markers', 'linter: style checks')
 
 
-def _domain_range() -> range:
+def tests_domains() -> range:
     """ARM_SELFORG_TEST_DOMAINS=first:count (default 50:40: inside the 0..101 that is safe on
-    Linux, clear of the default 0 and of scripts/env.sh's 42); under pytest-xdist, this
-    worker's share of it (a worker holds each domain it used to the end: in turn over the
-    whole range, the first would hold them all and starve the second)."""
+    Linux, clear of the default 0 and of scripts/env.sh's 42): every worker's domains."""
     first, _, count = os.environ.get('ARM_SELFORG_TEST_DOMAINS', '50:40').partition(':')
-    domains = range(int(first), int(first) + int(count or 1))
+    return range(int(first), int(first) + int(count or 1))
+
+
+def _domain_range() -> range:
+    """Under pytest-xdist, this worker's share of :func:`tests_domains` (a worker holds each
+    domain it used to the end: in turn over the whole range, the first would hold them all
+    and starve the second)."""
+    domains = tests_domains()
     workers = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
     worker = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:])
     share = len(domains) // workers
     if share < 1:
-        pytest.fail(f'ARM_SELFORG_TEST_DOMAINS={first}:{count} has fewer domains than the '
-                    f'{workers} test workers')
+        pytest.fail(f'ARM_SELFORG_TEST_DOMAINS={domains.start}:{len(domains)} has fewer '
+                    f'domains than the {workers} test workers')
     return domains[worker * share:(worker + 1) * share]
 
 

@@ -1,6 +1,5 @@
 """The tests' ROS domains (conftest.py): a domain with someone else's graph on it is never
 taken, a free one is held for the session."""
-import os
 import socket
 
 import pytest
@@ -11,8 +10,7 @@ import conftest
 def unlocked_outside_the_range(count: int) -> list[int]:
     """``count`` domains outside every test session's range (ARM_SELFORG_TEST_DOMAINS) whose
     lock no session holds now (another session may run this test at the same time)."""
-    first, _, n = os.environ.get('ARM_SELFORG_TEST_DOMAINS', '50:40').partition(':')
-    ours = range(int(first), int(first) + int(n or 1))
+    ours = conftest.tests_domains()
     out = []
     for domain in range(101, 0, -1):
         if domain in ours or domain in conftest._held or domain in conftest._refused:
@@ -25,7 +23,8 @@ def unlocked_outside_the_range(count: int) -> list[int]:
         out.append(domain)
         if len(out) == count:
             return out
-    pytest.skip('no two domains outside the tests\' range are free')
+    pytest.fail(f'fewer than {count} ROS domains outside the tests\' range '
+                f'({ours.start}..{ours.stop - 1}) are free of other sessions\' locks')
 
 
 @pytest.mark.ros
