@@ -2,6 +2,7 @@
 metrics close the loop through joint_states and forward_velocity_controller/commands, and
 following episodes happen; when the driver goes away the controller commands zero velocity."""
 import json
+import re
 
 import pytest
 
@@ -57,6 +58,54 @@ def test_external_driver_loop_has_episodes_then_stale_gives_zero_velocity(ros_en
         stop(driver)
         probe.close()
     assert codes == [0, 0, 0], [log_text(p)[-1500:] for p in others]
+
+
+def test_joint_states_faster_than_1_over_dt_each_get_a_command_at_real_time_steps(
+        ros_env, tmp_path):
+    """A driver reading at twice 1 / dt (here the probe: joint_states every 5 ms, dt 10 ms):
+    the model still takes one step per dt of real time, and every joint_states gets a
+    command, the one already sent when the model is a whole step ahead (held), as a
+    ros2_control controller writes one after each read. Before, those went unanswered
+    (bench_external.py counted 17 of 3,995 at 500 Hz)."""
+    import time
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from arm_selforg.nodes.qos import qos_stream
+    overlay = f'{CONFIG}/external.yaml'
+    probe = Probe(ros_env)
+    probe.subscribe(Float64MultiArray, TOPIC_COMMANDS)
+    pub = probe.node.create_publisher(JointState, TOPIC_JOINT_STATES, qos_stream(10))
+    nodes = [start_node(n, ros_env, tmp_path, extra_files=[overlay])
+             for n in ('targets', 'controller')]
+    msg = JointState(name=list(JOINT_NAMES), position=[0.5, 1.0], velocity=[0.0, 0.0])
+
+    def send(count: int, period: float = 0.005) -> None:
+        t = time.monotonic()
+        for _ in range(count):
+            msg.header.stamp = probe.node.get_clock().now().to_msg()
+            pub.publish(msg)
+            t += period
+            time.sleep(max(0.0, t - time.monotonic()))
+    try:
+        def stepping():         # a non-zero command: the model steps (targets came)
+            send(10)
+            return any(abs(v) > 1e-9 for c in probe.messages(TOPIC_COMMANDS) for v in c.data)
+        assert wait_for(stepping, timeout=60), [log_text(p)[-1500:] for p in nodes]
+        time.sleep(0.2)
+        before = len(probe.messages(TOPIC_COMMANDS))
+        send(400)                                       # 2 s at 200 Hz
+        time.sleep(0.3)
+        answered = len(probe.messages(TOPIC_COMMANDS)) - before
+    finally:
+        codes = stop(nodes[1], nodes[0])
+        probe.close()
+    assert codes == [0, 0], [log_text(p)[-1500:] for p in nodes]
+    assert answered >= 398, answered        # each of the 400 (2 at the edges of the window)
+    line = next(ln for ln in log_text(nodes[1]).splitlines() if ln.startswith('controller: '))
+    steps, held = (int(x) for x in re.search(
+        r'controller: (\d+) steps.* (\d+) joint_states answered with the held', line).groups())
+    assert 150 <= held and steps + held >= 400, line     # about half of them held
+    assert steps <= held + 60, line                     # one step per dt, not per message
 
 
 def test_the_driver_starts_where_the_resolved_model_starts(ros_env, tmp_path):

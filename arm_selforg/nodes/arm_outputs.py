@@ -105,6 +105,10 @@ class ArmOutputs:
                 hand=point))
             self.send(self.pub_int, self.int_msg)
 
+    def command_hold(self) -> None:
+        """The command already sent, again (zero velocity before the first step)."""
+        self.send(self.pub_cmd, self.cmd)
+
     def command_zero(self) -> None:
         """Zero joint velocity to the external arm."""
         self.pub_cmd.publish(self.zero_cmd)

@@ -81,6 +81,9 @@ class Controller(SuiteNode):
         self.last_objects = None        # the objects of the last step (a change's trial)
         self.zero_v = np.zeros(prm.n_targets)    # object velocity of an external arm (m/s)
         self.resume = True              # external: the next measurement re-anchors the pacer
+        self.held = 0
+        """External arm: joint_states answered with the command already sent, no step (a
+        whole step ahead of real time)."""
         self.started = self.finished = False
         self.ready_since = None         # lockstep: since when the readers are all there
         self.progress_mark = -1
@@ -240,10 +243,11 @@ class Controller(SuiteNode):
     def on_measurement(self, now):
         """External arm in real time: a good joint_states message came at steady ``now`` (ns).
         The arm takes its next step at once with the measured angles and sends the command,
-        unless it is a whole step ahead of real time (:meth:`RealtimePacer.may_step`): the
-        measurements pace the arm, as a ros2_control controller is updated after each read
-        (one step per message at most; a driver slower than 1 / dt slows the model, counted
-        as skipped steps)."""
+        unless it is a whole step ahead of real time (:meth:`RealtimePacer.may_step`): then
+        the command already sent goes again (held), so that every joint_states is answered,
+        as a ros2_control controller writes a command after each read. The measurements pace
+        the arm (one step per message at most; a driver slower than 1 / dt slows the model,
+        counted as skipped steps)."""
         if self._limit_reached() or self.lockstep:
             return
         objects = self.inputs.targets.get()
@@ -253,6 +257,8 @@ class Controller(SuiteNode):
             self.pacer.reanchor(now, self.arm.step)
             self.resume = False
         if not self.pacer.may_step(now, self.arm.step):
+            self.held += 1
+            self.out.command_hold()
             return
         self.arm.arm[:self.nq] = self.inputs.measured.q
         if self.do_step(objects[0], objects[1], self.zero_v, self.zero_v):
@@ -264,7 +270,8 @@ class Controller(SuiteNode):
         steps = self.arm.step
         share = f' ({self.arm.limit_steps / steps:.1%})' if steps else ''
         clamps = f', {self.out.clamps} commands clamped at the URDF\'s limits by the last ' \
-            'guard' if self.external else ''
+            f'guard, {self.held} joint_states answered with the held command (a whole step ' \
+            'ahead of real time)' if self.external else ''
         print(f'controller: {steps} steps, {self.arm.limit_steps} started in a limit '
               f'zone{share}{clamps}', flush=True)
 
