@@ -1,11 +1,12 @@
 """Benchmark of the README's test command (issue 24, goal 5: a fresh clone, set-up included,
 under 6 minutes): where a run's wall time and CPU go (figures, not a pass/fail test).
 
-    python3 benchmarks/bench_tests.py [--warm N] [--keep] [-- PYTEST_ARGS ...]
+    python3 benchmarks/bench_tests.py [--commit REV] [--warm N] [--keep] [-- PYTEST_ARGS]
 
-Clones this repository's HEAD into a temporary folder and runs ``bash scripts/test.sh -q``
-there, as ``.ci/run`` does on CI (set-up included: no venv, no compiled cache), then ``N``
-more times warm (the same clone, its venv and compiled cache filled). For each run it prints
+Clones this repository's HEAD (or ``REV``) into a temporary folder and runs ``bash
+scripts/test.sh -q`` there, as ``.ci/run`` does on CI (set-up included: no venv, no compiled
+cache), then ``N`` more times warm (the same clone, its venv and compiled cache filled).
+For each run it prints
 
 * the wall time: set-up (until the first test starts) and pytest;
 * the CPU time (user + system) of every process the run waited for, and how many of the
@@ -193,14 +194,16 @@ def run_once(clone: str, folder: str, pytest_args: list[str]) -> tuple[float, fl
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--warm', type=int, default=1, help='warm runs after the cold one (1)')
+    ap.add_argument('--commit', default='HEAD', help='the commit to run (HEAD)')
     ap.add_argument('--keep', action='store_true', help='keep the clone and the logs')
     ap.add_argument('pytest_args', nargs='*', help='after --: passed on to pytest')
     args = ap.parse_args()
     folder = tempfile.mkdtemp(prefix='bench_tests.')
     clone = os.path.join(folder, 'clone')
-    head = subprocess.check_output(['git', 'rev-parse', '--short', 'HEAD'], cwd=HERE,
+    head = subprocess.check_output(['git', 'rev-parse', '--short', args.commit], cwd=HERE,
                                    text=True).strip()
     subprocess.check_call(['git', 'clone', '-q', HERE, clone])
+    subprocess.check_call(['git', 'checkout', '-q', head], cwd=clone)
     os.makedirs(os.path.join(folder, 'hooks'))
     with open(os.path.join(folder, 'hooks', 'sitecustomize.py'), 'w') as fh:
         fh.write(SITECUSTOMIZE)
