@@ -16,7 +16,7 @@ For each run it prints
   command, the cache probes, ...): how many, their own CPU, and numba's compiling in them
   (``ARM_SELFORG_COMPILE_LOG``, the functions compiled for a call from Python);
 * the compiled-code families that took longest to compile, and the slowest test files on
-  each pytest worker.
+  each pytest worker; the tests that failed, if any (the run's output is then kept).
 
 The per-process figures come from a ``sitecustomize`` module put on ``PYTHONPATH`` for the
 run (each Python process appends its pid, CPU time and command line when it exits; a process
@@ -186,9 +186,12 @@ def run_once(clone: str, folder: str, pytest_args: list[str]) -> tuple[float, fl
     wall = time.time() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    lines = [ln for ln in open(os.path.join(folder, 'output.log'), errors='replace')
+    lines = [ln.rstrip() for ln in open(os.path.join(folder, 'output.log'), errors='replace')
              if ln.strip()]
-    return wall, cpu, rc, (lines[-1].strip() if lines else '')
+    for ln in lines:
+        if ln.startswith(('FAILED ', 'ERROR ')):
+            print(ln[:300])
+    return wall, cpu, rc, (lines[-1] if lines else '')
 
 
 def main() -> int:
@@ -211,13 +214,18 @@ def main() -> int:
         fh.write(TIMELINE)
     print(f'# bench_tests: {head} cloned into {clone}; {os.cpu_count()} cores, load average '
           f'{os.getloadavg()[0]:.1f} at the start', flush=True)
+    keep = args.keep
     for i in range(1 + args.warm):
         label = 'cold (a fresh clone, set-up included)' if i == 0 else f'warm run {i}'
         wall, cpu, rc, tail = run_once(clone, folder, args.pytest_args)
         report(label, folder, wall, cpu, rc, tail)
         sys.stdout.flush()
+        if rc != 0:                 # a failed run's output and logs are kept
+            keep = True
+            os.rename(os.path.join(folder, 'output.log'),
+                      os.path.join(folder, f'output-{i}.log'))
     print(f'\nload average at the end {os.getloadavg()[0]:.1f}')
-    if args.keep:
+    if keep:
         print(f'kept: {folder}')
     else:
         subprocess.call(['rm', '-rf', folder])
