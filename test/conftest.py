@@ -30,44 +30,6 @@ def pytest_configure(config):
     config.addinivalue_line('markers', 'linter: style checks')
 
 
-def _graphs(items) -> bool:
-    """A file that runs ROS graphs (in real time, mostly): any of its tests marked ``ros``."""
-    return any(it.get_closest_marker('ros') is not None for it in items)
-
-
-def pytest_collection_modifyitems(config, items):
-    """The files in the order the two-ended scheduler (:func:`pytest_xdist_make_scheduler`)
-    takes them: first the files that only compute (most tests first), then those that run
-    ROS graphs (most tests last); each file's tests in their own order."""
-    files: dict[str, list] = {}
-    for it in items:
-        files.setdefault(it.nodeid.split('::')[0], []).append(it)
-    compute = sorted((f for f in files if not _graphs(files[f])), key=lambda f: -len(files[f]))
-    graphs = sorted((f for f in files if _graphs(files[f])), key=lambda f: len(files[f]))
-    items[:] = [it for f in compute + graphs for it in files[f]]
-
-
-@pytest.hookimpl(optionalhook=True)         # pytest-xdist's hook: unknown without it
-def pytest_xdist_make_scheduler(config, log):
-    """``--dist loadfile`` taking files from both ends of that order: even workers from the
-    front (the computing files, which compile the kernels: CPU-bound), odd ones from the
-    back (the ROS graphs, which wait on wall time and leave a core partly idle), so that
-    while a graph runs the other core has compiling to do; they meet at the light files in
-    the middle. xdist's own order (most tests first, whatever their kind) kept 1.64 of the
-    2 cores busy in a cold run (benchmarks/bench_tests.py; README, "Tests and benchmarks")."""
-    if config.getvalue('dist') != 'loadfile':
-        return None
-    from xdist.scheduler import LoadFileScheduling
-
-    class TwoEnded(LoadFileScheduling):
-        def _assign_work_unit(self, node):
-            if int(node.gateway.id[2:]) % 2 and self.workqueue:     # odd: from the back
-                self.workqueue.move_to_end(next(reversed(self.workqueue)), last=False)
-            super()._assign_work_unit(node)
-    config.option.loadscopereorder = False          # the collection's order, above
-    return TwoEnded(config, log)
-
-
 def tests_domains() -> range:
     """ARM_SELFORG_TEST_DOMAINS=first:count (default 50:40: inside the 0..101 that is safe on
     Linux, clear of the default 0 and of scripts/env.sh's 42): every worker's domains."""
