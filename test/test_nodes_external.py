@@ -91,16 +91,20 @@ def test_joint_states_faster_than_1_over_dt_each_get_a_command_at_real_time_step
             send(10)
             return any(abs(v) > 1e-9 for c in probe.messages(TOPIC_COMMANDS) for v in c.data)
         assert wait_for(stepping, timeout=60), [log_text(p)[-1500:] for p in nodes]
-        time.sleep(0.2)
+        time.sleep(0.05)            # the last answers in (stale only after 0.2 s)
         before = len(probe.messages(TOPIC_COMMANDS))
         send(400)                                       # 2 s at 200 Hz
-        time.sleep(0.3)
-        answered = len(probe.messages(TOPIC_COMMANDS)) - before
+        # 400 answers, none of them the zero velocity of stale joint_states (which would
+        # follow 0.2 s after the last message, whatever came before)
+        assert wait_for(lambda: len(probe.messages(TOPIC_COMMANDS)) >= before + 400,
+                        timeout=10), f'{len(probe.messages(TOPIC_COMMANDS)) - before} answers'
+        answers = probe.messages(TOPIC_COMMANDS)[before:before + 400]
     finally:
         codes = stop(nodes[1], nodes[0])
         probe.close()
     assert codes == [0, 0], [log_text(p)[-1500:] for p in nodes]
-    assert answered >= 398, answered        # each of the 400 (2 at the edges of the window)
+    zero = [i for i, c in enumerate(answers) if not any(abs(v) > 1e-9 for v in c.data)]
+    assert not zero, f'answers {zero} are zero velocity: those joint_states went unanswered'
     line = next(ln for ln in log_text(nodes[1]).splitlines() if ln.startswith('controller: '))
     steps, held = (int(x) for x in re.search(
         r'controller: (\d+) steps.* (\d+) joint_states answered with the held', line).groups())
