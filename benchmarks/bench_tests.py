@@ -118,7 +118,9 @@ def report(label: str, folder: str, wall: float, cpu: float, rc: int, tail: str)
     timeline = read_rows(os.path.join(folder, 'timeline.tsv'))
     compiles = [r for r in read_rows(os.path.join(folder, 'compile.tsv')) if len(r) >= 7]
     starts = [float(r[0]) for r in timeline if r[2] == 'start']
-    first = min(starts) - float(open(os.path.join(folder, 'start')).read()) if starts else 0.0
+    with open(os.path.join(folder, 'start')) as fh:
+        t0 = float(fh.read())
+    first = min(starts) - t0 if starts else 0.0
     cores = os.cpu_count() or 1
     print(f'\n## {label}: {wall:.0f} s wall (set-up {first:.0f} s, tests {wall - first:.0f} s), '
           f'exit {rc}; {tail}')
@@ -186,8 +188,8 @@ def run_once(clone: str, folder: str, pytest_args: list[str]) -> tuple[float, fl
     wall = time.time() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    lines = [ln.rstrip() for ln in open(os.path.join(folder, 'output.log'), errors='replace')
-             if ln.strip()]
+    with open(os.path.join(folder, 'output.log'), errors='replace') as fh:
+        lines = [ln.rstrip() for ln in fh if ln.strip()]
     for ln in lines:
         if ln.startswith(('FAILED ', 'ERROR ')):
             print(ln[:300])
