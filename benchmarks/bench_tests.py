@@ -20,8 +20,9 @@ For each run it prints
 
 The per-process figures come from a ``sitecustomize`` module put on ``PYTHONPATH`` for the
 run (each Python process appends its pid, CPU time and command line when it exits; a process
-killed by SIGKILL writes nothing) and the per-file times from a pytest plugin beside it; both
-live in the run's temporary folder only.
+killed by SIGKILL writes nothing; it takes the place of any other ``sitecustomize`` for the
+run) and the per-file times from a pytest plugin beside it; both live in the run's temporary
+folder only.
 """
 from __future__ import annotations
 
