@@ -12,4 +12,10 @@ if [ ! -f .venv/.deps-installed ] || [ requirements.txt -nt .venv/.deps-installe
   touch .venv/.deps-installed
 fi
 .venv/bin/pip install --disable-pip-version-check -q --no-deps -e .
+# the package's own bytecode: pip compiles what it installs but not an editable package's
+# sources, and with PYTHONDONTWRITEBYTECODE set (this machine sets it) no process writes it,
+# so each of a test run's ~340 Python processes compiled arm_selforg from source again
+# (0.15-0.3 s of CPU each). Up-to-date files are skipped; Python checks each file's time stamp
+# against its bytecode, so an edited file is compiled from source until the next set-up.
+.venv/bin/python -m compileall -q arm_selforg
 echo "setup: .venv ready ($(.venv/bin/python -c 'import rclpy, numba; print("rclpy ok, numba", numba.__version__)'))"
