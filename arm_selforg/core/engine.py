@@ -14,6 +14,7 @@ import numpy as np
 from . import arms
 from . import following as fl
 from .integrators import INTEGRATOR_CODE
+from .jit import python
 from .kernels import BLOCK, N_MAX, build, trace_columns
 from .names import MOTIONS
 from .objects import initial_objects
@@ -162,7 +163,9 @@ class Ensemble:
         self.counts = np.zeros((R, n), np.int64)
         self.episodes = np.zeros((R, episode_capacity, 3), np.int64)
         self.hist = np.zeros((R, hist_bins), np.int64)
-        self.hist_range = np.array([kind.span(self.kernels.parameters(*row))
+        # the equation's Python (the same additions): called from Python it compiled once
+        # per family's parameter type (49 compiles, 4.3 s, in a cold test run)
+        self.hist_range = np.array([python(kind.span)(self.kernels.parameters(*row))
                                     for row in self.P])
         self.trace_every = max(int(trace_every), 1)
         rows = int(trace_rows) if trace_every > 0 else 0

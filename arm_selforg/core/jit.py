@@ -155,6 +155,12 @@ def equation(fn, *, key: str | None = None):
     return disp
 
 
+def python(fn):
+    """The Python function of a compiled one (itself under ``NUMBA_DISABLE_JIT``): for a call
+    from Python where compiling it per argument type would cost more than it saves."""
+    return getattr(fn, 'py_func', fn)
+
+
 def helper(fn, *, literals: bool = True):
     """Decorator: a compiled piece of a kernel's loops, compiled once and called (LLVM
     inlines the small ones); inlining these at numba's IR level multiplied compile times

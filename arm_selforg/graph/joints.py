@@ -19,6 +19,7 @@ import os
 from dataclasses import dataclass
 
 from ..core import arms
+from ..core.jit import python
 from ..core.params import ParameterError
 from .topics import (BASE_FRAME, JOINT_NAMES, angles_from_joint_positions,
                      joint_positions_from_angles, joint_velocities_from_rates)
@@ -121,7 +122,7 @@ def command_order(names, joints) -> tuple[int, ...]:
 def joints_of(params) -> Joints:
     """The :class:`Joints` of a resolved parameter set's arm."""
     kind = arms.of(params)
-    origin = tuple(float(c) for c in kind.object_point.py_func(0.0, 0.0, params))
+    origin = tuple(float(c) for c in python(kind.object_point)(0.0, 0.0, params))
     origin = origin + (0.0,) * (3 - len(origin))
     if params.arm == 'planar':
         inf = math.inf
