@@ -128,28 +128,29 @@ class LockstepArm(StepBuffer):
 
 class LatestTargets:
     """Real time: the latest targets and the object velocity estimated from the last two
-    (m/s; RK4 uses it); a stamp older than the latest resets the estimate."""
+    (m/s; RK4 uses it); a stamp older than the latest resets the estimate. Computed once per
+    message (``get`` is called for each step: 500-1000 times a second with an external arm)."""
 
     def __init__(self, n: int):
         self.n = n
-        self.latest = self.previous = None          # (tx, ty, stamp ns)
+        self.latest = None          # (tx, ty, stamp ns)
+        self.objects = None         # (tx, ty, vx, vy)
 
     def put(self, tx, ty, stamp_ns: int) -> bool:
         """Take a message; False when its stamp jumped back (the estimate is reset)."""
         back = self.latest is not None and stamp_ns < self.latest[2]
-        self.previous = None if back else self.latest
+        previous = None if back else self.latest
+        if previous is not None and stamp_ns > previous[2]:
+            span = (stamp_ns - previous[2]) * 1e-9
+            self.objects = tx, ty, (tx - previous[0]) / span, (ty - previous[1]) / span
+        else:
+            self.objects = tx, ty, np.zeros(self.n), np.zeros(self.n)
         self.latest = (tx, ty, stamp_ns)
         return not back
 
     def get(self):
         """(tx, ty, vx, vy) or None before the first message."""
-        if self.latest is None:
-            return None
-        tx, ty, ns = self.latest
-        if self.previous is not None and ns > self.previous[2]:
-            span = (ns - self.previous[2]) * 1e-9
-            return tx, ty, (tx - self.previous[0]) / span, (ty - self.previous[1]) / span
-        return tx, ty, np.zeros(self.n), np.zeros(self.n)
+        return self.objects
 
 
 class MeasuredArm:

@@ -155,8 +155,8 @@ class Controller(SuiteNode):
         if any(wanted) or self.external:
             rates = obs.joint_speeds if wanted[0] or self.external else None
             hand = obs.hand if wanted[1] or wanted[2] else None
-            self.out.publish(self._stamp(k), k, q, rates, hand, obs, state, self.params,
-                             wanted)
+            stamp = self._stamp(k) if any(wanted) else None     # commands carry none
+            self.out.publish(stamp, k, q, rates, hand, obs, state, self.params, wanted)
         return True
 
     def lockstep_watchdog(self):
