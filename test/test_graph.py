@@ -15,7 +15,8 @@ from arm_selforg.core.variants import all_parameters
 from arm_selforg.graph import internals
 from arm_selforg.graph.inputs import InputError, joint_positions, target_positions
 from arm_selforg.graph.monitor import FollowingMonitor, format_summary
-from arm_selforg.graph.pacing import MAX_AHEAD, LockstepArm, LockstepQueue, RealtimePacer
+from arm_selforg.graph.pacing import MAX_AHEAD, LatestTargets, LockstepArm, LockstepQueue, \
+    RealtimePacer
 from arm_selforg.graph.parameters import SETTINGS, check_suite, model_names
 
 from common import internals_stream
@@ -137,6 +138,19 @@ def test_lockstep_queue_hands_out_steps_with_the_object_velocity():
     assert arm.put(10**12, (0.1, 0.2), current=5) == 'ahead' and not arm.buf
     assert arm.put(4, (0.1, 0.2), current=5) == 'late'
     assert arm.put(5, (0.1, 0.2, 0.3), current=5) == 'ok' and arm.take(5) == (0.1, 0.2, 0.3)
+
+
+def test_latest_targets_estimate_the_object_velocity_from_the_last_two():
+    t = LatestTargets(1)
+    assert t.get() is None                      # before the first message
+    assert t.put(np.array([1.0]), np.array([0.0]), 10**9)
+    tx, ty, vx, vy = t.get()                    # one message: the objects at rest
+    assert (tx[0], vx[0], vy[0]) == (1.0, 0.0, 0.0)
+    t.put(np.array([1.5]), np.array([-1.0]), 10**9 + 500_000_000)
+    assert [a[0] for a in t.get()] == [1.5, -1.0, 1.0, -2.0]     # (m - m') / 0.5 s
+    assert [a[0] for a in t.get()] == [1.5, -1.0, 1.0, -2.0]     # the same for every step
+    assert not t.put(np.array([3.0]), np.array([0.0]), 10**9)    # back in time: reset
+    assert [a[0] for a in t.get()] == [3.0, 0.0, 0.0, 0.0]
 
 
 def test_inputs_are_checked_with_a_reason_naming_the_field():
