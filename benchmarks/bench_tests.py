@@ -16,7 +16,10 @@ For each run it prints
   command, the cache probes, ...): how many, their own CPU, and numba's compiling in them
   (``ARM_SELFORG_COMPILE_LOG``, the functions compiled for a call from Python);
 * the compiled-code families that took longest to compile, and the slowest test files on
-  each pytest worker; the tests that failed, if any (the run's output is then kept).
+  each pytest worker; the tests that failed, if any (the run's output is then kept);
+* the CPU each test file costs: its pytest worker's own in the file's tests plus that of every
+  process started under them (``PYTEST_CURRENT_TEST``, which a child inherits; a module
+  fixture's processes count for the file's first test).
 
 The per-process figures come from a ``sitecustomize`` module put on ``PYTHONPATH`` for the
 run (each Python process appends its pid, CPU time and command line when it exits; a process
@@ -45,8 +48,9 @@ import atexit, os, sys
 def _bench_tests_exit():
     t = os.times()
     worker = 'xdist' in sys.modules and bool(os.environ.get('PYTEST_XDIST_WORKER'))
+    test = os.environ.get('PYTEST_CURRENT_TEST', '').rsplit(' ', 1)[0]   # inherited
     line = '\\t'.join([str(os.getpid()), f'{t.user + t.system:.3f}', 'worker' if worker else '',
-                      ' '.join(sys.argv)[:300].replace('\\t', ' ')]) + '\\n'
+                      ' '.join(sys.argv)[:300].replace('\\t', ' '), test]) + '\\n'
     fd = os.open(os.environ['BENCH_TESTS_PROCESSES'], os.O_WRONLY | os.O_APPEND | os.O_CREAT)
     try:
         os.write(fd, line.encode())
@@ -65,7 +69,8 @@ import os, time
 def _write(kind, nodeid):
     worker = os.environ.get('PYTEST_XDIST_WORKER')
     if worker:                  # the workers' own events (the controller repeats them)
-        line = f'{time.time():.3f}\\t{worker}\\t{kind}\\t{nodeid}\\n'
+        t = os.times()
+        line = f'{time.time():.3f}\\t{worker}\\t{kind}\\t{nodeid}\\t{t.user + t.system:.3f}\\n'
         fd = os.open(os.environ['BENCH_TESTS_TIMELINE'], os.O_WRONLY | os.O_APPEND | os.O_CREAT)
         try:
             os.write(fd, line.encode())
@@ -129,11 +134,15 @@ def report(label: str, folder: str, wall: float, cpu: float, rc: int, tail: str)
           f'{cores} cores busy on average')
     kind = {}
     by = collections.defaultdict(lambda: [0, 0.0, 0.0])
-    for pid, seconds, worker, argv in (r + [''] * (4 - len(r)) for r in procs):
+    files = collections.defaultdict(lambda: [0, 0.0, 0.0])    # children, their CPU, worker's
+    for pid, seconds, worker, argv, test in (r + [''] * (5 - len(r)) for r in procs):
         k = kind_of(argv, worker == 'worker')
         kind[pid] = k
         by[k][0] += 1
         by[k][1] += float(seconds or 0)
+        if test and worker != 'worker':
+            files[test.split('::')[0]][0] += 1
+            files[test.split('::')[0]][1] += float(seconds or 0)
     top = [r for r in compiles if r[3] == '0']
     for r in top:
         by[kind.get(r[1], 'unlogged processes')][2] += float(r[2])
@@ -151,11 +160,15 @@ def report(label: str, folder: str, wall: float, cpu: float, rc: int, tail: str)
     print('  longest to compile (s, times compiled, function):')
     for name, (n, s) in sorted(fam.items(), key=lambda kv: -kv[1][1])[:10]:
         print(f'    {s:6.1f} {n:3d}  {name}')
-    spans = {}
-    for t, worker, what, nodeid in (r for r in timeline if len(r) == 4):
+    spans, began = {}, {}
+    for t, worker, what, nodeid, own in (r for r in timeline if len(r) == 5):
         f = (worker, nodeid.split('::')[0])
         a, b = spans.get(f, (float(t), float(t)))
         spans[f] = (min(a, float(t)), max(b, float(t)))
+        if what == 'start':
+            began[worker] = float(own)
+        elif worker in began:       # the worker's own CPU in this test
+            files[f[1]][2] += float(own) - began.pop(worker)
     busy = collections.Counter()
     for (worker, _), (a, b) in spans.items():
         busy[worker] += b - a
@@ -164,6 +177,10 @@ def report(label: str, folder: str, wall: float, cpu: float, rc: int, tail: str)
     print('  slowest files (s, worker, file):')
     for (worker, f), (a, b) in sorted(spans.items(), key=lambda kv: kv[1][0] - kv[1][1])[:12]:
         print(f'    {b - a:6.1f} {worker}  {f}')
+    print('  most CPU by file (s: the pytest worker in its tests + the processes it started, '
+          'their count):')
+    for f, (n, child, own) in sorted(files.items(), key=lambda kv: -kv[1][1] - kv[1][2])[:14]:
+        print(f'    {own + child:6.1f} = {own:5.1f} + {child:6.1f} ({n:3d})  {f}')
 
 
 def run_once(clone: str, folder: str, pytest_args: list[str]) -> tuple[float, float, int, str]:
