@@ -16,7 +16,7 @@ fi
 # sources, and with PYTHONDONTWRITEBYTECODE set (this machine sets it) no process writes it,
 # so each of a test run's ~340 Python processes compiled arm_selforg from source again
 # (about 0.1 s of CPU each: importing the controller node 0.75 against 0.86 s, medians of 8
-# pairs). Up-to-date files are skipped; Python checks each file's time stamp
-# against its bytecode, so an edited file is compiled from source until the next set-up.
+# pairs). Up-to-date files are skipped; Python checks each file's time stamp against its
+# bytecode, so an edited file is compiled from source until the next set-up.
 .venv/bin/python -m compileall -q arm_selforg
 echo "setup: .venv ready ($(.venv/bin/python -c 'import rclpy, numba; print("rclpy ok, numba", numba.__version__)'))"
