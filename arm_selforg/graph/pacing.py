@@ -133,19 +133,19 @@ class LatestTargets:
 
     def __init__(self, n: int):
         self.n = n
-        self.latest = None          # (tx, ty, stamp ns)
         self.objects = None         # (tx, ty, vx, vy)
+        self.stamp_ns = 0           # of the latest message
 
     def put(self, tx, ty, stamp_ns: int) -> bool:
         """Take a message; False when its stamp jumped back (the estimate is reset)."""
-        back = self.latest is not None and stamp_ns < self.latest[2]
-        previous = None if back else self.latest
-        if previous is not None and stamp_ns > previous[2]:
-            span = (stamp_ns - previous[2]) * 1e-9
-            self.objects = tx, ty, (tx - previous[0]) / span, (ty - previous[1]) / span
+        last = self.objects
+        back = last is not None and stamp_ns < self.stamp_ns
+        if last is not None and stamp_ns > self.stamp_ns:
+            span = (stamp_ns - self.stamp_ns) * 1e-9
+            self.objects = tx, ty, (tx - last[0]) / span, (ty - last[1]) / span
         else:
             self.objects = tx, ty, np.zeros(self.n), np.zeros(self.n)
-        self.latest = (tx, ty, stamp_ns)
+        self.stamp_ns = stamp_ns
         return not back
 
     def get(self):
