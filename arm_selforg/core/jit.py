@@ -7,7 +7,8 @@ Three kinds of compiled functions:
   ``alwaysinline``), so the readable per-arm loop and the SIMD loop over the lanes of a block
   run the very same operations; never called from Python in the hot path.
 * :func:`helper` -- a piece of a kernel's loops (a stage, a step of one arm): compiled once
-  per kernel and called;
+  per kernel and called; its optimised code is linked into each caller's and never made
+  machine code of its own (:class:`_LinkedLibrary`: no caller runs it);
 * :func:`entry` -- a loop called from Python (a kernel, a single step for the nodes). Cached
   on disk under a key that is the SHA-256 of every source file of ``arm_selforg/core`` (plus,
   for a variant's kernels, the variant's own module): an edit anywhere in the core, or in a
@@ -42,6 +43,8 @@ import numba
 import numba.core.event
 from numba.core import types
 from numba.core.caching import FunctionCache, IndexDataCacheFile
+from numba.core.codegen import JITCodeLibrary
+from numba.core.compiler import Compiler
 from numba.core.compiler_lock import global_compiler_lock
 
 OPTIONS = dict(error_model='numpy')
@@ -175,8 +178,70 @@ def helper(fn, *, literals: bool = True):
     plain types (int64, bool): one compile per argument types, for code without vector
     loops (a block of one lane, where it runs as fast)."""
     _refuse_unnamed(fn)
-    disp = numba.njit(**OPTIONS)(fn)
+    if DISABLED:
+        return numba.njit(**OPTIONS)(fn)
+    disp = numba.njit(pipeline_class=_LinkedCompiler, **OPTIONS)(fn)
+    _linked_only(disp, fn)
     return disp if literals else _unliteral(disp)
+
+
+class _LinkedLibrary(JITCodeLibrary):
+    """A helper's code library: optimised, then linked into the module of each caller, and
+    never made machine code of its own: no caller runs it (numba links the callee's module
+    into the caller's, and an entry's cached object code holds all it calls)."""
+
+    def _finalize_final_module(self):
+        self._finalize_dynamic_globals()
+        self._verify_declare_only_symbols()
+        self._finalized = True
+
+    def get_pointer_to_function(self, name):
+        self._ensure_finalized()
+        return 0                # no machine code: the executable numba makes is never run
+
+    @property
+    def codegen(self):
+        return _EnvlessCodegen(self._codegen)
+
+
+class _EnvlessCodegen:
+    """The code generator as numba's ``get_executable`` sees it for a helper: the helper's
+    environment (a global of its machine code) is not set, as there is none."""
+
+    def __init__(self, codegen):
+        self._codegen = codegen
+
+    def set_env(self, env_name, env):
+        pass
+
+    def __getattr__(self, name):
+        return getattr(self._codegen, name)
+
+
+class _LinkedCompiler(Compiler):
+    """numba's compiler with a helper's code library (:class:`_LinkedLibrary`)."""
+
+    def compile_extra(self, func):
+        if self.state.library is None:
+            self.state.library = _LinkedLibrary(self.state.targetctx.codegen(),
+                                                func.__qualname__)
+        return super().compile_extra(func)
+
+
+def _linked_only(disp, fn):
+    """``disp`` (a helper) keeps its compiled overloads for its callers only; a call from
+    Python (a test) runs a twin of it compiled with machine code, on the first such call."""
+    twin = []
+
+    def add_overload(cres):
+        disp.overloads[tuple(cres.signature.args)] = cres     # none for Python calls
+
+    def compile_for_args(*args, **kws):
+        if not twin:
+            twin.append(numba.njit(**OPTIONS)(fn))
+        return twin[0]          # numba's dispatcher calls what this returns with the args
+
+    disp.add_overload, disp._compile_for_args = add_overload, compile_for_args
 
 
 def _unliteral(disp):
