@@ -11,5 +11,8 @@ if [ ! -d .venv/npm/node_modules ] || [ test/js/package.json -nt .venv/npm/packa
   (cd .venv/npm && npm install --silent --no-audit --no-fund)
 fi
 export ROS_HOME="$(mktemp -d)/ros"; export ROS_LOG_DIR="$ROS_HOME/log"; mkdir -p "$ROS_LOG_DIR"
-# two workers, a file each (a file's fixtures are computed once); -n 0 for one process
-exec .venv/bin/python -m pytest -n "${ARM_SELFORG_TEST_WORKERS:-2}" --dist loadfile "$@"
+# three workers, a file each (a file's fixtures are computed once); -n 0 for one process.
+# Three on a 2-core machine: the ROS tests wait on their nodes' wall-clock runs, and with two
+# workers 1.67-1.71 of the cores were busy, with three 1.79-1.82 (fresh clones, alternately,
+# benchmarks/bench_tests.py: the same work in about 6 % less time).
+exec .venv/bin/python -m pytest -n "${ARM_SELFORG_TEST_WORKERS:-3}" --dist loadfile "$@"
