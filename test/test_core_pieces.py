@@ -155,3 +155,29 @@ def test_a_helper_compiles_once_per_constant_unless_told_not_to():
     assert len(literal.signatures) == 2
     assert [str(t) for t in plain.signatures[0]] == ['array(float64, 1d, C)', 'int64']
     assert len(plain.signatures) == 1
+
+
+def _row_sum_linked(B, K):
+    return B[K] + B[K + 1]
+
+
+def test_a_helper_is_linked_into_its_caller_and_makes_no_machine_code_of_its_own():
+    """jit.helper: numba optimises a helper's code and links it into its caller's, but adds
+    none of it to the JIT engine (no machine code is made for it: about a seventh of a
+    family's compile, docs/CHOICES.md); the caller's code is in the engine. Called from
+    Python, the helper runs a twin compiled the usual way: the same sum."""
+    import numba
+
+    from arm_selforg.core.jit import helper
+    linked = helper(_row_sum_linked, literals=False)
+
+    @numba.njit
+    def caller(B):
+        return linked(B, ROW_B)
+
+    B = np.arange(1.0, 5.0)
+    assert caller(B) == 7.0
+    engine = caller.overloads[caller.signatures[0]].library.codegen._engine._ee._modules
+    assert caller.overloads[caller.signatures[0]].library._final_module in engine
+    assert linked.overloads[linked.signatures[0]].library._final_module not in engine
+    assert linked(B, ROW_A) == 3.0 and linked(B, ROW_B) == 7.0
