@@ -163,7 +163,7 @@ def _row_sum_linked(B, K):
 
 def test_a_helper_is_linked_into_its_caller_and_makes_no_machine_code_of_its_own():
     """jit.helper: numba optimises a helper's code and links it into its caller's, but adds
-    none of it to the JIT engine (no machine code is made for it: about a seventh of a
+    none of it to the JIT engine (no machine code is made for it: 10-16 % of a
     family's compile, docs/CHOICES.md); the caller's code is in the engine. Called from
     Python, the helper runs a twin compiled the usual way: the same sum."""
     import numba
