@@ -152,10 +152,11 @@ class Controller(SuiteNode):
             self.warn('runaway', f'step {k}: f = {obs.f:.4g} 1/s is below the stability limit '
                       f'{obs.f_limit:.4g} 1/s of the scheme: the arm jitters (runaway, '
                       'arm_selforg.core.stability)', 10.0)
-        if any(wanted) or self.external:
+        stamped = any(wanted)       # a reader of a stamped topic (commands carry none)
+        if stamped or self.external:
             rates = obs.joint_speeds if wanted[0] or self.external else None
             hand = obs.hand if wanted[1] or wanted[2] else None
-            stamp = self._stamp(k) if any(wanted) else None     # commands carry none
+            stamp = self._stamp(k) if stamped else None
             self.out.publish(stamp, k, q, rates, hand, obs, state, self.params, wanted)
         return True
 
