@@ -13,6 +13,7 @@ fi
 export ROS_HOME="$(mktemp -d)/ros"; export ROS_LOG_DIR="$ROS_HOME/log"; mkdir -p "$ROS_LOG_DIR"
 # three workers, a file each (a file's fixtures are computed once); -n 0 for one process.
 # Three on a 2-core machine: the ROS tests wait on their nodes' wall-clock runs, and with two
-# workers 1.67-1.71 of the cores were busy, with three 1.79-1.82 (fresh clones, alternately,
-# benchmarks/bench_tests.py: the same work in about 6 % less time).
+# workers 1.67-1.71 of the cores were busy, with three 1.79-1.84 (fresh clones through
+# benchmarks/bench_tests.py, 2 runs on two workers, 6 on three: 0.58-0.60 against 0.54-0.56 s
+# of wall per CPU-second, about 6 % less time for the same work).
 exec .venv/bin/python -m pytest -n "${ARM_SELFORG_TEST_WORKERS:-3}" --dist loadfile "$@"
