@@ -161,14 +161,24 @@ def _row_sum_linked(B, K):
     return B[K] + B[K + 1]
 
 
-def test_a_helper_is_linked_into_its_caller_and_makes_no_machine_code_of_its_own():
+def test_a_helper_is_linked_into_its_caller_and_makes_no_machine_code_of_its_own(monkeypatch):
     """jit.helper: numba optimises a helper's code and links it into its caller's, but adds
     none of it to the JIT engine (no machine code is made for it: 10-16 % of a
-    family's compile, docs/CHOICES.md); the caller's code is in the engine. Called from
-    Python, the helper runs a twin compiled the usual way: the same sum."""
+    family's compile, docs/CHOICES.md); the caller's code is in the engine. Nor does a
+    helper's module go through LLVM's module passes: its caller's do, over what it links.
+    Called from Python, the helper runs a twin compiled the usual way: the same sum."""
     import numba
+    from numba.core.codegen import CPUCodeLibrary
 
     from arm_selforg.core.jit import helper
+    passed = []
+    module_passes = CPUCodeLibrary._optimize_final_module
+
+    def counted(library):
+        passed.append(type(library).__name__)
+        module_passes(library)
+
+    monkeypatch.setattr(CPUCodeLibrary, '_optimize_final_module', counted)
     linked = helper(_row_sum_linked, literals=False)
 
     @numba.njit
@@ -177,6 +187,7 @@ def test_a_helper_is_linked_into_its_caller_and_makes_no_machine_code_of_its_own
 
     B = np.arange(1.0, 5.0)
     assert caller(B) == 7.0
+    assert '_LinkedLibrary' not in passed and 'JITCodeLibrary' in passed, passed
     engine = caller.overloads[caller.signatures[0]].library.codegen._engine._ee._modules
     assert caller.overloads[caller.signatures[0]].library._final_module in engine
     assert linked.overloads[linked.signatures[0]].library._final_module not in engine

@@ -186,9 +186,14 @@ def helper(fn, *, literals: bool = True):
 
 
 class _LinkedLibrary(JITCodeLibrary):
-    """A helper's code library: optimised, then linked into the module of each caller, and
+    """A helper's code library: optimised function by function, linked into each caller, and
     never made machine code of its own: no caller runs it (numba links the callee's module
     into the caller's, and an entry's cached object code holds all it calls)."""
+
+    def _optimize_final_module(self):
+        """No module passes of its own: each caller's module passes optimise it again once
+        linked, so a helper n calls deep went through them n times. Its function passes
+        stay: without them the entries ran four times slower (docs/CHOICES.md)."""
 
     def _finalize_final_module(self):
         self._finalize_dynamic_globals()
