@@ -165,8 +165,9 @@ def test_a_helper_is_linked_into_its_caller_and_makes_no_machine_code_of_its_own
     """jit.helper: numba optimises a helper's code and links it into its caller's, but adds
     none of it to the JIT engine (no machine code is made for it: 10-16 % of a
     family's compile, docs/CHOICES.md); the caller's code is in the engine. Nor does a
-    helper's module go through LLVM's module passes: its caller's do, over what it links.
-    Called from Python, the helper runs a twin compiled the usual way: the same sum."""
+    helper's module go through LLVM's module passes (its caller's do, over what it links),
+    nor does it get the wrappers that would let Python call it. Called from Python, the
+    helper runs a twin compiled the usual way: the same sum."""
     import numba
     from numba.core.codegen import CPUCodeLibrary
 
@@ -188,6 +189,11 @@ def test_a_helper_is_linked_into_its_caller_and_makes_no_machine_code_of_its_own
     B = np.arange(1.0, 5.0)
     assert caller(B) == 7.0
     assert '_LinkedLibrary' not in passed and 'JITCodeLibrary' in passed, passed
+    for disp, wrapped in ((caller, True), (linked, False)):    # nor a wrapper for Python
+        cres = disp.overloads[disp.signatures[0]]
+        names = {f.name for f in cres.library._final_module.functions}
+        assert (cres.fndesc.llvm_cpython_wrapper_name in names) is wrapped, disp
+        assert (cres.fndesc.llvm_cfunc_wrapper_name in names) is wrapped, disp
     engine = caller.overloads[caller.signatures[0]].library.codegen._engine._ee._modules
     assert caller.overloads[caller.signatures[0]].library._final_module in engine
     assert linked.overloads[linked.signatures[0]].library._final_module not in engine

@@ -180,7 +180,10 @@ def helper(fn, *, literals: bool = True):
     _refuse_unnamed(fn)
     if DISABLED:
         return numba.njit(**OPTIONS)(fn)
-    disp = numba.njit(pipeline_class=_LinkedCompiler, **OPTIONS)(fn)
+    # no wrappers for a call from Python or C: only compiled callers call it (a test's call
+    # from Python runs the twin, _linked_only)
+    disp = numba.njit(pipeline_class=_LinkedCompiler, no_cpython_wrapper=True,
+                      no_cfunc_wrapper=True, **OPTIONS)(fn)
     _linked_only(disp, fn)
     return disp if literals else _unliteral(disp)
 
