@@ -196,7 +196,7 @@ class _LinkedLibrary(JITCodeLibrary):
     def _optimize_final_module(self):
         """No module passes of its own: each caller's module passes optimise it again once
         linked, so a helper n calls deep went through them n times. Its function passes
-        stay: without them the entries ran four times slower (docs/CHOICES.md)."""
+        stay: without them the entries ran 1.2-1.3x slower (docs/CHOICES.md)."""
 
     def _finalize_final_module(self):
         self._finalize_dynamic_globals()
