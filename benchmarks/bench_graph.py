@@ -15,8 +15,8 @@ EventsExecutor with the controller's ``sched_priority: 50`` (SCHED_FIFO); and th
 EventsExecutor with every node on wall time (``publish_clock: false``: no /clock to send).
 Goals (issue 24): lockstep > 3000 steps/s, no skipped steps; the controller at 100 Hz under
 5 % of a core with p99 jitter < 1 ms (EventsExecutor). ``BEFORE`` holds the figures of the
-branch point (91a718a) measured side by side with this code (README, "Tests and
-benchmarks"). External mode at 500 Hz / 1 kHz: benchmarks/bench_external.py.
+branch point (91a718a) measured side by side with this code (docs/PERFORMANCE.md, "The
+benchmarks' earlier figures"). External mode at 500 Hz / 1 kHz: benchmarks/bench_external.py.
 """
 from __future__ import annotations
 
@@ -39,8 +39,8 @@ BEFORE = {
 }
 """Figures at the branch point (commit 91a718a), by run label: medians of 3 runs alternating
 with this code's on the same shared machine (load average 7-9, 2026-12-21; this code there:
-lockstep 1045 steps/s, controller 15.0 % at 100 Hz, no step skipped); README, "Tests and
-benchmarks"."""
+lockstep 1045 steps/s, controller 15.0 % at 100 Hz, no step skipped); docs/PERFORMANCE.md,
+"The benchmarks' earlier figures"."""
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(REPO, 'config', 'ed.yaml')

@@ -25,7 +25,7 @@ def gradient_block(fam, L, NQ: int, DIM: int, load_p, object_point, store_point)
     OX1 ... D1, copied from and to object i's rows before and after): a loop that stores at
     ``i * W + j`` and loads elsewhere in the same buffer has a dependence LLVM cannot
     resolve, and it stays scalar. With the copies the loops are SIMD code, the same
-    operations, the same bits (README "Tests and benchmarks")."""
+    operations, the same bits (docs/PERFORMANCE.md, "The profiles behind goals 1-4")."""
     W = L.W
     PB, KIN, BEST, ACC, SUF, GR, DU, BIAS = L.PB, L.KIN, L.BEST, L.ACC, L.SUF, L.GR, L.DU, \
         L.BIAS
