@@ -1,7 +1,7 @@
 """Benchmark of the controller with an external arm at a real arm's rates (figures, no test).
 
     source scripts/env.sh && ROS_DOMAIN_ID=21 python benchmarks/bench_external.py [--quick]
-        [--robots planar ur5 panda] [--rates 500 1000]
+        [--robots planar ur5 panda] [--rates 500 1000] [--sched-priority 50]
 
 For each arm (the paper's 2 joints, the UR5's 6, the Panda's 7) and each rate R (500 Hz: a UR
 arm's driver; 1 kHz: Franka), as separate processes: the mock
@@ -23,7 +23,10 @@ time). A probe node in this process subscribes to ``joint_states`` and
 * the same for the floor: a bare rclpy node in the controller's place that answers each
   joint_states with a command (:func:`floor_node`): what the middleware costs at that rate.
 
-The machine is 2 shared cores (other jobs run): the load average is printed with the figures.
+``--sched-priority P`` runs the controller (its ``sched_priority``) and the floor SCHED_FIFO at
+P, as a robot computer runs a controller; the mock driver and the probe stay on the normal
+scheduler. The machine is 2 shared cores (other jobs run): the load average is printed with the
+figures.
 """
 from __future__ import annotations
 
@@ -106,11 +109,15 @@ def latencies(js, cmd):
     return lat, int((~answered[:-1]).sum())
 
 
-def floor_node(n_joints: int) -> int:
+def floor_node(n_joints: int, priority: int = 0) -> int:
     """The middleware's share (``--floor-node N``, run as the controller's stand-in): a bare
     rclpy node that answers each joint_states with an N-joint command, the controller's QoS,
     executor and process entry (:func:`arm_selforg.nodes.entry.run`), no model and no Python
-    of ours; until Ctrl-C."""
+    of ours; until Ctrl-C. ``priority`` > 0: SCHED_FIFO at it, as the controller's
+    ``sched_priority`` (every thread of the process; the executor's, made later, inherit it)."""
+    if priority > 0:
+        for tid in os.listdir('/proc/self/task'):
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
@@ -134,9 +141,10 @@ def floor_node(n_joints: int) -> int:
 
 
 def run_rate(env, rate: float, seconds: float, robot: str = 'planar',
-             floor_joints: int = 0) -> dict:
+             floor_joints: int = 0, priority: int = 0) -> dict:
     """The controller (or, with ``floor_joints``, the bare node of :func:`floor_node`) with an
-    external ``robot`` against the mock driver at ``rate``."""
+    external ``robot`` against the mock driver at ``rate``; ``priority`` > 0 runs it
+    SCHED_FIFO (the controller's ``sched_priority``)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
@@ -147,12 +155,13 @@ def run_rate(env, rate: float, seconds: float, robot: str = 'planar',
     dt = 1.0 / rate
     with tempfile.TemporaryDirectory() as d:
         bare = [sys.executable, os.path.abspath(__file__), '--floor-node',
-                str(floor_joints)] if floor_joints else None
+                str(floor_joints), '--sched-priority', str(priority)] if floor_joints else None
         procs = [spawn('targets', env, d, 'use_sim_time:=false', robot=robot),
                  spawn('mock_arm_driver', env, d, f'rate:={rate}', 'command_timeout:=0.5',
                        'use_sim_time:=false', robot=robot),
                  spawn('controller', env, d, 'arm_interface:=external', f'dt:={dt}',
-                       'publish_clock:=false', robot=robot, program=bare)]
+                       'publish_clock:=false', f'sched_priority:={priority}', robot=robot,
+                       program=bare)]
         ctx = rclpy.Context()
         rclpy.init(context=ctx, args=['probe'])
         node = rclpy.create_node('external_probe', context=ctx)
@@ -215,11 +224,15 @@ def main() -> int:
     ap.add_argument('--rates', type=float, nargs='+', default=[500.0, 1000.0])
     ap.add_argument('--robots', nargs='+', choices=list(ROBOTS), default=list(ROBOTS),
                     help='arms (default all: 2, 6 and 7 joints)')
+    ap.add_argument('--sched-priority', type=int, default=0, metavar='P',
+                    help='run the controller and the floor SCHED_FIFO at P (the controller\'s '
+                    'sched_priority; needs CAP_SYS_NICE), as on a robot computer; default 0: '
+                    'the normal scheduler')
     ap.add_argument('--floor-node', type=int, metavar='N', help=argparse.SUPPRESS)
     argv = sys.argv[1:]
     args = ap.parse_args(argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv)
     if args.floor_node:
-        return floor_node(args.floor_node)
+        return floor_node(args.floor_node, args.sched_priority)
     if args.quick:
         args.seconds = 8.0
     env = dict(os.environ)
@@ -228,12 +241,13 @@ def main() -> int:
     env.setdefault('ROS_DOMAIN_ID', '21')
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     print(f'machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} '
-          f'(other jobs share it); ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}')
+          f'(other jobs share it); ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}; scheduler '
+          f'{f"SCHED_FIFO {args.sched_priority}" if args.sched_priority else "normal"}')
     for robot in args.robots:
         nq = joint_count(robot)
         for rate in args.rates:
             for who, floor_joints in (('controller', 0), ('floor', nq)):
-                r = run_rate(env, rate, args.seconds, robot, floor_joints)
+                r = run_rate(env, rate, args.seconds, robot, floor_joints, args.sched_priority)
                 report(f'[external {rate:g} Hz, {robot} ({nq} joints)] {who}', r, args.seconds)
             if int(rate) in BEFORE and robot == 'planar':
                 print(f'    before (91a718a): {BEFORE[int(rate)]}')
