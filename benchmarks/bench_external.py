@@ -116,8 +116,11 @@ def floor_node(n_joints: int, priority: int = 0) -> int:
     of ours; until Ctrl-C. ``priority`` > 0: SCHED_FIFO at it, as the controller's
     ``sched_priority`` (every thread of the process; the executor's, made later, inherit it)."""
     if priority > 0:
-        for tid in os.listdir('/proc/self/task'):
-            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+        try:
+            for tid in os.listdir('/proc/self/task'):
+                os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+        except OSError as exc:      # as the controller: a warning, and on it goes
+            print(f'floor: sched_priority {priority} not applied: {exc}', file=sys.stderr)
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
