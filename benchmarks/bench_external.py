@@ -114,24 +114,22 @@ def floor_node(n_joints: int, priority: int = 0) -> int:
     rclpy node that answers each joint_states with an N-joint command, the controller's QoS,
     executor and process entry (:func:`arm_selforg.nodes.entry.run`), no model and no Python
     of ours; until Ctrl-C. ``priority`` > 0: SCHED_FIFO at it, as the controller's
-    ``sched_priority`` (every thread of the process; the executor's, made later, inherit it)."""
-    if priority > 0:
-        try:
-            for tid in os.listdir('/proc/self/task'):
-                os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
-        except OSError as exc:      # as the controller: a warning, and on it goes
-            print(f'floor: sched_priority {priority} not applied: {exc}', file=sys.stderr)
+    ``sched_priority``, by the controller's own call (:func:`~arm_selforg.nodes.executor.
+    realtime_scheduling`: a warning where it may not)."""
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
     from arm_selforg.graph import topics as T
     from arm_selforg.nodes.entry import run
+    from arm_selforg.nodes.executor import realtime_scheduling
     from arm_selforg.nodes.qos import qos_stream
 
     class Floor(Node):
         def __init__(self):
             super().__init__('controller')
+            if priority > 0:
+                realtime_scheduling(self, priority)
             pub = self.create_publisher(Float64MultiArray, T.TOPIC_COMMANDS, qos_stream(10))
             cmd = Float64MultiArray(data=[0.0] * n_joints)
             self.create_subscription(JointState, T.TOPIC_JOINT_STATES,
