@@ -76,19 +76,22 @@ SWITCH = textwrap.dedent('''
         return ((p.E_t - U) / p.tau_theta, 0.0)
 ''')
 
-PRESET = textwrap.dedent('''
-    /**:
-      ros__parameters:
-        variant: sw_variant
-        kappa_v: 4.3
-        s_v: 3.0
-        mu_U_m: 25.0
-        which: 1.0
-        tau_f: 6.0
-        tau_T: 4.0
-        tau_theta: 1.0
-        f_0: 0.5
-''')
+NAMES = ('kappa_v', 's_v', 'mu_U_m', 'tau_f', 'tau_T', 'tau_theta', 'f_0')
+"""The parameters the switch takes from the built-in variants' presets (config/*.yaml)."""
+
+
+def preset_text() -> str:
+    """The switch's preset, ``sw_variant.yaml``: the built-in presets' values (TP's where two
+    share a name), ``which`` TP's index; no number written here twice."""
+    from arm_selforg.core import config
+    values = {}
+    for v in ('ED', 'AT', 'TP'):
+        own = config.preset(v)
+        values.update({k: getattr(own, k) for k in NAMES if hasattr(own, k)})
+    values['which'] = float(VARIANTS.index('TP'))
+    rows = ''.join(f'    {k}: {float(x)!r}\n' for k, x in values.items())
+    return '/**:\n  ros__parameters:\n    variant: sw_variant\n' + rows
+
 
 COMPILE = '''
 import os, sys, tempfile, time
@@ -111,8 +114,7 @@ def switch_params(variant: str, folder: str):
     ``which`` its index."""
     from arm_selforg.core import config
     own = config.preset(variant)
-    names = ('kappa_v', 's_v', 'mu_U_m', 'tau_f', 'tau_T', 'tau_theta', 'f_0')
-    values = {k: getattr(own, k) for k in names if hasattr(own, k)}
+    values = {k: getattr(own, k) for k in NAMES if hasattr(own, k)}
     values['which'] = float(VARIANTS.index(variant))
     sw = config.resolve([config.file_layer(os.path.join(folder, 'sw_variant.yaml')),
                          config.Layer('the variant\'s values', values)]).params
@@ -136,7 +138,7 @@ def main() -> int:
     with open(os.path.join(folder, 'sw_variant.py'), 'w') as fh:
         fh.write(SWITCH)
     with open(os.path.join(folder, 'sw_variant.yaml'), 'w') as fh:
-        fh.write(PRESET)
+        fh.write(preset_text())
     sys.path.insert(0, folder)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [folder, REPO] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
