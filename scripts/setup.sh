@@ -7,8 +7,25 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 if [ ! -f .venv/.deps-installed ] || [ requirements.txt -nt .venv/.deps-installed ] \
-    || [ requirements-python.txt -nt .venv/.deps-installed ]; then
+    || [ requirements-python.txt -nt .venv/.deps-installed ] \
+    || [ requirements-core.txt -nt .venv/.deps-installed ]; then
+  # the core's packages first; then, while pip installs the rest on one core, the other
+  # compiles the nodes' kernels of the built-in presets into the compiled cache (arm_selforg
+  # cache --warm, from the sources: the package is installed last), so that neither a first
+  # `arm_selforg up` nor the tests' first nodes spend their start compiling
+  .venv/bin/pip install --disable-pip-version-check -q -r requirements-core.txt
+  warm_log=.venv/warm.log
+  PYTHONPATH="$PWD${PYTHONPATH:+:$PYTHONPATH}" .venv/bin/python -m arm_selforg cache --warm > "$warm_log" 2>&1 &
+  warm_pid=$!
+  trap 'kill "$warm_pid" 2> /dev/null || true' EXIT
   .venv/bin/pip install --disable-pip-version-check -q -r requirements.txt
+  if wait "$warm_pid"; then
+    echo "setup: the nodes' kernels of the built-in presets are compiled ($warm_log)"
+  else      # not fatal: each process compiles what it needs on first use
+    echo "setup: warning: arm_selforg cache --warm failed; its output ($warm_log):" >&2
+    tail -n 20 "$warm_log" >&2
+  fi
+  trap - EXIT
   touch .venv/.deps-installed
 fi
 .venv/bin/pip install --disable-pip-version-check -q --no-deps -e .

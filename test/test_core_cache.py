@@ -200,6 +200,33 @@ def test_the_compile_log_names_what_a_cold_process_compiles_and_a_warm_one_does_
     assert {r[6] for r in rows} == {here}, rows
 
 
+def test_cache_warm_compiles_what_a_node_needs_and_a_second_run_compiles_nothing(tmp_path):
+    """``arm_selforg cache --warm`` (scripts/setup.sh runs it): on an empty cache it compiles
+    the controller's step, the targets' motion and the metrics' criterion of a configuration;
+    a second process then compiles nothing (the compile log, not the command's own report,
+    says so). Options of --warm without it are one clear error."""
+    log = tmp_path / 'compile.log'
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'cache'),
+               ARM_SELFORG_COMPILE_LOG=str(log))
+    env.pop('NUMBA_DISABLE_JIT', None)
+    cmd = [sys.executable, '-m', 'arm_selforg', 'cache']
+    outs = []
+    for _ in range(2):
+        res = subprocess.run(cmd + ['--warm', '--variant', 'ED'], env=env, capture_output=True,
+                             text=True, timeout=600)
+        assert res.returncode == 0, res.stderr[-3000:]
+        outs.append([line for line in res.stdout.splitlines() if line.startswith('warm: ED_')])
+    pieces = ('controller step', 'targets motion', 'metrics criterion')
+    assert [line.split(': ')[2] for line in outs[0]] == list(pieces), outs
+    assert 'compiled' in outs[0][0] and 'functions' in outs[0][0], outs
+    assert all('nothing to compile' in line for line in outs[1]) and len(outs[1]) == 3, outs
+    rows = [line.split('\t') for line in log.read_text().splitlines()]
+    assert len({r[1] for r in rows}) == 1, 'the second process compiled nothing'
+    assert any(r[3] == '0' and '.step__ED_planar_' in r[4] for r in rows), rows
+    res = subprocess.run(cmd + ['--variant', 'ED'], env=env, capture_output=True, text=True)
+    assert res.returncode == 2 and '--config, --variant and --set go with --warm' in res.stderr
+
+
 def test_processes_that_want_one_entry_at_once_compile_it_once(tmp_path):
     """An entry's compile holds its lock file (core/jit.py: _compiled_once): two processes
     started together on an empty cache both want ED's right-hand side; one compiles it, the

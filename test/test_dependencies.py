@@ -74,11 +74,15 @@ def third_party_imports(*folders) -> dict[str, set]:
 
 
 def requirement_names(path: str) -> set[str]:
+    """The package names a pip requirements file lists, those of the files it includes
+    (``-r FILE``) too."""
     names = set()
     with open(os.path.join(REPO, path), encoding='utf-8') as fh:
         for line in fh:
             line = line.split('#')[0].strip()
-            if line and not line.startswith('-r'):
+            if line.startswith('-r'):
+                names |= requirement_names(line[2:].strip())
+            elif line:
                 names.add(re.split(r'[\[<>=!~;\s]', line)[0].lower().replace('_', '-'))
     return names
 
