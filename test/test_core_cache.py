@@ -227,6 +227,21 @@ def test_cache_warm_compiles_what_a_node_needs_and_a_second_run_compiles_nothing
     assert res.returncode == 2 and '--config, --variant and --set go with --warm' in res.stderr
 
 
+def test_cache_warm_engine_runs_the_engines_three_loops():
+    """``--warm engine``: the per-arm loop and the block loops of one thread and of all cores,
+    each run once (compiled here or loaded: test_core_kernels compiles the same ones); a
+    second warm-up in the process has nothing left to compile."""
+    from arm_selforg.commands.cache import warm
+    from arm_selforg.core import arms, config
+    from arm_selforg.core.kernels import build
+    params = config.preset('ED')
+    labels = [label for label, _, _ in warm(params, 'engine')]
+    assert labels == ['per-arm loop', 'block loop', 'block loop, all cores']
+    kernels = build(params.variant_module, arms.of(params))
+    assert all(k.signatures for k in (kernels.reference, kernels.fast_serial, kernels.fast))
+    assert [compiled for _, _, compiled in warm(params, 'engine')] == [0, 0, 0]
+
+
 def test_processes_that_want_one_entry_at_once_compile_it_once(tmp_path):
     """An entry's compile holds its lock file (core/jit.py: _compiled_once): two processes
     started together on an empty cache both want ED's right-hand side; one compiles it, the

@@ -37,14 +37,14 @@ def warm_configurations(args) -> list:
     from ..core.variants import builtin_names
     if args.config or args.variant or args.set:
         from .simulate import build_params
-        args.seed = args.integrator = args.dt = None
         return [build_params(args)]
     return [config.preset(name) for name in builtin_names()]
 
 
 def warm(params, what: str) -> list[tuple[str, float, int]]:
-    """Call each piece of code ``what`` names once on throw-away state: (piece, seconds,
-    functions numba compiled for it; 0 when all of it came from the cache)."""
+    """Call each piece of code ``what`` (one of :data:`WARM`) names once, on throw-away
+    state: [(piece, seconds, functions numba compiled for it)]; 0 compiled: the piece was
+    loaded from the cache, or this process had it already."""
     import time
 
     from ..core.engine import Ensemble
