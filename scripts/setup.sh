@@ -15,7 +15,8 @@ if [ ! -f .venv/.deps-installed ] || [ requirements.txt -nt .venv/.deps-installe
   # `arm_selforg up` nor the tests' first nodes spend their start compiling
   .venv/bin/pip install --disable-pip-version-check -q -r requirements-core.txt
   warm_log=.venv/warm.log
-  PYTHONPATH="$PWD${PYTHONPATH:+:$PYTHONPATH}" .venv/bin/python -m arm_selforg cache --warm > "$warm_log" 2>&1 &
+  PYTHONPATH="$PWD${PYTHONPATH:+:$PYTHONPATH}" \
+    .venv/bin/python -m arm_selforg cache --warm > "$warm_log" 2>&1 &
   warm_pid=$!
   trap 'kill "$warm_pid" 2> /dev/null || true' EXIT
   .venv/bin/pip install --disable-pip-version-check -q -r requirements.txt
